@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.25)
+project(jointrig VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(JOINTRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(JOINTRIG_BUILD_TESTS "Build unit tests" ON)
+option(JOINTRIG_BUILD_BENCHMARKS "Build Google Benchmarks" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.81 REQUIRED CONFIG COMPONENTS json)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(SQLiteCpp REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings as errors for project code only (third-party headers are SYSTEM includes).
+add_library(jointrig_warnings INTERFACE)
+target_compile_options(jointrig_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+
+if(JOINTRIG_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The git revision is stored with every run; fall back to the project version outside git.
+execute_process(COMMAND git describe --always --dirty WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE JOINTRIG_GIT_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT JOINTRIG_GIT_REVISION)
+  set(JOINTRIG_GIT_REVISION "unknown")
+endif()
+
+add_subdirectory(rt_core)
+add_subdirectory(rigs)
+add_subdirectory(daemon)
+
+if(JOINTRIG_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,15 @@
+# rigs: the Rig implementations (simulated, SocketCAN) and rig profile loading.
+file(GLOB RIG_PROFILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/profiles/*.toml)
+set(BUILTIN_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/rigs/builtin_profiles.hpp)
+add_custom_command(
+  OUTPUT ${BUILTIN_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DPROFILE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/profiles
+          -DOUTPUT=${BUILTIN_HEADER} -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_profiles.cmake
+  DEPENDS ${RIG_PROFILES} ${CMAKE_CURRENT_SOURCE_DIR}/embed_profiles.cmake
+  COMMENT "Embedding rig profiles")
+
+file(GLOB RIGS_SOURCES CONFIGURE_DEPENDS *.cpp)
+add_library(rigs ${RIGS_SOURCES} ${BUILTIN_HEADER})
+target_include_directories(rigs PUBLIC ${PROJECT_SOURCE_DIR}
+                           PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+target_link_libraries(rigs PUBLIC rt_core tomlplusplus::tomlplusplus PRIVATE jointrig_warnings)

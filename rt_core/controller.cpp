@@ -1,0 +1,103 @@
+#include "rt_core/controller.hpp"
+
+#include <algorithm>
+#include <functional>
+#include <stdexcept>
+
+#include "rt_core/controllers/controllers.hpp"
+
+namespace jointrig {
+
+namespace {
+
+using Builder = std::function<BuiltController(const ControllerSpec&, const PlantParams&)>;
+
+const std::vector<std::pair<std::string, Builder>>& registry() {
+  static const std::vector<std::pair<std::string, Builder>> table = {
+      {"none", build_none},
+      {"dob", build_dob},
+  };
+  return table;
+}
+
+BuiltController build(const ControllerSpec& spec, const PlantParams& plant) {
+  plant.validate();
+  for (const auto& [name, builder] : registry()) {
+    if (name == spec.type) return builder(spec, plant);
+  }
+  std::string known;
+  for (const auto& [name, builder] : registry()) known += (known.empty() ? "" : ", ") + name;
+  throw std::invalid_argument("controller.type: unknown controller '" + spec.type +
+                              "' (known: " + known + ")");
+}
+
+}  // namespace
+
+double Design::gain(const std::string& name) const {
+  for (const auto& [k, v] : gains) {
+    if (k == name) return v;
+  }
+  throw std::invalid_argument("design of " + controller + " has no gain '" + name + "'");
+}
+
+Controller::Controller(Diagram diagram, double period_s, Design design)
+    : diagram_(std::move(diagram)), runtime_(diagram_, period_s), design_(std::move(design)) {
+  if (runtime_.input_count() != kControllerInputs.size() || runtime_.output_count() != 1) {
+    throw std::invalid_argument("controller " + design_.controller +
+                                ": diagram must have the controller inputs and one output");
+  }
+}
+
+double Controller::step(const Sensors& s, double reference) noexcept {
+  const std::array<double, kControllerInputs.size()> in = {
+      s.theta_m_rad, s.omega_m_rad_s, s.iq_A, s.tau_s_Nm, s.a_l_rad_s2, s.theta_l_rad, reference};
+  double iq_ref = 0.0;
+  runtime_.step(in, {&iq_ref, 1});
+  return iq_ref;
+}
+
+double OptionReader::positive(const std::string& key, double fallback) {
+  used_.push_back(key);
+  const auto it = spec_.options.find(key);
+  if (it == spec_.options.end()) return fallback;
+  if (!std::isfinite(it->second) || it->second <= 0.0) {
+    throw std::invalid_argument("controller.options." + key + " must be positive and finite");
+  }
+  return it->second;
+}
+
+void OptionReader::finish() const {
+  for (const auto& [key, value] : spec_.options) {
+    if (std::find(used_.begin(), used_.end(), key) == used_.end()) {
+      std::string known;
+      for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
+      throw std::invalid_argument("controller.options." + key + ": unknown option for " +
+                                  spec_.type + " (known: " + (known.empty() ? "none" : known) +
+                                  ")");
+    }
+  }
+}
+
+Diagram controller_skeleton() {
+  Diagram d;
+  for (const auto name : kControllerInputs) d.input(std::string(name));
+  d.output(std::string(kControllerOutput));
+  return d;
+}
+
+std::vector<std::string> controller_types() {
+  std::vector<std::string> names;
+  for (const auto& [name, builder] : registry()) names.push_back(name);
+  return names;
+}
+
+Design design_controller(const ControllerSpec& spec, const PlantParams& plant) {
+  return build(spec, plant).design;
+}
+
+Controller make_controller(const ControllerSpec& spec, const PlantParams& plant, double period_s) {
+  auto built = build(spec, plant);
+  return {std::move(built.diagram), period_s, std::move(built.design)};
+}
+
+}  // namespace jointrig

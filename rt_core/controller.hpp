@@ -1,0 +1,93 @@
+#pragma once
+// A controller is a composition of blocks, written as one Diagram (see diagram.hpp) with the
+// inputs of kControllerInputs and the single output "iq_ref_A". It is built outside the tick from
+// a ControllerSpec, the nominal plant parameters and Ts; step() is noexcept and allocation-free.
+// Controllers do not use the measured current: each feeds its own i_q^ref back to its observers,
+// which is the current the drive is commanded to hold over the coming period.
+
+#include <array>
+#include <map>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+#include "rt_core/diagram.hpp"
+#include "rt_core/plant_params.hpp"
+#include "rt_core/types.hpp"
+
+namespace jointrig {
+
+/// Inputs of every controller diagram, in this order. "ref" is the controller's reference; its
+/// meaning and unit depend on the controller (Design::reference says which).
+inline constexpr std::array<std::string_view, 7> kControllerInputs = {
+    "theta_m_rad", "omega_m_rad_s", "iq_A", "tau_s_Nm", "a_l_rad_s2", "theta_l_rad", "ref"};
+inline constexpr std::string_view kControllerOutput = "iq_ref_A";
+
+/// What a user asks for: a controller type and its design options (SI, named with units).
+struct ControllerSpec {
+  std::string type;                       ///< one of controller_types()
+  std::map<std::string, double> options;  ///< e.g. {"g_dm_rad_s", 628}; unknown keys are errors
+  std::vector<double> poles_rad_s;        ///< pole placement where the design uses it
+};
+
+/// Designed gains and derived quantities, as `jointrig design` prints them.
+struct Design {
+  std::string controller;
+  std::string reference;  ///< what the "ref" input means, with its unit
+  std::vector<std::pair<std::string, double>> gains;        ///< SI values, in design order
+  std::vector<std::pair<std::string, double>> frequencies;  ///< derived [rad/s] or ratios [-]
+
+  [[nodiscard]] double gain(const std::string& name) const;  ///< throws if absent
+};
+
+class Controller {
+ public:
+  Controller(Diagram diagram, double period_s, Design design);
+
+  /// One tick: the current reference i_q^ref [A] for these sensors and this reference.
+  double step(const Sensors& s, double reference) noexcept;
+  void reset() noexcept { runtime_.reset(); }
+
+  /// Any internal signal of the diagram after the last step (e.g. an observer's estimate).
+  [[nodiscard]] double signal(int index) const noexcept { return runtime_.signal(index); }
+  [[nodiscard]] int signal_index(const std::string& name) const {
+    return runtime_.signal_index(name);
+  }
+  [[nodiscard]] const Diagram& diagram() const { return diagram_; }
+  [[nodiscard]] const Design& design() const { return design_; }
+  [[nodiscard]] double period_s() const { return runtime_.period_s(); }
+
+ private:
+  Diagram diagram_;
+  DiagramRuntime runtime_;
+  Design design_;
+};
+
+/// Reads a spec's options, remembering which were used, so that finish() can reject the rest.
+class OptionReader {
+ public:
+  explicit OptionReader(const ControllerSpec& spec) : spec_(spec) {}
+  /// A positive, finite option, or `fallback` when absent.
+  double positive(const std::string& key, double fallback);
+  /// Throws std::invalid_argument naming the first option no one asked for.
+  void finish() const;
+
+ private:
+  const ControllerSpec& spec_;
+  std::vector<std::string> used_;
+};
+
+/// A diagram with every controller input declared and "iq_ref_A" as its output.
+Diagram controller_skeleton();
+
+/// Names accepted as ControllerSpec::type.
+std::vector<std::string> controller_types();
+
+/// Gain design only (no blocks built). Throws std::invalid_argument naming the bad field.
+Design design_controller(const ControllerSpec& spec, const PlantParams& plant);
+
+/// Designs the gains and builds the controller at period_s [s]. Throws std::invalid_argument.
+Controller make_controller(const ControllerSpec& spec, const PlantParams& plant, double period_s);
+
+}  // namespace jointrig

@@ -1,0 +1,285 @@
+#include "rt_core/diagram.hpp"
+
+#include <algorithm>
+#include <array>
+#include <stdexcept>
+
+namespace jointrig {
+
+namespace {
+
+[[noreturn]] void fail(const std::string& why) { throw std::invalid_argument("diagram: " + why); }
+
+// Signal numbering shared by linear_model() and DiagramRuntime: external inputs first, then the
+// outputs of each node in node order.
+struct SignalTable {
+  std::map<std::string, int> index;
+  std::vector<int> node_output_offset;  // first signal index of each node's outputs
+  int external = 0;
+  int total = 0;
+
+  explicit SignalTable(const Diagram& d) {
+    for (const auto& name : d.inputs()) index.emplace(name, total++);
+    external = total;
+    for (const auto& node : d.nodes()) {
+      node_output_offset.push_back(total);
+      for (const auto& name : node.outputs) index.emplace(name, total++);
+    }
+  }
+  [[nodiscard]] int at(const std::string& name, const std::string& where) const {
+    const auto it = index.find(name);
+    if (it == index.end()) fail("signal '" + name + "' used by " + where + " is never defined");
+    return it->second;
+  }
+};
+
+}  // namespace
+
+void Diagram::define(const std::string& signal) {
+  if (signal.empty()) fail("empty signal name");
+  if (++defined_[signal] > 1) fail("signal '" + signal + "' is defined twice");
+}
+
+Diagram& Diagram::input(const std::string& name) {
+  define(name);
+  inputs_.push_back(name);
+  return *this;
+}
+
+Diagram& Diagram::block(const std::string& name, StateSpace continuous,
+                        std::vector<std::string> in, std::vector<std::string> out) {
+  continuous.validate("block '" + name + "'");
+  if (continuous.is_discrete()) fail("block '" + name + "' must be given in continuous time");
+  if (static_cast<int>(in.size()) != continuous.inputs() ||
+      static_cast<int>(out.size()) != continuous.outputs()) {
+    fail("block '" + name + "' has " + std::to_string(continuous.inputs()) + " inputs and " +
+         std::to_string(continuous.outputs()) + " outputs, wired to " + std::to_string(in.size()) +
+         " and " + std::to_string(out.size()) + " signals");
+  }
+  if (find(name) != nullptr) fail("block name '" + name + "' is used twice");
+  for (const auto& s : out) define(s);
+  nodes_.push_back({name, std::move(continuous), std::move(in), std::move(out)});
+  return *this;
+}
+
+Diagram& Diagram::sum(const std::string& out,
+                      const std::vector<std::pair<double, std::string>>& terms) {
+  if (terms.empty()) fail("sum '" + out + "' has no terms");
+  Eigen::MatrixXd d(1, static_cast<Eigen::Index>(terms.size()));
+  std::vector<std::string> in;
+  for (std::size_t i = 0; i < terms.size(); ++i) {
+    d(0, static_cast<Eigen::Index>(i)) = terms[i].first;
+    in.push_back(terms[i].second);
+  }
+  return block("sum:" + out, StateSpace::gain(d), std::move(in), {out});
+}
+
+Diagram& Diagram::output(const std::string& name) {
+  outputs_.push_back(name);
+  return *this;
+}
+
+Diagram& Diagram::include(const Diagram& sub, const std::string& prefix,
+                          const std::map<std::string, std::string>& bind) {
+  auto rename = [&](const std::string& s) {
+    const bool is_input = std::find(sub.inputs_.begin(), sub.inputs_.end(), s) != sub.inputs_.end();
+    if (!is_input) return prefix + s;
+    const auto it = bind.find(s);
+    if (it == bind.end()) fail("include '" + prefix + "': input '" + s + "' is not bound");
+    return it->second;
+  };
+  for (const auto& [from, to] : bind) {
+    if (std::find(sub.inputs_.begin(), sub.inputs_.end(), from) == sub.inputs_.end()) {
+      fail("include '" + prefix + "': '" + from + "' is not an input of the included diagram");
+    }
+  }
+  for (const auto& node : sub.nodes_) {
+    std::vector<std::string> in;
+    std::vector<std::string> out;
+    for (const auto& s : node.inputs) in.push_back(rename(s));
+    for (const auto& s : node.outputs) out.push_back(rename(s));
+    block(prefix + node.name, node.model, std::move(in), std::move(out));
+  }
+  return *this;
+}
+
+const Diagram::Node* Diagram::find(const std::string& node_name) const {
+  for (const auto& n : nodes_) {
+    if (n.name == node_name) return &n;
+  }
+  return nullptr;
+}
+
+void Diagram::check() const {
+  const SignalTable table(*this);
+  for (const auto& node : nodes_) {
+    for (const auto& s : node.inputs) (void)table.at(s, "block '" + node.name + "'");
+  }
+  for (const auto& s : outputs_) (void)table.at(s, "the diagram outputs");
+}
+
+StateSpace Diagram::linear_model(double period_s,
+                                 const std::vector<std::string>& extra_outputs) const {
+  check();
+  const SignalTable table(*this);
+  std::vector<StateSpace> models;
+  int nx = 0;
+  int nu = 0;
+  int ny = 0;
+  for (const auto& node : nodes_) {
+    models.push_back(period_s > 0.0 ? discretize_zoh(node.model, period_s) : node.model);
+    nx += models.back().states();
+    nu += models.back().inputs();
+    ny += models.back().outputs();
+  }
+  const int nw = table.external;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(nx, nx);
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(nx, nu);
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(ny, nx);
+  Eigen::MatrixXd d = Eigen::MatrixXd::Zero(ny, nu);
+  Eigen::MatrixXd my = Eigen::MatrixXd::Zero(nu, ny);  // node inputs from node outputs
+  Eigen::MatrixXd mw = Eigen::MatrixXd::Zero(nu, nw);  // node inputs from external inputs
+  int ox = 0;
+  int ou = 0;
+  int oy = 0;
+  for (std::size_t i = 0; i < nodes_.size(); ++i) {
+    const StateSpace& m = models[i];
+    a.block(ox, ox, m.states(), m.states()) = m.A;
+    b.block(ox, ou, m.states(), m.inputs()) = m.B;
+    c.block(oy, ox, m.outputs(), m.states()) = m.C;
+    d.block(oy, ou, m.outputs(), m.inputs()) = m.D;
+    for (int k = 0; k < m.inputs(); ++k) {
+      const int s = table.at(nodes_[i].inputs[k], "block '" + nodes_[i].name + "'");
+      if (s < nw) {
+        mw(ou + k, s) = 1.0;
+      } else {
+        my(ou + k, s - nw) = 1.0;
+      }
+    }
+    ox += m.states();
+    ou += m.inputs();
+    oy += m.outputs();
+  }
+  // y = C x + D u, u = My y + Mw w  =>  (I - D My) y = C x + D Mw w.
+  const Eigen::MatrixXd loop = Eigen::MatrixXd::Identity(ny, ny) - d * my;
+  const Eigen::FullPivLU<Eigen::MatrixXd> lu(loop);
+  if (ny > 0 && !lu.isInvertible()) fail("algebraic loop without a unique solution");
+  const Eigen::MatrixXd yx = ny > 0 ? Eigen::MatrixXd(lu.solve(c)) : Eigen::MatrixXd(0, nx);
+  const Eigen::MatrixXd yw = ny > 0 ? Eigen::MatrixXd(lu.solve(d * mw)) : Eigen::MatrixXd(0, nw);
+  const Eigen::MatrixXd uw = my * yw + mw;
+  StateSpace sys;
+  sys.period_s = period_s;
+  sys.A = a + b * my * yx;
+  sys.B = b * uw;
+  std::vector<std::string> outs = outputs_;
+  outs.insert(outs.end(), extra_outputs.begin(), extra_outputs.end());
+  sys.C = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(outs.size()), nx);
+  sys.D = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(outs.size()), nw);
+  for (std::size_t r = 0; r < outs.size(); ++r) {
+    const int s = table.at(outs[r], "the diagram outputs");
+    const auto row = static_cast<Eigen::Index>(r);
+    if (s < nw) {
+      sys.D(row, s) = 1.0;
+    } else {
+      sys.C.row(row) = yx.row(s - nw);
+      sys.D.row(row) = yw.row(s - nw);
+    }
+  }
+  return sys;
+}
+
+DiagramRuntime::DiagramRuntime(const Diagram& diagram, double period_s) : period_s_(period_s) {
+  if (!(period_s > 0.0)) fail("runtime period must be positive");
+  diagram.check();
+  const SignalTable table(diagram);
+  index_ = table.index;
+  signals_.assign(static_cast<std::size_t>(table.total), 0.0);
+  for (const auto& name : diagram.inputs()) input_signals_.push_back(table.at(name, "inputs"));
+  for (const auto& name : diagram.outputs()) output_signals_.push_back(table.at(name, "outputs"));
+
+  // Order the nodes so that every node's feedthrough inputs are computed before it (Kahn).
+  const auto& nodes = diagram.nodes();
+  const std::size_t n = nodes.size();
+  std::vector<int> producer(static_cast<std::size_t>(table.total), -1);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t k = 0; k < nodes[i].outputs.size(); ++k) {
+      producer[static_cast<std::size_t>(table.node_output_offset[i]) + k] = static_cast<int>(i);
+    }
+  }
+  std::vector<RtNode> built(n);
+  std::vector<std::vector<int>> dependents(n);
+  std::vector<int> pending(n, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    built[i].lti = DiscreteLti(discretize_zoh(nodes[i].model, period_s));
+    for (std::size_t k = 0; k < nodes[i].inputs.size(); ++k) {
+      const int s = table.at(nodes[i].inputs[k], "block '" + nodes[i].name + "'");
+      built[i].in.push_back(s);
+      const int p = producer[static_cast<std::size_t>(s)];
+      if (p >= 0 && built[i].lti.feedthrough(static_cast<int>(k))) {
+        dependents[static_cast<std::size_t>(p)].push_back(static_cast<int>(i));
+        ++pending[i];
+      }
+    }
+    for (std::size_t k = 0; k < nodes[i].outputs.size(); ++k) {
+      built[i].out.push_back(table.node_output_offset[i] + static_cast<int>(k));
+    }
+  }
+  std::vector<int> ready;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (pending[i] == 0) ready.push_back(static_cast<int>(i));
+  }
+  while (!ready.empty()) {
+    const int i = ready.back();
+    ready.pop_back();
+    nodes_.push_back(std::move(built[static_cast<std::size_t>(i)]));
+    for (const int j : dependents[static_cast<std::size_t>(i)]) {
+      if (--pending[static_cast<std::size_t>(j)] == 0) ready.push_back(j);
+    }
+  }
+  if (nodes_.size() != n) {
+    std::string names;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (pending[i] > 0) names += (names.empty() ? "" : ", ") + nodes[i].name;
+    }
+    fail("algebraic loop through " + names);
+  }
+}
+
+void DiagramRuntime::step(std::span<const double> inputs, std::span<double> outputs) noexcept {
+  for (std::size_t i = 0; i < input_signals_.size(); ++i) {
+    signals_[static_cast<std::size_t>(input_signals_[i])] = inputs[i];
+  }
+  std::array<double, kMaxBlockPorts> u{};
+  std::array<double, kMaxBlockPorts> y{};
+  for (auto& node : nodes_) {
+    for (std::size_t k = 0; k < node.in.size(); ++k) {
+      u[k] = signals_[static_cast<std::size_t>(node.in[k])];
+    }
+    node.lti.output(std::span(u.data(), node.in.size()), std::span(y.data(), node.out.size()));
+    for (std::size_t k = 0; k < node.out.size(); ++k) {
+      signals_[static_cast<std::size_t>(node.out[k])] = y[k];
+    }
+  }
+  // States advance only after every signal of this sample is known (feedback inputs included).
+  for (auto& node : nodes_) {
+    for (std::size_t k = 0; k < node.in.size(); ++k) {
+      u[k] = signals_[static_cast<std::size_t>(node.in[k])];
+    }
+    node.lti.update(std::span(u.data(), node.in.size()));
+  }
+  for (std::size_t i = 0; i < output_signals_.size(); ++i) {
+    outputs[i] = signals_[static_cast<std::size_t>(output_signals_[i])];
+  }
+}
+
+void DiagramRuntime::reset() noexcept {
+  for (auto& node : nodes_) node.lti.reset();
+  std::fill(signals_.begin(), signals_.end(), 0.0);
+}
+
+int DiagramRuntime::signal_index(const std::string& name) const {
+  const auto it = index_.find(name);
+  return it == index_.end() ? -1 : it->second;
+}
+
+}  // namespace jointrig

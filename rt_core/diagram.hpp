@@ -1,0 +1,105 @@
+#pragma once
+// A block diagram as a netlist of named signals: linear blocks (each given by its continuous-time
+// state-space model), weighted sums, external inputs and outputs. It is written once per
+// controller and used twice:
+//  - DiagramRuntime runs it in the tick, each block discretised by exact ZOH at Ts;
+//  - Diagram::linear_model() interconnects the same blocks into one state-space system, in
+//    continuous time or at Ts, for the linear analysis (a plant can be added as one more block).
+// So the analysis sees exactly the structure that the tick runs, with no second set of formulas.
+
+#include <map>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "rt_core/lti.hpp"
+#include "rt_core/state_space.hpp"
+
+namespace jointrig {
+
+class Diagram {
+ public:
+  struct Node {
+    std::string name;
+    StateSpace model;  ///< continuous time
+    std::vector<std::string> inputs;
+    std::vector<std::string> outputs;
+  };
+
+  /// Declares an external input signal; inputs keep the order in which they are declared.
+  Diagram& input(const std::string& name);
+  /// Adds a linear block; its inputs may name signals that are defined later (feedback).
+  Diagram& block(const std::string& name, StateSpace continuous, std::vector<std::string> inputs,
+                 std::vector<std::string> outputs);
+  /// Defines signal `out` = sum of weight * signal over `terms`.
+  Diagram& sum(const std::string& out, const std::vector<std::pair<double, std::string>>& terms);
+  /// Defines signal `out` = k * `in`.
+  Diagram& gain(const std::string& out, double k, const std::string& in) {
+    return sum(out, {{k, in}});
+  }
+  /// Marks an existing (or later defined) signal as a diagram output, in declaration order.
+  Diagram& output(const std::string& name);
+  /// Copies the nodes of `sub` into this diagram. Signals of `sub` are renamed prefix + name,
+  /// except its inputs, which are bound to signals of this diagram by `bind` (sub input -> signal
+  /// here). The outputs of `sub` are then available here as prefix + name.
+  Diagram& include(const Diagram& sub, const std::string& prefix,
+                   const std::map<std::string, std::string>& bind);
+
+  [[nodiscard]] const std::vector<std::string>& inputs() const { return inputs_; }
+  [[nodiscard]] const std::vector<std::string>& outputs() const { return outputs_; }
+  [[nodiscard]] const std::vector<Node>& nodes() const { return nodes_; }
+  [[nodiscard]] const Node* find(const std::string& node_name) const;
+
+  /// The interconnected linear system from inputs() to outputs(): continuous if period_s == 0,
+  /// else every block discretised by ZOH at period_s (the loop that DiagramRuntime runs).
+  /// Extra outputs may name any internal signal. Throws on undefined signals or algebraic loops
+  /// that cannot be solved.
+  [[nodiscard]] StateSpace linear_model(double period_s = 0.0,
+                                        const std::vector<std::string>& extra_outputs = {}) const;
+
+  /// Checks that every signal is defined exactly once and every reference resolves; throws
+  /// std::invalid_argument naming the signal.
+  void check() const;
+
+ private:
+  void define(const std::string& signal);
+  std::vector<std::string> inputs_;
+  std::vector<std::string> outputs_;
+  std::vector<Node> nodes_;
+  std::map<std::string, int> defined_;  // signal -> count of definitions
+};
+
+/// Runs a Diagram sample by sample. Built (and allocated) outside the tick; step() is noexcept
+/// and allocation-free.
+class DiagramRuntime {
+ public:
+  DiagramRuntime() = default;
+  DiagramRuntime(const Diagram& diagram, double period_s);
+
+  /// One sample: reads inputs (in Diagram::inputs() order), writes outputs, advances states.
+  void step(std::span<const double> inputs, std::span<double> outputs) noexcept;
+  void reset() noexcept;
+
+  /// Index of a named signal, for reading internal signals (estimates) after step(); -1 if none.
+  [[nodiscard]] int signal_index(const std::string& name) const;
+  [[nodiscard]] double signal(int index) const noexcept { return signals_[index]; }
+  [[nodiscard]] std::size_t input_count() const { return input_signals_.size(); }
+  [[nodiscard]] std::size_t output_count() const { return output_signals_.size(); }
+  [[nodiscard]] double period_s() const { return period_s_; }
+
+ private:
+  struct RtNode {
+    DiscreteLti lti;
+    std::vector<int> in;   // signal indices
+    std::vector<int> out;  // signal indices
+  };
+  double period_s_ = 0.0;
+  std::vector<RtNode> nodes_;  // in evaluation order
+  std::vector<double> signals_;
+  std::vector<int> input_signals_;
+  std::vector<int> output_signals_;
+  std::map<std::string, int> index_;
+};
+
+}  // namespace jointrig

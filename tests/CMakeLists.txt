@@ -1,0 +1,27 @@
+include(GoogleTest)
+
+add_library(test_support STATIC support/alloc_counter.cpp)
+target_include_directories(test_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(test_support PRIVATE jointrig_warnings)
+
+# One test executable per project folder; tests/<folder>/*_test.cpp.
+function(jointrig_test_suite name folder)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  add_executable(${name} ${sources})
+  target_link_libraries(${name} PRIVATE ${ARGN} test_support GTest::gtest_main GTest::gmock
+                                        jointrig_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "JOINTRIG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+jointrig_test_suite(rt_core_tests rt_core rt_core)
+jointrig_test_suite(rigs_tests rigs rigs)
+jointrig_test_suite(daemon_tests daemon daemon)
+target_compile_definitions(daemon_tests PRIVATE
+                           JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>")
+add_dependencies(daemon_tests jointrig)
+
+if(JOINTRIG_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,22 @@
+#include <benchmark/benchmark.h>
+
+#include "rigs/profile.hpp"
+#include "rt_core/controller.hpp"
+
+namespace {
+
+void BM_ControllerStep(benchmark::State& state, const char* type) {
+  const auto profile = jointrig::load_profile("default");
+  auto c = jointrig::make_controller({type, {}, {}}, profile.plant, profile.period_s);
+  jointrig::Sensors s;
+  double t = 0.0;
+  for (auto _ : state) {
+    s.omega_m_rad_s = 0.01 * std::sin(t);
+    s.tau_s_Nm = 0.1 * std::cos(t);
+    t += 1e-3;
+    benchmark::DoNotOptimize(c.step(s, 1.0));
+  }
+}
+BENCHMARK_CAPTURE(BM_ControllerStep, dob, "dob");
+
+}  // namespace
