@@ -18,8 +18,7 @@ void pretty(std::ostream& os, const boost::json::value& v, int indent) {
     os << "{\n";
     bool first = true;
     for (const auto& [k, x] : *o) {
-      os << (first ? "" : ",\n") << inner << boost::json::serialize(boost::json::string(k))
-         << ": ";
+      os << (first ? "" : ",\n") << inner << boost::json::serialize(boost::json::string(k)) << ": ";
       pretty(os, x, indent + 1);
       first = false;
     }

@@ -58,7 +58,8 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
 
 RigProfile load_profile(const std::string& name_or_path) {
   for (const auto& b : kBuiltinProfiles) {
-    if (name_or_path == b.name) return parse_profile(std::string(b.text), "builtin:" + name_or_path);
+    if (name_or_path == b.name)
+      return parse_profile(std::string(b.text), "builtin:" + name_or_path);
   }
   if (!std::filesystem::exists(name_or_path)) {
     std::string known;

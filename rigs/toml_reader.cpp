@@ -16,7 +16,9 @@ const toml::node* TomlReader::node(const std::string& key) const {
   return root_.at_path(key).node();
 }
 
-bool TomlReader::has(const std::string& key) const { return node(key) != nullptr; }
+bool TomlReader::has(const std::string& key) const {
+  return node(key) != nullptr;
+}
 
 double TomlReader::number(const std::string& key) {
   read_.push_back(key);
@@ -34,7 +36,9 @@ double TomlReader::number(const std::string& key) {
   return v;
 }
 
-double TomlReader::finite(const std::string& key) { return number(key); }
+double TomlReader::finite(const std::string& key) {
+  return number(key);
+}
 
 double TomlReader::positive(const std::string& key) {
   const double v = number(key);
@@ -90,12 +94,15 @@ std::string TomlReader::string_or(const std::string& key, const std::string& fal
   return string(key);
 }
 
-void TomlReader::allow_table(const std::string& key) { tables_.push_back(key); }
+void TomlReader::allow_table(const std::string& key) {
+  tables_.push_back(key);
+}
 
 void TomlReader::collect_unknown(const toml::table& t, const std::string& prefix,
                                  std::vector<std::string>& out) const {
   for (const auto& [k, v] : t) {
-    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    const std::string key =
+        prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
     if (std::find(tables_.begin(), tables_.end(), key) != tables_.end()) continue;
     if (const auto* sub = v.as_table()) {
       collect_unknown(*sub, key, out);

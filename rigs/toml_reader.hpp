@@ -2,15 +2,17 @@
 // Strict reading of a TOML table: every key read is remembered, and finish() rejects the rest.
 // Errors name the file and the dotted key.
 
-#include <string>
 #include <toml++/toml.h>
+
+#include <string>
 #include <vector>
 
 namespace jointrig {
 
 class TomlReader {
  public:
-  TomlReader(const toml::table& root, std::string source) : root_(root), source_(std::move(source)) {}
+  TomlReader(const toml::table& root, std::string source)
+      : root_(root), source_(std::move(source)) {}
 
   [[nodiscard]] double positive(const std::string& key);
   [[nodiscard]] double non_negative(const std::string& key);

@@ -34,8 +34,8 @@ struct ControllerSpec {
 /// Designed gains and derived quantities, as `jointrig design` prints them.
 struct Design {
   std::string controller;
-  std::string reference;  ///< what the "ref" input means, with its unit
-  std::vector<std::pair<std::string, double>> gains;        ///< SI values, in design order
+  std::string reference;                              ///< what the "ref" input means, with its unit
+  std::vector<std::pair<std::string, double>> gains;  ///< SI values, in design order
   std::vector<std::pair<std::string, double>> frequencies;  ///< derived [rad/s] or ratios [-]
 
   [[nodiscard]] double gain(const std::string& name) const;  ///< throws if absent

@@ -8,7 +8,9 @@ namespace jointrig {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& why) { throw std::invalid_argument("diagram: " + why); }
+[[noreturn]] void fail(const std::string& why) {
+  throw std::invalid_argument("diagram: " + why);
+}
 
 // Signal numbering shared by linear_model() and DiagramRuntime: external inputs first, then the
 // outputs of each node in node order.
@@ -46,8 +48,8 @@ Diagram& Diagram::input(const std::string& name) {
   return *this;
 }
 
-Diagram& Diagram::block(const std::string& name, StateSpace continuous,
-                        std::vector<std::string> in, std::vector<std::string> out) {
+Diagram& Diagram::block(const std::string& name, StateSpace continuous, std::vector<std::string> in,
+                        std::vector<std::string> out) {
   continuous.validate("block '" + name + "'");
   if (continuous.is_discrete()) fail("block '" + name + "' must be given in continuous time");
   if (static_cast<int>(in.size()) != continuous.inputs() ||

@@ -14,10 +14,10 @@ StateSpace Dob::model(const Params& p) {
   p.validate();
   const double g = p.g_dm_rad_s;
   Eigen::MatrixXd a(1, 1), b(1, 2), c(1, 1), d(1, 2);
-  a << -g;                                   // (2.3): the g/(s+g) filter
-  b << g * p.Kt_Nm_A, g * g * p.Jm_kgm2;     // of K_tn i_q + J_mn g_dm omega_m
+  a << -g;                                // (2.3): the g/(s+g) filter
+  b << g * p.Kt_Nm_A, g * g * p.Jm_kgm2;  // of K_tn i_q + J_mn g_dm omega_m
   c << 1.0;
-  d << 0.0, -g * p.Jm_kgm2;                  // minus J_mn g_dm omega_m
+  d << 0.0, -g * p.Jm_kgm2;  // minus J_mn g_dm omega_m
   return {a, b, c, d};
 }
 

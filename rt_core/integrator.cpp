@@ -4,7 +4,9 @@
 
 namespace jointrig {
 
-void Integrator::Params::validate() const { require_finite("integrator.gain", gain); }
+void Integrator::Params::validate() const {
+  require_finite("integrator.gain", gain);
+}
 
 StateSpace Integrator::model(const Params& p) {
   p.validate();

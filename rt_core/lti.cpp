@@ -8,13 +8,11 @@ namespace jointrig {
 DiscreteLti::DiscreteLti(const StateSpace& s) {
   s.validate("DiscreteLti");
   if (!s.is_discrete()) throw std::invalid_argument("DiscreteLti: system is continuous");
-  if (s.states() > kMaxBlockStates || s.inputs() > kMaxBlockPorts ||
-      s.outputs() > kMaxBlockPorts) {
-    throw std::invalid_argument("DiscreteLti: " + std::to_string(s.states()) + " states, " +
-                                std::to_string(s.inputs()) + " inputs, " +
-                                std::to_string(s.outputs()) + " outputs exceed the limits " +
-                                std::to_string(kMaxBlockStates) + "/" +
-                                std::to_string(kMaxBlockPorts));
+  if (s.states() > kMaxBlockStates || s.inputs() > kMaxBlockPorts || s.outputs() > kMaxBlockPorts) {
+    throw std::invalid_argument(
+        "DiscreteLti: " + std::to_string(s.states()) + " states, " + std::to_string(s.inputs()) +
+        " inputs, " + std::to_string(s.outputs()) + " outputs exceed the limits " +
+        std::to_string(kMaxBlockStates) + "/" + std::to_string(kMaxBlockPorts));
   }
   a_ = s.A;
   b_ = s.B;
@@ -38,6 +36,8 @@ void DiscreteLti::update(std::span<const double> u) noexcept {
   x_ = next;
 }
 
-bool DiscreteLti::feedthrough(int in) const { return (d_.col(in).array() != 0.0).any(); }
+bool DiscreteLti::feedthrough(int in) const {
+  return (d_.col(in).array() != 0.0).any();
+}
 
 }  // namespace jointrig

@@ -7,15 +7,15 @@
 namespace jointrig {
 
 struct PlantParams {
-  double Kt_Nm_A = 0.0;        ///< K_tn, torque constant [N m / A]
-  double Jm_kgm2 = 0.0;        ///< J_mn, motor-side inertia [kg m^2]
-  double Dm_Nms_rad = 0.0;     ///< D_mn, motor viscous friction [N m s / rad]
-  double Jl_kgm2 = 0.0;        ///< J_ln, load-side inertia [kg m^2]
-  double Ks_Nm_rad = 0.0;      ///< K_sn, torsion spring constant [N m / rad]
-  double Rg = 0.0;             ///< R_g, gear ratio (motor turns per load turn) [-]
-  double Ke_Nm_rad = 0.0;      ///< K_en, nominal environmental stiffness [N m / rad]
-  double g_trq_rad_s = 0.0;    ///< g_trq, torsion torque sensor bandwidth [rad/s]
-  double g_acc_rad_s = 0.0;    ///< load accelerometer bandwidth [rad/s]
+  double Kt_Nm_A = 0.0;      ///< K_tn, torque constant [N m / A]
+  double Jm_kgm2 = 0.0;      ///< J_mn, motor-side inertia [kg m^2]
+  double Dm_Nms_rad = 0.0;   ///< D_mn, motor viscous friction [N m s / rad]
+  double Jl_kgm2 = 0.0;      ///< J_ln, load-side inertia [kg m^2]
+  double Ks_Nm_rad = 0.0;    ///< K_sn, torsion spring constant [N m / rad]
+  double Rg = 0.0;           ///< R_g, gear ratio (motor turns per load turn) [-]
+  double Ke_Nm_rad = 0.0;    ///< K_en, nominal environmental stiffness [N m / rad]
+  double g_trq_rad_s = 0.0;  ///< g_trq, torsion torque sensor bandwidth [rad/s]
+  double g_acc_rad_s = 0.0;  ///< load accelerometer bandwidth [rad/s]
 
   /// Throws std::invalid_argument naming the first field that is not positive and finite.
   void validate() const;

@@ -20,13 +20,16 @@ void StateSpace::validate(const std::string& what) const {
   auto fail = [&](const std::string& why) { throw std::invalid_argument(what + ": " + why); };
   const auto n = A.rows();
   if (A.cols() != n) fail("A is " + std::to_string(n) + "x" + std::to_string(A.cols()));
-  if (B.rows() != n) fail("B has " + std::to_string(B.rows()) + " rows, A has " + std::to_string(n));
-  if (C.cols() != n) fail("C has " + std::to_string(C.cols()) + " columns, A has " + std::to_string(n));
+  if (B.rows() != n)
+    fail("B has " + std::to_string(B.rows()) + " rows, A has " + std::to_string(n));
+  if (C.cols() != n)
+    fail("C has " + std::to_string(C.cols()) + " columns, A has " + std::to_string(n));
   if (D.rows() != C.rows() || D.cols() != B.cols()) {
     fail("D is " + std::to_string(D.rows()) + "x" + std::to_string(D.cols()) + ", expected " +
          std::to_string(C.rows()) + "x" + std::to_string(B.cols()));
   }
-  if (!A.allFinite() || !B.allFinite() || !C.allFinite() || !D.allFinite()) fail("non-finite entry");
+  if (!A.allFinite() || !B.allFinite() || !C.allFinite() || !D.allFinite())
+    fail("non-finite entry");
   if (!(period_s >= 0.0) || !std::isfinite(period_s)) fail("sample period must be >= 0");
 }
 

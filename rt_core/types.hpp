@@ -13,8 +13,8 @@
 //  - The external torque tau_l^ext is the torque that the environment (a hand, a wall, the
 //    disturbance actuator) exerts *against* positive load motion, as in (2.65):
 //      J_l a_l = tau_s - tau_l^ext.
-//    A wall at theta_c gives tau_l^ext = K_e (theta_l - theta_c) + D_e omega_l while in contact; the
-//    disturbance actuator's torque tau_d, positive in the load's positive direction, enters as
+//    A wall at theta_c gives tau_l^ext = K_e (theta_l - theta_c) + D_e omega_l while in contact;
+//    the disturbance actuator's torque tau_d, positive in the load's positive direction, enters as
 //    tau_l^ext = -tau_d. Hence the printed back-forward drivability G_bf = a_l / tau_l^ext is
 //    negative at low frequency (-1/J_l), and its magnitude is compared with the ideal 1/J_ln.
 //  - Motor side, (2.9): J_m a_m = K_t iq - D_m omega_m - tau_f - tau_s / R_g.
@@ -38,24 +38,24 @@ enum class Channel : std::uint32_t {
 
 /// One sample of everything the rig measures, read once per tick.
 struct Sensors {
-  double theta_m_rad = 0.0;      ///< motor-side angle theta_m [rad]
-  double omega_m_rad_s = 0.0;    ///< motor-side velocity omega_m (drive's estimate) [rad/s]
-  double iq_A = 0.0;             ///< measured q-axis current i_q [A]
-  double tau_s_Nm = 0.0;         ///< torsion torque tau_s from the torque sensor [N m]
-  double a_l_rad_s2 = 0.0;       ///< load-side angular acceleration a_l [rad/s^2]
-  double theta_l_rad = 0.0;      ///< load-side angle theta_l where measured [rad]
-  double omega_l_rad_s = 0.0;    ///< load-side velocity omega_l where measured [rad/s]
-  double tau_d_Nm = 0.0;         ///< torque applied by the disturbance actuator tau_d [N m]
-  std::uint32_t valid = 0;       ///< OR of Channel bits that hold a fresh, valid value
-  std::uint64_t sequence = 0;    ///< increments with every fresh sensor frame (staleness check)
+  double theta_m_rad = 0.0;    ///< motor-side angle theta_m [rad]
+  double omega_m_rad_s = 0.0;  ///< motor-side velocity omega_m (drive's estimate) [rad/s]
+  double iq_A = 0.0;           ///< measured q-axis current i_q [A]
+  double tau_s_Nm = 0.0;       ///< torsion torque tau_s from the torque sensor [N m]
+  double a_l_rad_s2 = 0.0;     ///< load-side angular acceleration a_l [rad/s^2]
+  double theta_l_rad = 0.0;    ///< load-side angle theta_l where measured [rad]
+  double omega_l_rad_s = 0.0;  ///< load-side velocity omega_l where measured [rad/s]
+  double tau_d_Nm = 0.0;       ///< torque applied by the disturbance actuator tau_d [N m]
+  std::uint32_t valid = 0;     ///< OR of Channel bits that hold a fresh, valid value
+  std::uint64_t sequence = 0;  ///< increments with every fresh sensor frame (staleness check)
 
   [[nodiscard]] bool has(Channel c) const { return (valid & static_cast<std::uint32_t>(c)) != 0; }
 };
 
 /// One tick's commands to the rig.
 struct Actuation {
-  double iq_ref_A = 0.0;         ///< q-axis current reference i_q^ref of the joint motor [A]
-  double tau_d_cmd_Nm = 0.0;     ///< disturbance actuator torque command tau_d (load direction) [N m]
+  double iq_ref_A = 0.0;      ///< q-axis current reference i_q^ref of the joint motor [A]
+  double tau_d_cmd_Nm = 0.0;  ///< disturbance actuator torque command tau_d (load direction) [N m]
 };
 
 /// Result of a real-time rig call; never an exception.

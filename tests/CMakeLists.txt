@@ -1,8 +1,8 @@
 include(GoogleTest)
 
-add_library(test_support STATIC support/alloc_counter.cpp)
+add_library(test_support STATIC support/alloc_counter.cpp support/closed_loop_sim.cpp)
 target_include_directories(test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(test_support PRIVATE jointrig_warnings)
+target_link_libraries(test_support PUBLIC rt_core PRIVATE jointrig_warnings)
 
 # One test executable per project folder; tests/<folder>/*_test.cpp.
 function(jointrig_test_suite name folder)
@@ -14,7 +14,7 @@ function(jointrig_test_suite name folder)
                        PROPERTIES ENVIRONMENT "JOINTRIG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-jointrig_test_suite(rt_core_tests rt_core rt_core)
+jointrig_test_suite(rt_core_tests rt_core rt_core rigs)
 jointrig_test_suite(rigs_tests rigs rigs)
 jointrig_test_suite(daemon_tests daemon daemon)
 target_compile_definitions(daemon_tests PRIVATE

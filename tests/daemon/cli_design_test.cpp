@@ -1,10 +1,10 @@
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
 #include <boost/json.hpp>
 #include <cstdio>
 #include <string>
-#include <sys/wait.h>
 
 namespace {
 
@@ -25,7 +25,8 @@ Result run_cli(const std::string& args) {
 }
 
 TEST(CliDesign, PrintsJsonWithGainsAndFrequencies) {
-  const Result r = run_cli("--json design --profile default --controller dob --option g_dm_rad_s=500");
+  const Result r =
+      run_cli("--json design --profile default --controller dob --option g_dm_rad_s=500");
   ASSERT_EQ(r.status, 0) << r.out;
   const auto v = boost::json::parse(r.out).as_object();
   EXPECT_EQ(v.at("controller").as_string(), "dob");

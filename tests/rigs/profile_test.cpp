@@ -61,7 +61,8 @@ TEST(Profile, ParsesEveryKey) {
 }
 
 TEST(Profile, MissingKeyIsNamed) {
-  expect_error(std::regex_replace(default_text(), std::regex("Rg = 50.0\n"), ""), "plant.Rg: missing");
+  expect_error(std::regex_replace(default_text(), std::regex("Rg = 50.0\n"), ""),
+               "plant.Rg: missing");
 }
 
 TEST(Profile, NegativeValueIsNamed) {
@@ -70,10 +71,12 @@ TEST(Profile, NegativeValueIsNamed) {
 }
 
 TEST(Profile, NonFiniteValueIsNamed) {
-  expect_error(std::regex_replace(default_text(), std::regex("Ks_Nm_rad = 12583.0"), "Ks_Nm_rad = nan"),
-               "plant.Ks_Nm_rad: must be finite");
-  expect_error(std::regex_replace(default_text(), std::regex("current_A = 12.0"), "current_A = inf"),
-               "limits.current_A: must be finite");
+  expect_error(
+      std::regex_replace(default_text(), std::regex("Ks_Nm_rad = 12583.0"), "Ks_Nm_rad = nan"),
+      "plant.Ks_Nm_rad: must be finite");
+  expect_error(
+      std::regex_replace(default_text(), std::regex("current_A = 12.0"), "current_A = inf"),
+      "limits.current_A: must be finite");
 }
 
 TEST(Profile, UnknownKeyIsNamed) {

@@ -22,9 +22,8 @@ TEST(StateSpace, ZohOfDoubleIntegratorMatchesClosedForm) {
   Eigen::MatrixXd a(2, 2), b(2, 1);
   a << 0, 1, 0, 0;
   b << 0, 1;
-  const StateSpace d = discretize_zoh(StateSpace(a, b, Eigen::MatrixXd::Identity(2, 2),
-                                                 Eigen::MatrixXd::Zero(2, 1)),
-                                      0.01);
+  const StateSpace d = discretize_zoh(
+      StateSpace(a, b, Eigen::MatrixXd::Identity(2, 2), Eigen::MatrixXd::Zero(2, 1)), 0.01);
   EXPECT_NEAR(d.A(0, 1), 0.01, 1e-15);
   EXPECT_NEAR(d.B(0, 0), 0.5 * 0.01 * 0.01, 1e-15);
   EXPECT_NEAR(d.B(1, 0), 0.01, 1e-15);

@@ -1,0 +1,26 @@
+#include "rt_core/closed_loop.hpp"
+
+#include "rt_core/controller.hpp"
+#include "rt_core/plant_model.hpp"
+
+namespace jointrig {
+
+Diagram close_loop(const Diagram& controller, const StateSpace& plant,
+                   const std::vector<std::string>& outputs) {
+  Diagram d;
+  d.input("ref");
+  d.input("tau_ext_in_Nm");
+  std::vector<std::string> plant_outputs;
+  for (const auto name : kPlantOutputs) plant_outputs.push_back("plant." + std::string(name));
+  d.block("plant", plant, {"iq_ref_A", "tau_ext_in_Nm"}, plant_outputs);
+  std::map<std::string, std::string> bind{{"ref", "ref"}};
+  for (const auto name : kControllerInputs) {
+    if (name != "ref") bind[std::string(name)] = "plant." + std::string(name);
+  }
+  d.include(controller, "ctrl.", bind);
+  d.gain("iq_ref_A", 1.0, "ctrl.iq_ref_A");
+  for (const auto& o : outputs) d.output(o);
+  return d;
+}
+
+}  // namespace jointrig
