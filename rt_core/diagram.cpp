@@ -166,8 +166,13 @@ StateSpace Diagram::linear_model(double period_s,
   const Eigen::MatrixXd loop = Eigen::MatrixXd::Identity(ny, ny) - d * my;
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(loop);
   if (ny > 0 && !lu.isInvertible()) fail("algebraic loop without a unique solution");
-  const Eigen::MatrixXd yx = ny > 0 ? Eigen::MatrixXd(lu.solve(c)) : Eigen::MatrixXd(0, nx);
-  const Eigen::MatrixXd yw = ny > 0 ? Eigen::MatrixXd(lu.solve(d * mw)) : Eigen::MatrixXd(0, nw);
+  // Eigen's solvers do not accept right-hand sides without columns; those have nothing to solve.
+  auto solve = [&](const Eigen::MatrixXd& rhs) {
+    return ny > 0 && rhs.cols() > 0 ? Eigen::MatrixXd(lu.solve(rhs))
+                                    : Eigen::MatrixXd::Zero(ny, rhs.cols()).eval();
+  };
+  const Eigen::MatrixXd yx = solve(c);
+  const Eigen::MatrixXd yw = solve(d * mw);
   const Eigen::MatrixXd uw = my * yw + mw;
   StateSpace sys;
   sys.period_s = period_s;
