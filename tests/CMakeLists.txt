@@ -1,8 +1,9 @@
 include(GoogleTest)
 
-add_library(test_support STATIC support/alloc_counter.cpp support/closed_loop_sim.cpp)
+add_library(test_support STATIC support/alloc_counter.cpp support/closed_loop_sim.cpp
+                                  support/http_client.cpp)
 target_include_directories(test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(test_support PUBLIC rt_core PRIVATE jointrig_warnings)
+target_link_libraries(test_support PUBLIC rt_core Boost::headers PRIVATE jointrig_warnings)
 
 # One test executable per project folder; tests/<folder>/*_test.cpp.
 function(jointrig_test_suite name folder)
@@ -17,6 +18,7 @@ endfunction()
 jointrig_test_suite(rt_core_tests rt_core rt_core rigs)
 jointrig_test_suite(rigs_tests rigs rigs)
 jointrig_test_suite(daemon_tests daemon daemon)
+jointrig_test_suite(web_tests web web)
 target_compile_definitions(daemon_tests PRIVATE
                            JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>")
 add_dependencies(daemon_tests jointrig)

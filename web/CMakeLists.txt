@@ -1,0 +1,7 @@
+# web: HTTP, WebSocket and the dashboard. Reaches the scheduler and the store only through
+# interfaces that the daemon implements.
+file(GLOB WEB_SOURCES CONFIGURE_DEPENDS *.cpp)
+add_library(web ${WEB_SOURCES})
+target_include_directories(web PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(web PUBLIC Boost::headers Boost::json Threads::Threads
+                      PRIVATE jointrig_warnings)

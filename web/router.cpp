@@ -1,0 +1,157 @@
+#include "web/router.hpp"
+
+#include <boost/json.hpp>
+
+#include "web/api_error.hpp"
+
+namespace jointrig::web {
+
+namespace http = boost::beast::http;
+
+const char* role_name(Role r) {
+  switch (r) {
+    case Role::none:
+      return "none";
+    case Role::viewer:
+      return "viewer";
+    case Role::operator_:
+      return "operator";
+    case Role::admin:
+      return "admin";
+  }
+  return "none";
+}
+
+std::optional<Role> parse_role(const std::string& s) {
+  if (s == "viewer") return Role::viewer;
+  if (s == "operator") return Role::operator_;
+  if (s == "admin") return Role::admin;
+  return std::nullopt;
+}
+
+Response error_response(unsigned status, const std::string& code, const std::string& message,
+                        const std::string& field) {
+  boost::json::object err{{"code", code}, {"message", message}};
+  err["field"] = field.empty() ? boost::json::value(nullptr) : boost::json::value(field);
+  return Response::json(boost::json::serialize(boost::json::object{{"error", err}}), status);
+}
+
+void Router::add(http::verb method, std::string pattern, Role min_role, Handler handler,
+                 std::string summary) {
+  routes_.push_back({method, std::move(pattern), min_role, std::move(handler), std::move(summary)});
+}
+
+bool Router::match(const std::string& pattern, const std::string& path,
+                   std::map<std::string, std::string>& params) {
+  std::size_t i = 0;
+  std::size_t j = 0;
+  params.clear();
+  while (i < pattern.size() && j <= path.size()) {
+    if (pattern[i] == '{') {
+      const auto close = pattern.find('}', i);
+      const std::string name = pattern.substr(i + 1, close - i - 1);
+      const auto end = path.find('/', j);
+      const std::string value = path.substr(j, end == std::string::npos ? end : end - j);
+      if (value.empty()) return false;
+      params[name] = value;
+      i = close + 1;
+      j = end == std::string::npos ? path.size() : end;
+    } else {
+      if (j >= path.size() || pattern[i] != path[j]) return false;
+      ++i;
+      ++j;
+    }
+  }
+  return i == pattern.size() && j == path.size();
+}
+
+bool Router::matches_path(const std::string& path) const {
+  std::map<std::string, std::string> params;
+  for (const auto& r : routes_) {
+    if (match(r.pattern, path, params)) return true;
+  }
+  return false;
+}
+
+Response Router::dispatch(Request request) const {
+  bool path_known = false;
+  for (const auto& r : routes_) {
+    std::map<std::string, std::string> params;
+    if (!match(r.pattern, request.path, params)) continue;
+    path_known = true;
+    if (r.method != request.method) continue;
+    if (request.role < r.min_role) {
+      if (request.role == Role::none) {
+        Response res = error_response(401, "unauthorized", "a bearer token is required");
+        res.headers.emplace_back("WWW-Authenticate", "Bearer");
+        return res;
+      }
+      return error_response(403, "forbidden",
+                            std::string("this needs the role ") + role_name(r.min_role) +
+                                ", the token has " + role_name(request.role));
+    }
+    request.params = std::move(params);
+    try {
+      return r.handler(request);
+    } catch (const ApiError& e) {
+      return error_response(e.status, e.code, e.what(), e.field);
+    } catch (const std::invalid_argument& e) {
+      return error_response(400, "bad_request", e.what());
+    } catch (const std::exception& e) {
+      return error_response(500, "internal", e.what());
+    }
+  }
+  if (path_known) {
+    return error_response(
+        405, "method_not_allowed",
+        std::string(http::to_string(request.method)) + " is not allowed on " + request.path);
+  }
+  return error_response(404, "not_found", "no such resource: " + request.path);
+}
+
+std::optional<std::string> percent_decode(const std::string& s, bool plus_is_space) {
+  std::string out;
+  out.reserve(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (s[i] == '%') {
+      if (i + 2 >= s.size()) return std::nullopt;
+      auto hex = [](char c) -> int {
+        if (c >= '0' && c <= '9') return c - '0';
+        if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+        if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+        return -1;
+      };
+      const int hi = hex(s[i + 1]);
+      const int lo = hex(s[i + 2]);
+      if (hi < 0 || lo < 0) return std::nullopt;
+      out.push_back(static_cast<char>(hi * 16 + lo));
+      i += 2;
+    } else if (plus_is_space && s[i] == '+') {
+      out.push_back(' ');
+    } else {
+      out.push_back(s[i]);
+    }
+  }
+  return out;
+}
+
+std::map<std::string, std::string> parse_query(const std::string& query) {
+  std::map<std::string, std::string> out;
+  std::size_t start = 0;
+  while (start < query.size()) {
+    auto end = query.find('&', start);
+    if (end == std::string::npos) end = query.size();
+    const std::string part = query.substr(start, end - start);
+    if (!part.empty()) {
+      const auto eq = part.find('=');
+      const auto key = percent_decode(part.substr(0, eq), true);
+      const auto value = percent_decode(eq == std::string::npos ? "" : part.substr(eq + 1), true);
+      if (!key || !value) throw ApiError::bad_request("malformed query string", part);
+      out[*key] = *value;
+    }
+    start = end + 1;
+  }
+  return out;
+}
+
+}  // namespace jointrig::web

@@ -1,0 +1,83 @@
+#pragma once
+// Routes requests to handlers by method and path pattern ("/api/v1/experiments/{id}"), checks
+// the caller's role, and turns ApiError (and anything else) into the JSON error body.
+// Handlers run on the server's Asio threads, never on the real-time thread.
+
+#include <boost/beast/http/verb.hpp>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace jointrig::web {
+
+/// Access roles, ordered: each includes the rights of the ones before it.
+enum class Role { none, viewer, operator_, admin };
+const char* role_name(Role r);
+std::optional<Role> parse_role(const std::string& s);
+
+struct Request {
+  boost::beast::http::verb method = boost::beast::http::verb::get;
+  std::string target;  ///< as received, with query
+  std::string path;    ///< decoded path without query
+  std::map<std::string, std::string> query;
+  std::map<std::string, std::string> params;  ///< from {name} segments of the route
+  std::string body;
+  std::string content_type;
+  std::string accept;
+  Role role = Role::none;  ///< of the authenticated caller
+  std::string caller;      ///< token name of the caller, for "submitted_by"
+};
+
+struct Response {
+  unsigned status = 200;
+  std::string content_type = "application/json";
+  std::string body;
+  std::vector<std::pair<std::string, std::string>> headers;
+
+  static Response json(const std::string& body, unsigned status = 200) {
+    return {status, "application/json", body, {}};
+  }
+};
+
+/// Builds the JSON error body of DESIGN.md.
+Response error_response(unsigned status, const std::string& code, const std::string& message,
+                        const std::string& field = {});
+
+using Handler = std::function<Response(const Request&)>;
+
+class Router {
+ public:
+  struct Route {
+    boost::beast::http::verb method;
+    std::string pattern;
+    Role min_role;
+    Handler handler;
+    std::string summary;
+  };
+
+  /// Registers a handler; `min_role` is the least role that may call it (Role::none: public).
+  void add(boost::beast::http::verb method, std::string pattern, Role min_role, Handler handler,
+           std::string summary = {});
+
+  /// Finds the route, checks the role (401 without credentials, 403 with too few rights), runs
+  /// the handler and converts exceptions into error responses. Never throws.
+  [[nodiscard]] Response dispatch(Request request) const;
+
+  [[nodiscard]] const std::vector<Route>& routes() const { return routes_; }
+  /// True if some route matches the path (for any method).
+  [[nodiscard]] bool matches_path(const std::string& path) const;
+
+ private:
+  static bool match(const std::string& pattern, const std::string& path,
+                    std::map<std::string, std::string>& params);
+  std::vector<Route> routes_;
+};
+
+/// Splits "a=1&b=x%20y" into a map with percent-decoding; throws ApiError on bad encoding.
+std::map<std::string, std::string> parse_query(const std::string& query);
+/// Percent-decodes a path or query component; nullopt on malformed input.
+std::optional<std::string> percent_decode(const std::string& s, bool plus_is_space);
+
+}  // namespace jointrig::web

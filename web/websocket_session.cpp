@@ -1,0 +1,61 @@
+#include "web/websocket_session.hpp"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
+
+namespace jointrig::web {
+
+namespace beast = boost::beast;
+
+WebsocketSession::WebsocketSession(beast::tcp_stream&& stream, Broadcaster& broadcaster)
+    : ws_(std::move(stream)), broadcaster_(broadcaster) {}
+
+WebsocketSession::~WebsocketSession() {
+  if (joined_) broadcaster_.leave(this);
+}
+
+void WebsocketSession::on_accept(beast::error_code ec) {
+  if (ec) return;
+  joined_ = true;
+  broadcaster_.join(this);
+  do_read();
+}
+
+void WebsocketSession::do_read() {
+  ws_.async_read(buffer_,
+                 beast::bind_front_handler(&WebsocketSession::on_read, shared_from_this()));
+}
+
+void WebsocketSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
+  if (ec) return;  // closed or failed: the session ends when the last handler returns
+  buffer_.consume(buffer_.size());
+  do_read();
+}
+
+void WebsocketSession::send(std::shared_ptr<const std::string> message) {
+  boost::asio::post(ws_.get_executor(), beast::bind_front_handler(&WebsocketSession::on_send,
+                                                                  shared_from_this(), message));
+}
+
+void WebsocketSession::on_send(std::shared_ptr<const std::string> message) {
+  if (queue_.size() >= kMaxQueued) {
+    // Keep the one being written (front); drop the oldest waiting one.
+    queue_.erase(queue_.begin() + 1);
+    broadcaster_.count_drop();
+  }
+  queue_.push_back(std::move(message));
+  if (queue_.size() > 1) return;  // a write is in flight
+  ws_.text(true);
+  ws_.async_write(boost::asio::buffer(*queue_.front()),
+                  beast::bind_front_handler(&WebsocketSession::on_write, shared_from_this()));
+}
+
+void WebsocketSession::on_write(beast::error_code ec, std::size_t /*bytes*/) {
+  if (ec) return;
+  queue_.pop_front();
+  if (queue_.empty()) return;
+  ws_.async_write(boost::asio::buffer(*queue_.front()),
+                  beast::bind_front_handler(&WebsocketSession::on_write, shared_from_this()));
+}
+
+}  // namespace jointrig::web
