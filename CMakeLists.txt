@@ -40,6 +40,20 @@ if(NOT JOINTRIG_GIT_REVISION)
   set(JOINTRIG_GIT_REVISION "unknown")
 endif()
 
+# jointrig_embed_text(<target> <input file> <header path relative to the generated folder> <name>)
+# embeds a text file into a target as a std::string_view constant.
+function(jointrig_embed_text target input header name)
+  set(out ${CMAKE_CURRENT_BINARY_DIR}/generated/${header})
+  add_custom_command(
+    OUTPUT ${out}
+    COMMAND ${CMAKE_COMMAND} -DINPUT=${input} -DOUTPUT=${out} -DNAME=${name}
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+    DEPENDS ${input} ${PROJECT_SOURCE_DIR}/cmake/embed_text.cmake
+    COMMENT "Embedding ${header}")
+  target_sources(${target} PRIVATE ${out})
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
+endfunction()
+
 add_subdirectory(rt_core)
 add_subdirectory(rigs)
 add_subdirectory(web)

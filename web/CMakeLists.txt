@@ -5,3 +5,4 @@ add_library(web ${WEB_SOURCES})
 target_include_directories(web PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(web PUBLIC Boost::headers Boost::json Threads::Threads
                       PRIVATE jointrig_warnings)
+jointrig_embed_text(web ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json web/openapi_embedded.hpp kOpenApiJson)

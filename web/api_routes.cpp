@@ -1,0 +1,229 @@
+#include "web/api_routes.hpp"
+
+#include <boost/json.hpp>
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+#include "web/api_error.hpp"
+#include "web/openapi_embedded.hpp"  // generated: kOpenApiJson
+
+namespace jointrig::web {
+
+namespace http = boost::beast::http;
+namespace json = boost::json;
+
+namespace {
+
+Response ok(const json::value& v, unsigned status = 200) {
+  return Response::json(json::serialize(v), status);
+}
+
+std::int64_t id_of(const Request& r) {
+  const std::string& s = r.params.at("id");
+  std::int64_t id = 0;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), id);
+  if (ec != std::errc() || p != s.data() + s.size() || id <= 0) {
+    throw ApiError::bad_request("experiment id must be a positive integer, got '" + s + "'", "id");
+  }
+  return id;
+}
+
+json::value body_json(const Request& r) {
+  if (r.body.empty()) throw ApiError::bad_request("a JSON body is required", "body");
+  boost::system::error_code ec;
+  json::value v = json::parse(r.body, ec);
+  if (ec) throw ApiError::bad_request("body is not valid JSON: " + ec.message(), "body");
+  return v;
+}
+
+json::object body_object(const Request& r) {
+  json::value v = body_json(r);
+  if (!v.is_object()) throw ApiError::bad_request("body must be a JSON object", "body");
+  return std::move(v.as_object());
+}
+
+std::size_t count_param(const Request& r, const std::string& key, std::size_t fallback,
+                        std::size_t lo, std::size_t hi) {
+  const auto it = r.query.find(key);
+  if (it == r.query.end()) return fallback;
+  std::size_t v = 0;
+  const auto& s = it->second;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (ec != std::errc() || p != s.data() + s.size() || v < lo || v > hi) {
+    throw ApiError::bad_request(key + " must be an integer in " + std::to_string(lo) + ".." +
+                                    std::to_string(hi) + ", got '" + s + "'",
+                                key);
+  }
+  return v;
+}
+
+std::optional<double> seconds_param(const Request& r, const std::string& key) {
+  const auto it = r.query.find(key);
+  if (it == r.query.end()) return std::nullopt;
+  try {
+    std::size_t used = 0;
+    const double v = std::stod(it->second, &used);
+    if (used != it->second.size() || !std::isfinite(v) || v < 0.0) throw std::invalid_argument("");
+    return v;
+  } catch (const std::exception&) {
+    throw ApiError::bad_request(key + " must be a non-negative number of seconds", key);
+  }
+}
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+}  // namespace
+
+const std::string& openapi_document() {
+  static const std::string doc(jointrig::kOpenApiJson);
+  return doc;
+}
+
+std::string samples_csv(const SampleSet& s) {
+  std::ostringstream out;
+  out.precision(17);
+  out << "t_s";
+  for (const auto& c : s.channels) out << "," << c;
+  out << "\n";
+  const std::size_t rows = s.columns.empty() ? 0 : s.columns.front().size();
+  for (std::size_t i = 0; i < rows; ++i) {
+    out << static_cast<double>(s.first_index + i * s.decimate) * s.period_s;
+    for (const auto& col : s.columns) out << "," << col[i];
+    out << "\n";
+  }
+  return out.str();
+}
+
+json::value samples_json(const SampleSet& s) {
+  json::object channels;
+  for (std::size_t c = 0; c < s.channels.size(); ++c) {
+    json::array col;
+    col.reserve(s.columns[c].size());
+    for (const double v : s.columns[c]) col.emplace_back(v);
+    channels[s.channels[c]] = std::move(col);
+  }
+  json::array t;
+  const std::size_t rows = s.columns.empty() ? 0 : s.columns.front().size();
+  for (std::size_t i = 0; i < rows; ++i) {
+    t.emplace_back(static_cast<double>(s.first_index + i * s.decimate) * s.period_s);
+  }
+  return json::object{{"period_s", s.period_s},
+                      {"decimate", s.decimate},
+                      {"first_index", s.first_index},
+                      {"t_s", std::move(t)},
+                      {"channels", std::move(channels)}};
+}
+
+void add_api_routes(Router& router, LabApi& lab) {
+  using http::verb;
+  router.add(
+      verb::get, "/api/v1/health", Role::none, [&](const Request&) { return ok(lab.health()); },
+      "Liveness, version and supervisor state");
+  router.add(
+      verb::get, "/api/v1/openapi.json", Role::none,
+      [](const Request&) { return Response::json(openapi_document()); }, "This document");
+  router.add(
+      verb::get, "/api/v1/rig", Role::viewer, [&](const Request&) { return ok(lab.rig()); },
+      "Profile, live state, supervisor state and RT timing");
+  router.add(
+      verb::get, "/api/v1/plan-schema", Role::viewer,
+      [&](const Request&) { return ok(lab.plan_schema()); }, "JSON Schema of plans");
+
+  router.add(verb::get, "/api/v1/experiments", Role::viewer, [&](const Request& r) {
+    ListQuery q;
+    if (r.query.count("status")) q.status = r.query.at("status");
+    if (r.query.count("type")) q.type = r.query.at("type");
+    q.limit = count_param(r, "limit", 50, 1, 1000);
+    q.offset = count_param(r, "offset", 0, 0, SIZE_MAX);
+    return ok(lab.list(q));
+  });
+  router.add(verb::post, "/api/v1/experiments", Role::operator_,
+             [&](const Request& r) { return ok(lab.submit(body_json(r), r.caller), 201); });
+  router.add(verb::get, "/api/v1/experiments/{id}", Role::viewer,
+             [&](const Request& r) { return ok(lab.get(id_of(r))); });
+  router.add(verb::post, "/api/v1/experiments/{id}/cancel", Role::operator_,
+             [&](const Request& r) { return ok(lab.cancel(id_of(r), r.caller)); });
+  router.add(verb::post, "/api/v1/experiments/{id}/abort", Role::operator_,
+             [&](const Request& r) { return ok(lab.abort(id_of(r), r.caller)); });
+  router.add(verb::post, "/api/v1/experiments/{id}/rerun", Role::operator_,
+             [&](const Request& r) { return ok(lab.rerun(id_of(r), r.caller), 201); });
+  router.add(verb::get, "/api/v1/experiments/{id}/samples", Role::viewer, [&](const Request& r) {
+    const std::int64_t id = id_of(r);
+    SampleQuery q;
+    if (r.query.count("channels")) q.channels = split(r.query.at("channels"));
+    q.t0_s = seconds_param(r, "t0_s");
+    q.t1_s = seconds_param(r, "t1_s");
+    if (q.t0_s && q.t1_s && *q.t1_s <= *q.t0_s) {
+      throw ApiError::bad_request("t1_s must be after t0_s", "t1_s");
+    }
+    q.decimate = count_param(r, "decimate", 1, 1, 1000000);
+    const std::string format = r.query.count("format") ? r.query.at("format") : "json";
+    if (format != "json" && format != "csv") {
+      throw ApiError::bad_request("format must be json or csv", "format");
+    }
+    const SampleSet s = lab.samples(id, q);
+    if (format == "csv") return Response{200, "text/csv; charset=utf-8", samples_csv(s), {}};
+    return ok(samples_json(s));
+  });
+  router.add(verb::get, "/api/v1/experiments/{id}/metrics", Role::viewer,
+             [&](const Request& r) { return ok(lab.metrics(id_of(r))); });
+  router.add(verb::get, "/api/v1/experiments/{id}/frf", Role::viewer,
+             [&](const Request& r) { return ok(lab.frf(id_of(r))); });
+
+  router.add(verb::get, "/api/v1/queue", Role::viewer,
+             [&](const Request&) { return ok(lab.queue()); });
+  router.add(verb::post, "/api/v1/queue/pause", Role::operator_,
+             [&](const Request& r) { return ok(lab.pause(r.caller)); });
+  router.add(verb::post, "/api/v1/queue/resume", Role::operator_,
+             [&](const Request& r) { return ok(lab.resume(r.caller)); });
+  router.add(verb::post, "/api/v1/queue/move", Role::operator_, [&](const Request& r) {
+    const json::object b = body_object(r);
+    const auto* id = b.if_contains("id");
+    const auto* pos = b.if_contains("position");
+    if (id == nullptr || !id->is_int64() || id->as_int64() <= 0) {
+      throw ApiError::bad_request("id must be a positive integer", "id");
+    }
+    if (pos == nullptr || !pos->is_int64() || pos->as_int64() < 0) {
+      throw ApiError::bad_request("position must be a non-negative integer", "position");
+    }
+    return ok(lab.move(id->as_int64(), static_cast<std::size_t>(pos->as_int64()), r.caller));
+  });
+
+  router.add(verb::post, "/api/v1/analysis/{kind}", Role::viewer, [&](const Request& r) {
+    return ok(lab.analysis(r.params.at("kind"), r.body.empty() ? json::object{} : body_object(r)));
+  });
+
+  router.add(verb::post, "/api/v1/estop", Role::viewer,
+             [&](const Request& r) { return ok(lab.estop(r.caller)); });
+  router.add(verb::post, "/api/v1/reset", Role::admin,
+             [&](const Request& r) { return ok(lab.reset(r.caller)); });
+
+  router.add(verb::get, "/api/v1/tokens", Role::admin,
+             [&](const Request&) { return ok(lab.tokens()); });
+  router.add(verb::post, "/api/v1/tokens", Role::admin, [&](const Request& r) {
+    const json::object b = body_object(r);
+    const auto* name = b.if_contains("name");
+    const auto* role = b.if_contains("role");
+    if (name == nullptr || !name->is_string() || name->as_string().empty()) {
+      throw ApiError::bad_request("name must be a non-empty string", "name");
+    }
+    if (role == nullptr || !role->is_string() || !parse_role(std::string(role->as_string()))) {
+      throw ApiError::bad_request("role must be viewer, operator or admin", "role");
+    }
+    return ok(lab.create_token(std::string(name->as_string()), std::string(role->as_string())),
+              201);
+  });
+  router.add(verb::delete_, "/api/v1/tokens/{name}", Role::admin,
+             [&](const Request& r) { return ok(lab.revoke_token(r.params.at("name"))); });
+}
+
+}  // namespace jointrig::web
