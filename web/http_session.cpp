@@ -112,7 +112,7 @@ void HttpSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
       out = ctx_.router.dispatch(std::move(r));
     } else if (r.method != http::verb::get && r.method != http::verb::head) {
       out = error_response(405, "method_not_allowed", "static files are read-only");
-    } else if (auto f = load_static(ctx_.options.static_dir, r.path)) {
+    } else if (auto f = find_static(r.path)) {
       out = {200, f->content_type, std::move(f->body), {}};
     } else {
       out = error_response(404, "not_found", "no such file: " + r.path);
@@ -131,6 +131,13 @@ void HttpSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
   res.prepare_payload();
   if (req.method() == http::verb::head) res.body().clear();
   send(std::move(res));
+}
+
+std::optional<StaticFile> HttpSession::find_static(const std::string& path) const {
+  for (const auto& [prefix, dir] : ctx_.options.static_mounts) {
+    if (path.rfind(prefix, 0) == 0) return load_static(dir, "/" + path.substr(prefix.size()));
+  }
+  return load_static(ctx_.options.static_dir, path);
 }
 
 void HttpSession::send(http::response<http::string_body> res) {

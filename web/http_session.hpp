@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "web/server_context.hpp"
+#include "web/static_files.hpp"
 
 namespace jointrig::web {
 
@@ -23,6 +24,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void send(boost::beast::http::response<boost::beast::http::string_body> res);
   void on_write(bool close, boost::beast::error_code ec, std::size_t bytes);
   void do_close();
+  [[nodiscard]] std::optional<StaticFile> find_static(const std::string& path) const;
 
   boost::beast::tcp_stream stream_;
   boost::beast::flat_buffer buffer_;

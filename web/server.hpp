@@ -24,7 +24,9 @@ struct ServerOptions {
   std::uint16_t port = 8080;  ///< 0 picks a free port (see HttpServer::port())
   std::size_t body_limit_bytes = 1 << 20;
   std::chrono::seconds read_timeout{15};
-  std::filesystem::path static_dir;  ///< empty: no static files
+  std::filesystem::path static_dir;  ///< served at "/"; empty: no static files
+  /// Further folders served under a URL prefix, e.g. {"/vendor/uplot/", node_modules/uplot/dist}.
+  std::vector<std::pair<std::string, std::filesystem::path>> static_mounts;
   int threads = 2;
 };
 

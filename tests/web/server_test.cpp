@@ -54,6 +54,9 @@ class ServerTest : public ::testing::Test {
     ServerOptions o;
     o.port = 0;
     o.static_dir = dir_ / "static";
+    std::filesystem::create_directories(dir_ / "vendor");
+    std::ofstream(dir_ / "vendor" / "lib.js") << "// lib";
+    o.static_mounts = {{"/vendor/lib/", dir_ / "vendor"}};
     o.body_limit_bytes = 1024;
     server_ = std::make_unique<HttpServer>(o, router_, auth_, broadcaster_);
     server_->start();
@@ -125,6 +128,10 @@ TEST_F(ServerTest, ServesStaticFilesButNothingOutsideTheFolder) {
   auto r = get("/");
   EXPECT_EQ(r.status, 200u);
   EXPECT_EQ(r.body, "<h1>jointrig</h1>");
+  r = get("/vendor/lib/lib.js");
+  EXPECT_EQ(r.status, 200u);
+  EXPECT_EQ(r.body, "// lib");
+  EXPECT_EQ(get("/vendor/lib/../../secret.txt").status, 404u);
   r = get("/js/app.js");
   EXPECT_EQ(r.status, 200u);
   EXPECT_EQ(r.headers.at("Content-Type"), "text/javascript; charset=utf-8");
