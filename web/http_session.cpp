@@ -135,7 +135,11 @@ void HttpSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
 
 std::optional<StaticFile> HttpSession::find_static(const std::string& path) const {
   for (const auto& [prefix, dir] : ctx_.options.static_mounts) {
-    if (path.rfind(prefix, 0) == 0) return load_static(dir, "/" + path.substr(prefix.size()));
+    if (path.rfind(prefix, 0) == 0) {
+      std::string rest(1, '/');
+      rest.append(path, prefix.size());
+      return load_static(dir, rest);
+    }
   }
   return load_static(ctx_.options.static_dir, path);
 }
