@@ -16,6 +16,10 @@ const std::vector<std::pair<std::string, Builder>>& registry() {
   static const std::vector<std::pair<std::string, Builder>> table = {
       {"none", build_none},
       {"dob", build_dob},
+      {"ltc_dob", build_ltc_dob},
+      {"rrc_ltc", build_rrc_ltc},
+      {"ttc_mnc", build_ttc_mnc},
+      {"ttc_pid", build_ttc_pid},
   };
   return table;
 }

@@ -1,0 +1,43 @@
+#include <cmath>
+
+#include "rt_core/controllers/controllers.hpp"
+#include "rt_core/controllers/mnc_stage.hpp"
+#include "rt_core/design_ttc.hpp"
+#include "rt_core/ttc_ip.hpp"
+#include "rt_core/vdo.hpp"
+
+namespace jointrig {
+
+// Fig. 3.4: back-forward drivable control based on TTC using MNC. The VDO (3.4)-(3.11) estimates
+// omega_s; the I-P TTC (ttc_ip.hpp) with gains from (3.18)-(3.21) computes i_q', and the MNC (3.1)
+// normalises the motor. Closed forms: (3.12) (command), (3.13) with (A.4) (external torque).
+BuiltController build_ttc_mnc(const ControllerSpec& spec, const PlantParams& plant) {
+  OptionReader options(spec);
+  const Vdo::Params vdo{options.positive("g_dl_rad_s", 350.0), plant.Ks_Nm_rad, plant.Jl_kgm2,
+                        plant.Rg};
+  const double g_dm = options.positive("g_dm_rad_s", 628.0);
+  options.finish();
+  const std::vector<double> poles =
+      spec.poles_rad_s.empty() ? std::vector<double>{350.0, 350.0, 350.0} : spec.poles_rad_s;
+  const TtcIpDesign g = design_ttc_ip(plant, poles);  // Table 3.2: g_ts = 350 rad/s
+
+  Diagram d = controller_skeleton();
+  d.block("vdo", Vdo::model(vdo), {"omega_m_rad_s", "tau_s_Nm"}, {"omega_s_hat_rad_s"});
+  d.gain("loop_feedback", 1.0, "tau_s_Nm");
+  d.sum("torque_error_Nm", {{1.0, "ref"}, {-1.0, "loop_feedback"}});
+  d.block("ttc", TtcIp::model({g.K_i1, g.K_pt, g.f_s}),
+          {"torque_error_Nm", "tau_s_Nm", "omega_s_hat_rad_s"}, {"iq_ttc_A"});
+  add_mnc_stage(d, plant, g_dm, "iq_ttc_A");
+
+  Design design{"ttc_mnc",
+                "tau_s^ref [N m]",
+                {{"K_i1", g.K_i1},
+                 {"K_pt", g.K_pt},
+                 {"f_s", g.f_s},
+                 {"g_dl_rad_s", vdo.g_dl_rad_s},
+                 {"g_dm_rad_s", g_dm}},
+                {{"g_ts_rad_s", std::cbrt(g.g_t0)}}};
+  return {std::move(d), std::move(design)};
+}
+
+}  // namespace jointrig
