@@ -1,6 +1,7 @@
 include(GoogleTest)
 
-add_library(test_support STATIC support/alloc_counter.cpp support/closed_loop_sim.cpp)
+add_library(test_support STATIC support/alloc_counter.cpp support/closed_loop_sim.cpp
+                                support/transfer_function.cpp support/diagram_tools.cpp)
 target_include_directories(test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(test_support PUBLIC rt_core PRIVATE jointrig_warnings)
 
