@@ -1,0 +1,155 @@
+// The ttc_mnc controller (Fig. 3.4) against the closed forms (3.12), (3.13) with (A.4), built
+// here from the printed coefficient formulas (3.14)-(3.17) and the designed gains.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "rigs/profile.hpp"
+#include "rt_core/closed_loop.hpp"
+#include "rt_core/controller.hpp"
+#include "rt_core/plant_model.hpp"
+#include "tests/support/alloc_counter.hpp"
+#include "tests/support/closed_loop_sim.hpp"
+#include "tests/support/diagram_tools.hpp"
+#include "tests/support/transfer_function.hpp"
+
+namespace jointrig {
+namespace {
+
+constexpr double kTs = 125e-6;
+
+PlantParams nominal() {
+  return load_profile("default").plant;
+}
+
+struct ClosedForms {
+  test::TransferFunction g_tau;    // (3.12)
+  test::TransferFunction g_d;      // (3.13), ideal VDO
+  test::TransferFunction g_d_vdo;  // (3.13) with the VDO error (A.4)
+  test::TransferFunction g_op;     // open loop at the integral's feedback
+};
+
+ClosedForms closed_forms(const PlantParams& p, const Design& d) {
+  const double jm = p.Jm_kgm2, jl = p.Jl_kgm2, ks = p.Ks_Nm_rad, rg = p.Rg, kt = p.Kt_Nm_A;
+  const double n0 = ks * kt * d.gain("K_i1") / (jm * rg);                                  // (3.14)
+  const double d2 = kt * d.gain("f_s") / (jm * rg);                                        // (3.15)
+  const double d1 = ks * kt * d.gain("K_pt") / (jm * rg) + ks / jl + ks / (jm * rg * rg);  // (3.16)
+  const double d0 = ks * kt * d.gain("K_i1") / (jm * rg);                                  // (3.17)
+  const double g = d.gain("g_dl_rad_s");
+  const double wa2 = ks / jl;
+  const test::Poly den{d0, d1, d2, 1.0};
+  const test::Poly cube = test::poly_from_poles({g, g, g});
+  // s wa^2 [1 + d2 s (s + 3g)/(s + g)^3]: the VDO's error (A.4) fed back through f_s.
+  test::Poly vdo_num = cube;
+  const test::Poly extra = test::polymul({0.0, d2}, {3.0 * g, 1.0});
+  for (std::size_t i = 0; i < extra.size(); ++i) vdo_num[i] += extra[i];
+  return {{{n0}, den},
+          {{0.0, wa2}, den},
+          {test::polymul({0.0, wa2}, vdo_num), test::polymul(den, cube)},
+          {{n0}, {0.0, d1, d2, 1.0}}};
+}
+
+Diagram loop(const Controller& c, const PlantParams& p) {
+  return close_loop(c.diagram(), two_inertia_model(p, {}), {"plant.tau_s_Nm"});
+}
+
+// Frequency domain, friction-free joint (the MNC then has nothing to do): command response
+// (3.12), external torque response (3.13) including the VDO's (A.4), and the open loop cut at
+// "loop_feedback" is d_0 / (s^3 + d_2 s^2 + d_1 s), so that G_cl = G_op / (1 + G_op).
+TEST(ControllerTtcMnc, LinearLoopIs312And313WithA4) {
+  PlantParams p = nominal();
+  p.Dm_Nms_rad = 0.0;
+  const Controller c = make_controller({"ttc_mnc", {}, {}}, p, kTs);
+  const ClosedForms cf = closed_forms(p, c.design());
+  const Diagram cl = loop(c, p);
+  const StateSpace m = cl.linear_model();
+  const StateSpace open = test::cut_at(cl, "ctrl.loop_feedback").linear_model();
+  const double floor = 1e-10 * std::abs(cf.g_d_vdo.at_omega(350.0));
+  for (const double w : test::logspace(1.0, 1e4, 50)) {
+    const auto h = m.frequency_response(w);
+    EXPECT_LT(std::abs(h(0, 0) - cf.g_tau.at_omega(w)), 1e-9 * std::abs(cf.g_tau.at_omega(w))) << w;
+    EXPECT_LT(std::abs(h(0, 1) - cf.g_d_vdo.at_omega(w)),
+              1e-9 * std::abs(cf.g_d_vdo.at_omega(w)) + floor)
+        << w;
+    const auto o = open.frequency_response(w)(0, 0);
+    EXPECT_LT(std::abs(o - cf.g_op.at_omega(w)), 1e-9 * std::abs(cf.g_op.at_omega(w))) << w;
+    const auto g_op = cf.g_op.at_omega(w);
+    EXPECT_LT(std::abs(g_op / (1.0 + g_op) - cf.g_tau.at_omega(w)),
+              1e-12 * std::abs(cf.g_tau.at_omega(w)));
+  }
+}
+
+// Time domain at Ts = 125 us: the real controller stepped against the ZOH linear plant, against
+// the exact step responses of the closed forms.
+TEST(ControllerTtcMnc, StepResponsesMatchClosedForms) {
+  for (const bool friction : {false, true}) {
+    PlantParams p = nominal();
+    if (!friction) p.Dm_Nms_rad = 0.0;
+    const PlantParams nominal_params = nominal();  // the controller is built on the profile
+    Controller c = make_controller({"ttc_mnc", {}, {}}, nominal_params, kTs);
+    const ClosedForms cf = closed_forms(nominal_params, c.design());
+    const StateSpace plant = two_inertia_model(p, {});
+    const int n = 480;                      // 60 ms
+    auto ref = [](double) { return 4.0; };  // Section 3.3.1: +-4 N m commands
+    auto none = [](double) { return 0.0; };
+    c.reset();
+    const auto cmd = test::simulate_loop(c, plant, ref, none, n).channel("tau_s_Nm");
+    const double e_cmd = test::nrmse(cmd, test::step_response(cf.g_tau, kTs, n, 4.0));
+    EXPECT_LT(e_cmd, 0.01) << "friction " << friction;
+    c.reset();
+    auto step = [](double) { return 1.0; };
+    const auto ext = test::simulate_loop(c, plant, none, step, n).channel("tau_s_Nm");
+    const double e_vdo = test::nrmse(ext, test::step_response(cf.g_d_vdo, kTs, n));
+    const double e_ideal = test::nrmse(ext, test::step_response(cf.g_d, kTs, n));
+    EXPECT_LT(e_vdo, 0.01) << "friction " << friction;
+    const std::string tag = friction ? "_friction" : "";
+    RecordProperty("nrmse_312" + tag, std::to_string(e_cmd));
+    RecordProperty("nrmse_313_A4" + tag, std::to_string(e_vdo));
+    RecordProperty("nrmse_313_ideal_vdo" + tag, std::to_string(e_ideal));
+  }
+}
+
+// (3.13) alone assumes an ideal VDO; with g_dl = 350 rad/s the VDO's error (A.4) dominates the
+// external-torque response, and a faster VDO only slowly approaches (3.13) (the error term is
+// about 3 d_2 s / g_dl). Measured here, and recorded.
+TEST(ControllerTtcMnc, IdealVdoClosedFormNeedsVeryFastVdo) {
+  PlantParams p = nominal();
+  p.Dm_Nms_rad = 0.0;
+  double previous = 1e300;
+  for (const double g_dl : {350.0, 1000.0, 3000.0}) {
+    Controller c = make_controller({"ttc_mnc", {{"g_dl_rad_s", g_dl}}, {}}, p, kTs);
+    const ClosedForms cf = closed_forms(p, c.design());
+    const int n = 480;
+    const auto ext =
+        test::simulate_loop(
+            c, two_inertia_model(p, {}), [](double) { return 0.0; }, [](double) { return 1.0; }, n)
+            .channel("tau_s_Nm");
+    const double e = test::nrmse(ext, test::step_response(cf.g_d, kTs, n));
+    RecordProperty("nrmse_313_ideal_vdo_g_dl_" + std::to_string(static_cast<int>(g_dl)),
+                   std::to_string(e));
+    EXPECT_LT(e, previous) << g_dl;
+    previous = e;
+  }
+  EXPECT_GT(previous, 0.01);  // even at 3000 rad/s (3.13) is not reached
+}
+
+TEST(ControllerTtcMnc, NamedSignalsAndAllocationFreeStep) {
+  Controller c = make_controller({"ttc_mnc", {}, {}}, nominal(), kTs);
+  for (const char* name : {"omega_s_hat_rad_s", "loop_feedback", "tau_dm_hat_Nm", "iq_ttc_A"}) {
+    EXPECT_GE(c.signal_index(name), 0) << name;
+  }
+  Sensors s;
+  test::AllocationGuard guard;
+  double sum = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    s.omega_m_rad_s = 0.01 * k;
+    s.tau_s_Nm = 0.02 * k;
+    sum += c.step(s, 1.0);
+  }
+  EXPECT_EQ(guard.allocations(), 0u);
+  EXPECT_TRUE(std::isfinite(sum));
+}
+
+}  // namespace
+}  // namespace jointrig
