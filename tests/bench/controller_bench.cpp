@@ -18,5 +18,9 @@ void BM_ControllerStep(benchmark::State& state, const char* type) {
   }
 }
 BENCHMARK_CAPTURE(BM_ControllerStep, dob, "dob");
+BENCHMARK_CAPTURE(BM_ControllerStep, ltc_dob, "ltc_dob");
+BENCHMARK_CAPTURE(BM_ControllerStep, rrc_ltc, "rrc_ltc");
+BENCHMARK_CAPTURE(BM_ControllerStep, ttc_mnc, "ttc_mnc");
+BENCHMARK_CAPTURE(BM_ControllerStep, ttc_pid, "ttc_pid");
 
 }  // namespace
