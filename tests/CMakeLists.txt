@@ -1,7 +1,7 @@
 include(GoogleTest)
 
-add_library(test_support STATIC support/alloc_counter.cpp support/closed_loop_sim.cpp
-                                  support/http_client.cpp)
+file(GLOB TEST_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
+add_library(test_support STATIC ${TEST_SUPPORT_SOURCES})
 target_include_directories(test_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(test_support PUBLIC rt_core Boost::headers PRIVATE jointrig_warnings)
 
