@@ -16,6 +16,10 @@ const std::vector<std::pair<std::string, Builder>>& registry() {
   static const std::vector<std::pair<std::string, Builder>> table = {
       {"none", build_none},
       {"dob", build_dob},
+      {"errc_ltc", build_errc_ltc},
+      {"force_impulse", build_force_impulse},
+      {"force_impulse_ltc", build_force_impulse_ltc},
+      {"velocity_pi", build_velocity_pi},
   };
   return table;
 }
