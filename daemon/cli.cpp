@@ -49,6 +49,7 @@ int run(int argc, char** argv) {
   app.require_subcommand(1);
   Common common;
   app.add_flag("--json", common.json, "Print JSON");
+  app.fallthrough();  // options common to all verbs may also follow the verb (design ... --json)
   std::map<CLI::App*, Verb> verbs;
   auto add = [&](auto adder) {
     const std::size_t before = app.get_subcommands({}).size();

@@ -1,6 +1,7 @@
 // jointrig design --profile P --controller C [--poles a,b,c] [--ken K] [--option key=value]...
 // Prints the designed gains and the derived frequencies (SI) of one controller on one profile.
 
+#include <algorithm>
 #include <iostream>
 
 #include "daemon/cli.hpp"
@@ -70,7 +71,16 @@ Verb add_design(CLI::App& app, const Common& common) {
         {"omega_ae_rad_s", p.omega_ae()},
         {"omega_ar_rad_s", p.omega_ar()},
     };
-    freq.insert(freq.end(), d.frequencies.begin(), d.frequencies.end());
+    // A design's own value (e.g. omega_ae for its K_en) replaces the profile's of the same name.
+    for (const auto& kv : d.frequencies) {
+      const auto it = std::find_if(freq.begin(), freq.end(),
+                                   [&](const auto& f) { return f.first == kv.first; });
+      if (it == freq.end()) {
+        freq.push_back(kv);
+      } else {
+        it->second = kv.second;
+      }
+    }
     if (common.json) {
       print_json({{"controller", d.controller},
                   {"profile", profile.name},

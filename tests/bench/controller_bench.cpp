@@ -18,5 +18,9 @@ void BM_ControllerStep(benchmark::State& state, const char* type) {
   }
 }
 BENCHMARK_CAPTURE(BM_ControllerStep, dob, "dob");
+BENCHMARK_CAPTURE(BM_ControllerStep, velocity_pi, "velocity_pi");
+BENCHMARK_CAPTURE(BM_ControllerStep, errc_ltc, "errc_ltc");
+BENCHMARK_CAPTURE(BM_ControllerStep, force_impulse, "force_impulse");
+BENCHMARK_CAPTURE(BM_ControllerStep, force_impulse_ltc, "force_impulse_ltc");
 
 }  // namespace
