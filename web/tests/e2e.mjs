@@ -1,0 +1,270 @@
+#!/usr/bin/env node
+// Browser end-to-end test of the dashboard, with playwright-core driving Debian's chromium.
+//
+//   BASE_URL=http://127.0.0.1:8080 TOKEN=... node tests/e2e.mjs
+// Without BASE_URL it starts the dev mock (tests/mock_server.mjs) on a free port and signs in
+// with its admin token. Screenshots go to ARTIFACTS_DIR (default <repo>/test-artifacts/e2e).
+// Prints one line per check and, last, "N passed, M failed[, K skipped]"; exits 1 on a failure.
+// Waits on conditions only; the whole run is capped at E2E_TIMEOUT_S (default 120) seconds.
+
+import { chromium } from 'playwright-core';
+import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const HERE = dirname(fileURLToPath(import.meta.url));
+const REPO = resolve(HERE, '..', '..');
+const ARTIFACTS = resolve(process.env.ARTIFACTS_DIR || join(REPO, 'test-artifacts', 'e2e'));
+const LIMIT_MS = Number(process.env.E2E_TIMEOUT_S || 120) * 1000;
+const T0 = Date.now();
+const remaining = () => Math.max(1000, LIMIT_MS - (Date.now() - T0) - 3000);
+const within = (ms) => Math.min(ms, remaining());
+
+const results = [];
+let context = null;
+let mock = null;
+let profileDir = null;
+
+function report() {
+  const passed = results.filter((r) => r.status === 'pass').length;
+  const failed = results.filter((r) => r.status === 'fail').length;
+  const skipped = results.filter((r) => r.status === 'skip').length;
+  console.log(`${passed} passed, ${failed} failed${skipped ? `, ${skipped} skipped` : ''}`);
+  return failed;
+}
+
+async function shutdown(code) {
+  try { await context?.close(); } catch { /* already gone */ }
+  try { await mock?.close(); } catch { /* already gone */ }
+  if (profileDir) rmSync(profileDir, { recursive: true, force: true });
+  process.exit(code);
+}
+
+const watchdog = setTimeout(() => {
+  console.log(`FAIL - time limit: the run took longer than ${LIMIT_MS / 1000} s`);
+  results.push({ name: 'time limit', status: 'fail' });
+  report();
+  shutdown(1);
+}, LIMIT_MS);
+
+/** Runs one check; a thrown error fails it. `needs`: names of checks that must have passed. */
+async function check(name, fn, { needs = [] } = {}) {
+  const missing = needs.filter((n) => !results.some((r) => r.name === n && r.status === 'pass'));
+  if (missing.length) {
+    results.push({ name, status: 'fail' });
+    console.log(`FAIL - ${name}: not run, it needs: ${missing.join(', ')}`);
+    return undefined;
+  }
+  const t = Date.now();
+  try {
+    const out = await fn();
+    if (out === 'skip') {
+      results.push({ name, status: 'skip' });
+      console.log(`skip - ${name}`);
+      return undefined;
+    }
+    results.push({ name, status: 'pass' });
+    console.log(`ok - ${name} (${Date.now() - t} ms)`);
+    return out;
+  } catch (e) {
+    results.push({ name, status: 'fail' });
+    console.log(`FAIL - ${name}: ${String(e?.message || e).split('\n').slice(0, 4).join(' | ')}`);
+    return undefined;
+  }
+}
+
+let shotN = 0;
+async function shot(page, name) {
+  shotN += 1;
+  const file = join(ARTIFACTS, `${String(shotN).padStart(2, '0')}-${name}.png`);
+  try {
+    // Full-page shots from the top, so that the sticky top bar is drawn where it belongs.
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await page.screenshot({ path: file, fullPage: true });
+  } catch (e) {
+    console.log(`  (screenshot ${name} failed: ${e.message})`);
+  }
+}
+
+const tid = (id) => `[data-testid="${id}"]`;
+
+// Counts saturated (series-coloured) pixels on the canvases under `selector`: axes, grid and
+// text are grey or black, the plotted series are the palette's saturated colours.
+async function colouredPixels(page, selector) {
+  return page.$$eval(`${selector} canvas`, (canvases) => canvases.reduce((sum, c) => {
+    const ctx = c.getContext('2d');
+    if (!ctx || !c.width || !c.height) return sum;
+    const d = ctx.getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i + 3] < 128) continue;
+      const mx = Math.max(d[i], d[i + 1], d[i + 2]);
+      const mn = Math.min(d[i], d[i + 1], d[i + 2]);
+      if (mx - mn > 60) n++;
+    }
+    return sum + n;
+  }, 0));
+}
+
+async function main() {
+  mkdirSync(ARTIFACTS, { recursive: true });
+  let baseUrl = process.env.BASE_URL;
+  let tokenValue = process.env.TOKEN;
+  if (!baseUrl) {
+    const { startMock } = await import('./mock_server.mjs');
+    mock = await startMock({ port: 0 });
+    baseUrl = mock.url;
+    tokenValue ??= 'admin-secret';
+    console.log(`# mock daemon at ${baseUrl}`);
+  } else {
+    console.log(`# daemon at ${baseUrl}`);
+  }
+  baseUrl = baseUrl.replace(/\/+$/, '');
+  console.log(`# screenshots in ${ARTIFACTS}`);
+
+  profileDir = mkdtempSync(join(tmpdir(), 'jointrig-e2e-'));
+  context = await chromium.launchPersistentContext(profileDir, {
+    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+    headless: true,
+    viewport: { width: 1440, height: 900 },
+    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking',
+      '--disable-component-update', '--disable-sync', '--disable-dev-shm-usage'],
+  });
+  const page = context.pages()[0] || await context.newPage();
+  page.setDefaultTimeout(15000);
+  const pageErrors = [];
+  page.on('pageerror', (e) => pageErrors.push(`pageerror: ${e.message}`));
+  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
+
+  let auth = true;
+  await check('dashboard loads and reads /health', async () => {
+    await page.goto(`${baseUrl}/#/rig`, { waitUntil: 'domcontentloaded', timeout: within(15000) });
+    await page.waitForSelector(`${tid('estop')}`, { timeout: within(10000) });
+    await page.waitForFunction(() => document.querySelector('[data-testid="daemon-info"]')?.textContent.includes('jointrigd'), null, { timeout: within(10000) });
+    auth = !(await page.textContent(tid('daemon-info'))).includes('auth off');
+  });
+
+  await check('sign in with the token', async () => {
+    if (!auth) {
+      await page.goto(`${baseUrl}/#/signin`);
+      await page.waitForSelector(tid('signin-noauth'), { timeout: within(10000) });
+      await shot(page, 'signin-noauth');
+      await page.click(tid('signin-continue'));
+    } else {
+      if (!tokenValue) throw new Error('the daemon has tokens configured: set TOKEN');
+      await page.waitForSelector(tid('signin-token'), { timeout: within(10000) });
+      await page.fill(tid('signin-token'), tokenValue);
+      await shot(page, 'signin');
+      await page.click(tid('signin-submit'));
+    }
+    await page.waitForFunction(() => location.hash.startsWith('#/rig'), null, { timeout: within(10000) });
+    await page.waitForFunction(() => /signed in|no tokens/.test(document.querySelector('[data-testid="who"]')?.textContent || ''), null, { timeout: within(10000) });
+  }, { needs: ['dashboard loads and reads /health'] });
+
+  await check('rig page streams live telemetry', async () => {
+    const sup = await page.getAttribute(tid('supervisor-state'), 'data-state');
+    if (sup === 'tripped') throw new Error('the supervisor was already tripped before the test; reset it first');
+    await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(15000) });
+    await page.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
+    await page.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
+    await shot(page, 'rig');
+  }, { needs: ['sign in with the token'] });
+
+  let planId = null;
+  await check('generated form offers backdrive and shows field errors', async () => {
+    await page.goto(`${baseUrl}/#/queue`);
+    const select = await page.waitForSelector(tid('plan-type'), { timeout: within(15000) });
+    const value = await select.evaluate((s) => {
+      const o = [...s.options].find((x) => x.dataset.value === 'backdrive' || x.textContent.trim() === 'backdrive');
+      return o ? o.value : null;
+    });
+    if (value === null) throw new Error('no "backdrive" alternative in the experiment type selector');
+    await page.selectOption(tid('plan-type'), value);
+    await page.waitForFunction(() => JSON.parse(document.querySelector('[data-testid="plan-json"]').value || '{}').type === 'backdrive', null, { timeout: within(5000) });
+    // Client-side validation: a bounded number set far out of range must be flagged at its field.
+    const bounded = await page.$('[data-testid="generated-form"] input[type="number"][max]');
+    if (bounded) {
+      const before = await bounded.inputValue();
+      const max = Number(await bounded.getAttribute('max'));
+      await bounded.fill(String(max * 10 + 1));
+      await page.click(tid('submit-plan'));
+      await page.waitForSelector(`${tid('form-errors')}:not([hidden])`, { timeout: within(5000) });
+      const fieldError = await bounded.evaluate((el) => el.closest('.field')?.querySelector('.field-error')?.textContent || '');
+      if (!fieldError) throw new Error('the out-of-range field shows no error next to it');
+      await shot(page, 'queue-form-error');
+      await bounded.fill(before);
+    }
+    await shot(page, 'queue-form-backdrive');
+  }, { needs: ['sign in with the token'] });
+
+  await check('submit a backdrive experiment from the generated form', async () => {
+    await page.click(tid('submit-plan'));
+    const link = await page.waitForSelector(tid('submitted-link'), { timeout: within(15000) });
+    planId = Number(await link.getAttribute('data-id'));
+    if (!Number.isInteger(planId) || planId <= 0) throw new Error(`bad id in the submit result: ${planId}`);
+    await shot(page, 'queue-submitted');
+  }, { needs: ['generated form offers backdrive and shows field errors'] });
+
+  await check('the experiment completes (results list)', async () => {
+    await page.goto(`${baseUrl}/#/results`);
+    await page.waitForSelector(tid(`results-row-${planId}`), { timeout: within(15000) });
+    const final = await page.waitForFunction((id) => {
+      const s = document.querySelector(`[data-testid="status-${id}"]`)?.dataset.state;
+      return ['completed', 'failed', 'tripped', 'cancelled', 'interrupted'].includes(s) ? s : false;
+    }, planId, { timeout: within(90000), polling: 250 });
+    const status = await final.jsonValue();
+    await shot(page, 'results');
+    if (status !== 'completed') throw new Error(`experiment ${planId} ended ${status}`);
+  }, { needs: ['submit a backdrive experiment from the generated form'] });
+
+  await check("the result's Bode plot is drawn", async () => {
+    await page.click(tid(`results-link-${planId}`));
+    await page.waitForFunction((id) => location.hash === `#/results/${id}`, planId, { timeout: within(5000) });
+    await page.waitForSelector(`${tid('bode-plot')} canvas`, { timeout: within(20000) });
+    await page.waitForSelector(`${tid('metrics-table')}`, { timeout: within(5000) });
+    const series = await page.$$eval(`${tid('bode-plot-mag')} .u-legend .u-series`, (els) => els.length - 1);
+    if (series < 2) throw new Error(`the magnitude plot has ${series} series; expected measured and analytic at least`);
+    const points = Number(await page.getAttribute(tid('bode-plot-mag'), 'data-points'));
+    if (!(points > 10)) throw new Error(`the magnitude plot has ${points} points`);
+    const px = await colouredPixels(page, tid('bode-plot'));
+    if (px < 300) throw new Error(`only ${px} coloured pixels on the Bode canvases`);
+    await page.waitForSelector(`${tid('time-plots')} canvas`, { timeout: within(10000) });
+    await shot(page, 'result-bode');
+  }, { needs: ['the experiment completes (results list)'] });
+
+  await check('E-STOP trips the supervisor and shows it', async () => {
+    await page.click(tid('estop'));
+    await page.waitForSelector(`${tid('supervisor-state')}[data-state="tripped"]`, { timeout: within(10000) });
+    await page.waitForSelector(`${tid('trip-banner')}:not([hidden])`, { timeout: within(5000) });
+    const text = await page.textContent(tid('supervisor-state'));
+    if (!/TRIPPED/.test(text)) throw new Error(`supervisor badge reads "${text}"`);
+    await shot(page, 'estop-tripped');
+  }, { needs: ['sign in with the token'] });
+
+  await check('Reset clears the trip (admin)', async () => {
+    const button = await page.waitForSelector(tid('reset'), { state: 'visible', timeout: within(5000) });
+    if (await button.isDisabled()) return 'skip'; // not an admin token: nothing to check
+    await button.click();
+    await page.waitForSelector(`${tid('supervisor-state')}[data-state="ok"]`, { timeout: within(10000) });
+    await shot(page, 'reset');
+    return undefined;
+  }, { needs: ['E-STOP trips the supervisor and shows it'] });
+
+  await check('no uncaught errors in the page', async () => {
+    // 401/403 of the admin probe and 409s the pages handle are logged by chromium as failed
+    // resources; they are not script errors.
+    const real = pageErrors.filter((e) => !/Failed to load resource/.test(e));
+    if (real.length) throw new Error(real.slice(0, 3).join(' | '));
+  });
+}
+
+try {
+  await main();
+} catch (e) {
+  results.push({ name: 'harness', status: 'fail' });
+  console.log(`FAIL - harness: ${e?.stack || e}`);
+}
+clearTimeout(watchdog);
+const failed = report();
+await shutdown(failed ? 1 : 0);
