@@ -3,7 +3,7 @@
 //
 //   BASE_URL=http://127.0.0.1:8080 TOKEN=... node tests/e2e.mjs
 // Without BASE_URL it starts the dev mock (tests/mock_server.mjs) on a free port and signs in
-// with its admin token. Screenshots go to ARTIFACTS_DIR (default <repo>/test-artifacts/e2e).
+// with its admin token (E2E_MOCK_AUTH=off: the mock has no tokens, as a loopback-only daemon). Screenshots go to ARTIFACTS_DIR (default <repo>/test-artifacts/e2e).
 // Prints one line per check and, last, "N passed, M failed[, K skipped]"; exits 1 on a failure.
 // Waits on conditions only; the whole run is capped at E2E_TIMEOUT_S (default 120) seconds.
 
@@ -113,7 +113,7 @@ async function main() {
   let tokenValue = process.env.TOKEN;
   if (!baseUrl) {
     const { startMock } = await import('./mock_server.mjs');
-    mock = await startMock({ port: 0 });
+    mock = await startMock({ port: 0, auth: process.env.E2E_MOCK_AUTH !== 'off' });
     baseUrl = mock.url;
     tokenValue ??= 'admin-secret';
     console.log(`# mock daemon at ${baseUrl}`);
@@ -158,7 +158,13 @@ async function main() {
       await shot(page, 'signin');
       await page.click(tid('signin-submit'));
     }
-    await page.waitForFunction(() => location.hash.startsWith('#/rig'), null, { timeout: within(10000) });
+    const outcome = await page.waitForFunction(() => {
+      if (location.hash.startsWith('#/rig')) return 'ok';
+      const err = document.querySelector('[data-testid="signin"] [data-testid="error"]');
+      return err ? err.textContent.replace(/×$/, '').trim() : false;
+    }, null, { timeout: within(10000) });
+    const o = await outcome.jsonValue();
+    if (o !== 'ok') throw new Error(`sign-in refused: ${o}`);
     await page.waitForFunction(() => /signed in|no tokens/.test(document.querySelector('[data-testid="who"]')?.textContent || ''), null, { timeout: within(10000) });
   }, { needs: ['dashboard loads and reads /health'] });
 

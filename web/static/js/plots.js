@@ -150,7 +150,7 @@ export function bodePlot(container, { curves, idealDb = null, idealLabel = 'idea
   }
   if (coherence.length) {
     const co = mergeX(coherence.map((c) => ({ x: c.w, y: c.values })));
-    plots.push(createPlot(el, { title: 'Coherence', xLabel: 'ω [rad/s]', yLabel: 'Coherence γ² [-]', logX: true, yRange: [0, 1.05],
+    plots.push(createPlot(el, { title: 'Coherence', xLabel: 'ω [rad/s]', yLabel: 'γ² [-]', logX: true, yRange: [0, 1.05],
       series: coherence.map((c, i) => ({ label: c.label, color: c.color || COLORS[(i + 2) % COLORS.length], dash: c.dash })),
       data: [co.x, ...co.ys], syncKey: key, height: 150, testid: `${testid}-coherence` }));
   }
