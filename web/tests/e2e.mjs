@@ -205,9 +205,26 @@ async function main() {
   }, { needs: ['sign in with the token'] });
 
   await check('submit a backdrive experiment from the generated form', async () => {
+    // Defaults stay as the schema gives them; a name, where the schema has one, marks the run,
+    // and a required text field without a default gets one (a real daemon's schema may have such).
+    const name = await page.$('[data-testid="field-name"]');
+    if (name) await name.fill(`e2e backdrive ${new Date().toISOString()}`);
+    for (const input of await page.$$('[data-testid="generated-form"] input[type="text"][aria-required="true"]')) {
+      if (!(await input.inputValue())) await input.fill('e2e');
+    }
     await page.click(tid('submit-plan'));
-    const link = await page.waitForSelector(tid('submitted-link'), { timeout: within(15000) });
-    planId = Number(await link.getAttribute('data-id'));
+    const outcome = await page.waitForFunction(() => {
+      const link = document.querySelector('[data-testid="submitted-link"]');
+      if (link) return { id: link.dataset.id };
+      const summary = document.querySelector('[data-testid="form-errors"]:not([hidden])');
+      if (summary) return { error: `form: ${summary.textContent}` };
+      const err = document.querySelector('[data-testid="plan-form"] ~ div [data-testid="error"], form [data-testid="error"]');
+      if (err) return { error: `daemon: ${err.textContent.replace(/×$/, '').trim()}` };
+      return false;
+    }, null, { timeout: within(15000) });
+    const o = await outcome.jsonValue();
+    if (o.error) throw new Error(o.error);
+    planId = Number(o.id);
     if (!Number.isInteger(planId) || planId <= 0) throw new Error(`bad id in the submit result: ${planId}`);
     await shot(page, 'queue-submitted');
   }, { needs: ['generated form offers backdrive and shows field errors'] });

@@ -370,6 +370,11 @@ export function startMock(options = {}) {
           throw badRequest(`${f || 'plan'}: ${errors[0].message}`, f || null);
         }
         if (!PROFILES[plan.profile ?? 'default']) throw badRequest(`unknown profile '${plan.profile}'`, 'profile');
+        // A rule the schema cannot state, so that a server-side field error reaches the form.
+        const d = plan.disturbance;
+        if (d?.shape === 'chirp' && !(d.f1_hz > d.f0_hz)) {
+          throw badRequest(`disturbance.f1_hz must be above f0_hz (${d.f0_hz} Hz)`, 'disturbance.f1_hz');
+        }
         const e = addExperiment(plan, who.name);
         queue.order.push(e.id);
         queueEvent('submitted', e.id, 'queued');

@@ -237,7 +237,7 @@ export default {
       renderSummary();
       if (!TERMINAL.has(exp.status)) {
         if (!loadedData) {
-          timeBox.replaceChildren(h('p', { class: 'empty', 'data-testid': 'run-waiting' }, `The experiment is ${exp.status}; plots appear when it has finished.`));
+          timeBox.replaceChildren(h('p', { class: 'empty', 'data-testid': 'run-waiting' }, `The experiment is ${exp.status}; its plots appear here when it has finished. The Rig page shows it live.`));
           bodeBox.replaceChildren(h('p', { class: 'empty' }, `The experiment is ${exp.status}.`));
         }
         return;
