@@ -166,8 +166,11 @@ StateSpace Diagram::linear_model(double period_s,
   const Eigen::MatrixXd loop = Eigen::MatrixXd::Identity(ny, ny) - d * my;
   const Eigen::FullPivLU<Eigen::MatrixXd> lu(loop);
   if (ny > 0 && !lu.isInvertible()) fail("algebraic loop without a unique solution");
-  const Eigen::MatrixXd yx = ny > 0 ? Eigen::MatrixXd(lu.solve(c)) : Eigen::MatrixXd(0, nx);
-  const Eigen::MatrixXd yw = ny > 0 ? Eigen::MatrixXd(lu.solve(d * mw)) : Eigen::MatrixXd(0, nw);
+  // Eigen's LU solve is undefined for a right-hand side without columns (no states, no inputs).
+  const Eigen::MatrixXd yx =
+      ny > 0 && nx > 0 ? Eigen::MatrixXd(lu.solve(c)) : Eigen::MatrixXd::Zero(ny, nx);
+  const Eigen::MatrixXd yw =
+      ny > 0 && nw > 0 ? Eigen::MatrixXd(lu.solve(d * mw)) : Eigen::MatrixXd::Zero(ny, nw);
   const Eigen::MatrixXd uw = my * yw + mw;
   StateSpace sys;
   sys.period_s = period_s;
