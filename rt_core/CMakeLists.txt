@@ -3,4 +3,5 @@
 file(GLOB RT_CORE_SOURCES CONFIGURE_DEPENDS *.cpp controllers/*.cpp)
 add_library(rt_core ${RT_CORE_SOURCES})
 target_include_directories(rt_core PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(rt_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE jointrig_warnings)
+target_link_libraries(rt_core PUBLIC Eigen3::Eigen Boost::headers Threads::Threads
+                      PRIVATE jointrig_warnings)

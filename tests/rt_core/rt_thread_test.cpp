@@ -1,0 +1,267 @@
+#include "rt_core/rt_thread.hpp"
+
+#include <gtest/gtest.h>
+
+#include <array>
+
+#include "tests/support/alloc_counter.hpp"
+
+namespace jointrig {
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+constexpr std::int64_t kUs = 1'000;
+
+// A clock that moves only when told: sleep_until() jumps to the deadline (plus an injected
+// wake-up latency), and the tick advances it by its compute time.
+struct FakeClock {
+  static constexpr std::size_t kMax = 64;
+  std::int64_t now = 5 * kMs;  // an arbitrary start
+  std::array<std::int64_t, kMax> latency_ns{};
+  std::array<std::int64_t, kMax> sleeps{};
+  std::size_t sleep_count = 0;
+
+  std::int64_t now_ns() noexcept { return now; }
+  void sleep_until(std::int64_t deadline) noexcept {
+    const std::int64_t late = sleep_count < kMax ? latency_ns[sleep_count] : 0;
+    if (sleep_count < kMax) sleeps[sleep_count] = deadline;
+    ++sleep_count;
+    if (deadline > now) now = deadline;
+    now += late;
+  }
+};
+
+struct ScriptedTick {
+  FakeClock& clock;
+  std::array<std::int64_t, FakeClock::kMax> compute_ns{};
+  std::array<TickInfo, FakeClock::kMax> seen{};
+  std::uint64_t last_tick = 0;  // the tick returns false after this one
+
+  bool operator()(const TickInfo& info) noexcept {
+    if (info.tick < FakeClock::kMax) seen[info.tick] = info;
+    clock.now += info.tick < FakeClock::kMax ? compute_ns[info.tick] : 0;
+    return info.tick < last_tick;
+  }
+};
+
+LoopConfig paced_ms() {
+  LoopConfig c;
+  c.period_s = 1e-3;
+  c.paced = true;
+  return c;
+}
+
+TEST(RunLoop, SleepsToAbsoluteDeadlinesAndRecordsLatencyAndCompute) {
+  FakeClock clock;
+  clock.latency_ns.fill(3 * kUs);
+  ScriptedTick tick{clock};
+  tick.compute_ns.fill(10 * kUs);
+  tick.last_tick = 4;
+  TimingStats stats;
+  std::atomic<bool> stop{false};
+  const std::int64_t start = clock.now;
+
+  EXPECT_EQ(run_loop(clock, paced_ms(), tick, stats, stop), 5u);
+  ASSERT_EQ(clock.sleep_count, 5u);
+  for (std::size_t k = 0; k < 5; ++k) {
+    // Deadlines do not drift with latency or compute time: start + (k + 1) T exactly.
+    EXPECT_EQ(clock.sleeps[k], start + static_cast<std::int64_t>(k + 1) * kMs) << k;
+    EXPECT_EQ(tick.seen[k].deadline_ns, clock.sleeps[k]);
+    EXPECT_EQ(tick.seen[k].wake_ns - tick.seen[k].deadline_ns, 3 * kUs);
+    EXPECT_EQ(tick.seen[k].tick, k);
+  }
+  const TimingReport r = stats.report();
+  EXPECT_EQ(r.total.ticks, 5u);
+  EXPECT_EQ(r.total.overruns, 0u);
+  EXPECT_EQ(r.total.wake_latency.max_ns, 3 * kUs);
+  EXPECT_EQ(r.total.wake_latency.p50_ns, 3 * kUs);
+  EXPECT_EQ(r.total.compute.max_ns, 10 * kUs);
+}
+
+// Tick 2 computes for 2.5 periods: one overrun, and the next deadline is its end plus one
+// period, not the missed deadlines run back to back.
+TEST(RunLoop, OverrunIsCountedAndTheScheduleReanchored) {
+  FakeClock clock;
+  ScriptedTick tick{clock};
+  tick.compute_ns.fill(100 * kUs);
+  tick.compute_ns[2] = 2500 * kUs;
+  tick.last_tick = 5;
+  TimingStats stats;
+  std::atomic<bool> stop{false};
+  const std::int64_t t0 = clock.now;
+
+  run_loop(clock, paced_ms(), tick, stats, stop);
+  ASSERT_EQ(clock.sleep_count, 6u);
+  EXPECT_EQ(clock.sleeps[0], t0 + 1 * kMs);
+  EXPECT_EQ(clock.sleeps[1], t0 + 2 * kMs);
+  EXPECT_EQ(clock.sleeps[2], t0 + 3 * kMs);
+  const std::int64_t end2 = t0 + 3 * kMs + 2500 * kUs;
+  EXPECT_EQ(clock.sleeps[3], end2 + 1 * kMs);
+  EXPECT_EQ(clock.sleeps[4], end2 + 2 * kMs);
+  EXPECT_EQ(clock.sleeps[5], end2 + 3 * kMs);
+  EXPECT_EQ(stats.overruns(), 1u);
+  EXPECT_EQ(stats.report().total.wake_latency.max_ns, 0);  // no late wake-up after re-anchoring
+}
+
+// A wake-up 1.5 periods late also overruns (the tick ends after the next deadline).
+TEST(RunLoop, LateWakeUpOverrunsAndReanchors) {
+  FakeClock clock;
+  clock.latency_ns[1] = 1500 * kUs;
+  ScriptedTick tick{clock};
+  tick.compute_ns.fill(100 * kUs);
+  tick.last_tick = 3;
+  TimingStats stats;
+  std::atomic<bool> stop{false};
+  const std::int64_t t0 = clock.now;
+
+  run_loop(clock, paced_ms(), tick, stats, stop);
+  const std::int64_t end1 = t0 + 2 * kMs + 1500 * kUs + 100 * kUs;
+  EXPECT_EQ(clock.sleeps[2], end1 + 1 * kMs);
+  EXPECT_EQ(stats.overruns(), 1u);
+  EXPECT_EQ(stats.report().total.wake_latency.max_ns, 1500 * kUs);
+}
+
+// Compute exactly up to the next deadline is not an overrun.
+TEST(RunLoop, EndingExactlyAtTheNextDeadlineIsNoOverrun) {
+  FakeClock clock;
+  ScriptedTick tick{clock};
+  tick.compute_ns.fill(1 * kMs);
+  tick.last_tick = 3;
+  TimingStats stats;
+  std::atomic<bool> stop{false};
+  const std::int64_t t0 = clock.now;
+  run_loop(clock, paced_ms(), tick, stats, stop);
+  EXPECT_EQ(stats.overruns(), 0u);
+  EXPECT_EQ(clock.sleeps[3], t0 + 4 * kMs);
+}
+
+TEST(RunLoop, FastModeNeverSleepsAndRecordsComputeOnly) {
+  FakeClock clock;
+  ScriptedTick tick{clock};
+  tick.compute_ns.fill(7 * kUs);
+  tick.last_tick = 9;
+  TimingStats stats;
+  std::atomic<bool> stop{false};
+  LoopConfig c = paced_ms();
+  c.paced = false;
+  EXPECT_EQ(run_loop(clock, c, tick, stats, stop), 10u);
+  EXPECT_EQ(clock.sleep_count, 0u);
+  const TimingReport r = stats.report();
+  EXPECT_EQ(r.total.ticks, 10u);
+  EXPECT_EQ(r.total.wake_latency.count, 0u);
+  EXPECT_EQ(r.total.compute.max_ns, 7 * kUs);
+  EXPECT_EQ(r.total.overruns, 0u);
+}
+
+TEST(RunLoop, StopFlagEndsTheLoopAfterTheCurrentTick) {
+  FakeClock clock;
+  TimingStats stats;
+  std::atomic<bool> stop{false};
+  std::uint64_t calls = 0;
+  auto tick = [&](const TickInfo& info) noexcept {
+    ++calls;
+    if (info.tick == 6) stop.store(true);
+    return true;
+  };
+  EXPECT_EQ(run_loop(clock, paced_ms(), tick, stats, stop), 7u);
+  EXPECT_EQ(calls, 7u);
+}
+
+TEST(RunLoop, TickPathAllocatesNothing) {
+  FakeClock clock;
+  TimingStats stats;
+  std::atomic<bool> stop{false};
+  double acc = 0.0;
+  auto tick = [&](const TickInfo& info) noexcept {
+    acc += static_cast<double>(info.tick);
+    clock.now += 20 * kUs;
+    return info.tick < 9999;
+  };
+  test::AllocationGuard guard;
+  const std::uint64_t n = run_loop(clock, paced_ms(), tick, stats, stop);
+  EXPECT_EQ(guard.allocations(), 0u);
+  EXPECT_EQ(n, 10000u);
+  EXPECT_EQ(acc, 9999.0 * 10000.0 / 2.0);
+}
+
+TEST(LoopConfig, InvalidValuesNameTheField) {
+  auto message = [](LoopConfig c) {
+    try {
+      c.validate();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  LoopConfig c;
+  c.period_s = 0.0;
+  EXPECT_NE(message(c).find("rt.period_s"), std::string::npos);
+  c = {};
+  c.priority = 0;
+  EXPECT_NE(message(c).find("rt.priority"), std::string::npos);
+  c = {};
+  c.cpu = -2;
+  EXPECT_NE(message(c).find("rt.cpu"), std::string::npos);
+  EXPECT_EQ(message(LoopConfig{}), "");
+}
+
+// The real thread in fast mode: the tick runs until it says stop; no timing asserted.
+TEST(RtThread, FastModeRunsUntilTheTickStops) {
+  LoopConfig c;
+  c.paced = false;
+  c.lock_memory = false;
+  RtThread rt(c);
+  std::uint64_t calls = 0;
+  auto tick = [&](const TickInfo& info) noexcept {
+    ++calls;
+    return info.tick < 999;
+  };
+  rt.start(tick);
+  rt.join();
+  EXPECT_EQ(calls, 1000u);
+  EXPECT_EQ(rt.ticks(), 1000u);
+  EXPECT_FALSE(rt.running());
+  EXPECT_EQ(rt.stats().report().total.ticks, 1000u);
+  // After join() the same loop can be started again; the totals accumulate.
+  rt.start(tick);
+  EXPECT_THROW(rt.start(tick), std::logic_error);
+  rt.join();
+  EXPECT_EQ(calls, 2000u);
+  EXPECT_EQ(rt.stats().report().total.ticks, 2000u);
+}
+
+// A CPU that does not exist cannot be pinned to: the loop says so once and runs anyway.
+TEST(RtThread, ImpossibleSetupIsReportedAsAWarningAndTheLoopStillRuns) {
+  LoopConfig c;
+  c.paced = false;
+  c.lock_memory = false;
+  c.cpu = CPU_SETSIZE - 1;
+  RtThread rt(c);
+  auto tick = [](const TickInfo& info) noexcept { return info.tick < 9; };
+  const auto warnings = rt.start(tick);
+  rt.join();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("CPU " + std::to_string(CPU_SETSIZE - 1)), std::string::npos)
+      << warnings[0];
+  EXPECT_EQ(rt.ticks(), 10u);
+}
+
+TEST(RtThread, PacedLoopStopsOnRequest) {
+  LoopConfig c;
+  c.period_s = 1e-3;
+  RtThread rt(c);
+  std::atomic<std::uint64_t> calls{0};
+  auto tick = [&](const TickInfo&) noexcept {
+    calls.fetch_add(1);
+    return true;
+  };
+  rt.start(tick);
+  while (calls.load() < 5) std::this_thread::yield();
+  rt.request_stop();
+  rt.join();
+  EXPECT_GE(rt.ticks(), 5u);
+  EXPECT_EQ(rt.ticks(), calls.load());
+}
+
+}  // namespace
+}  // namespace jointrig
