@@ -42,6 +42,7 @@ endif()
 
 add_subdirectory(rt_core)
 add_subdirectory(rigs)
+add_subdirectory(db)
 add_subdirectory(daemon)
 
 if(JOINTRIG_BUILD_TESTS)

@@ -16,6 +16,7 @@ endfunction()
 
 jointrig_test_suite(rt_core_tests rt_core rt_core rigs)
 jointrig_test_suite(rigs_tests rigs rigs)
+jointrig_test_suite(db_tests db db)
 jointrig_test_suite(daemon_tests daemon daemon)
 target_compile_definitions(daemon_tests PRIVATE
                            JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>")

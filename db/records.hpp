@@ -1,0 +1,96 @@
+#pragma once
+// The rows of the store as plain values. JSON columns hold text that the daemon produced; the
+// store does not parse them. Times are UTC, ISO 8601 with milliseconds
+// ("2026-01-31T12:00:00.000Z"), set by the database; empty when not yet set.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace jointrig::db {
+
+/// queued -> running -> completed | failed | tripped | cancelled | interrupted, and
+/// queued -> cancelled.
+enum class ExperimentStatus { queued, running, completed, failed, tripped, cancelled, interrupted };
+
+std::string_view to_string(ExperimentStatus s);
+/// Throws std::invalid_argument for an unknown name.
+ExperimentStatus parse_status(std::string_view name);
+/// completed, failed, tripped, cancelled, interrupted.
+bool is_final(ExperimentStatus s);
+
+struct NewExperiment {
+  std::string type;       ///< step, backdrive, frf, contact, ke_sweep, acceptance
+  std::string plan_json;  ///< the validated plan
+  std::string submitted_by;
+  std::optional<std::int64_t> rerun_of;  ///< the experiment this one re-runs
+};
+
+struct ExperimentRecord {
+  std::int64_t id = 0;
+  std::string type;
+  std::string plan_json;
+  ExperimentStatus status = ExperimentStatus::queued;
+  std::string submitted_by;
+  std::string created_at;
+  std::string started_at;
+  std::string finished_at;
+  std::optional<std::int64_t> queue_position;  ///< 0-based, set while queued
+  std::optional<std::int64_t> rerun_of;
+  std::string message;  ///< why it failed, tripped, was cancelled or interrupted
+};
+
+struct NewRun {
+  std::string gains_json;        ///< designed gains
+  std::string profile_snapshot;  ///< the rig profile as used (TOML or JSON text)
+  std::string software_version;
+  std::uint64_t seed = 0;
+};
+
+struct RunRecord {
+  std::int64_t id = 0;
+  std::int64_t experiment_id = 0;
+  NewRun info;
+  std::string started_at;
+  std::string finished_at;
+};
+
+/// One chunk of one channel of one run: samples first_sample .. first_sample + data.size() - 1
+/// at a period of period_s. Stored as a little-endian float64 blob.
+struct SampleChunk {
+  std::int64_t run_id = 0;
+  std::string channel;
+  std::int64_t chunk_index = 0;
+  std::int64_t first_sample = 0;
+  double period_s = 0.0;
+  std::vector<double> data;
+};
+
+/// Timing statistics of one run [ns].
+struct TimingRecord {
+  std::uint64_t ticks = 0;
+  std::uint64_t overruns = 0;
+  std::int64_t latency_p50_ns = 0, latency_p99_ns = 0, latency_p999_ns = 0, latency_max_ns = 0;
+  std::int64_t compute_p50_ns = 0, compute_p99_ns = 0, compute_p999_ns = 0, compute_max_ns = 0;
+  bool operator==(const TimingRecord&) const = default;
+};
+
+struct TripRecord {
+  std::int64_t run_id = 0;
+  std::string reason;  ///< rt_core to_string(TripReason)
+  std::uint64_t tick = 0;
+  double value = 0.0;  ///< the offending value
+  std::string time;    ///< set by the store
+};
+
+struct Event {
+  std::int64_t id = 0;
+  std::string time;
+  std::string kind;  ///< "submitted", "started", "transition", "trip", "recovery", ...
+  std::optional<std::int64_t> experiment_id;
+  std::string message;
+};
+
+}  // namespace jointrig::db

@@ -1,0 +1,143 @@
+#include "db/schema.hpp"
+
+#include <SQLiteCpp/Statement.h>
+#include <SQLiteCpp/Transaction.h>
+
+#include <stdexcept>
+#include <string>
+
+namespace jointrig::db {
+
+namespace {
+
+constexpr std::string_view kVersion1 = R"sql(
+CREATE TABLE experiments (
+  id             INTEGER PRIMARY KEY AUTOINCREMENT,
+  type           TEXT    NOT NULL,
+  plan           TEXT    NOT NULL,
+  status         TEXT    NOT NULL CHECK (status IN ('queued', 'running', 'completed', 'failed',
+                                                    'tripped', 'cancelled', 'interrupted')),
+  submitted_by   TEXT    NOT NULL DEFAULT '',
+  created_at     TEXT    NOT NULL,
+  started_at     TEXT,
+  finished_at    TEXT,
+  queue_position INTEGER,
+  rerun_of       INTEGER REFERENCES experiments(id),
+  message        TEXT    NOT NULL DEFAULT ''
+);
+CREATE INDEX experiments_status ON experiments(status, queue_position);
+
+CREATE TABLE runs (
+  id               INTEGER PRIMARY KEY AUTOINCREMENT,
+  experiment_id    INTEGER NOT NULL REFERENCES experiments(id),
+  gains            TEXT    NOT NULL DEFAULT '{}',
+  profile          TEXT    NOT NULL DEFAULT '',
+  software_version TEXT    NOT NULL DEFAULT '',
+  seed             INTEGER NOT NULL DEFAULT 0,
+  started_at       TEXT    NOT NULL,
+  finished_at      TEXT
+);
+CREATE INDEX runs_experiment ON runs(experiment_id);
+
+CREATE TABLE samples (
+  run_id       INTEGER NOT NULL REFERENCES runs(id),
+  channel      TEXT    NOT NULL,
+  chunk_index  INTEGER NOT NULL,
+  first_sample INTEGER NOT NULL,
+  period_s     REAL    NOT NULL,
+  count        INTEGER NOT NULL,
+  data         BLOB    NOT NULL,  -- little-endian float64 x count
+  PRIMARY KEY (run_id, channel, chunk_index)
+) WITHOUT ROWID;
+
+CREATE TABLE metrics (
+  run_id  INTEGER PRIMARY KEY REFERENCES runs(id),
+  metrics TEXT NOT NULL
+);
+
+CREATE TABLE timing (
+  run_id          INTEGER PRIMARY KEY REFERENCES runs(id),
+  ticks           INTEGER NOT NULL,
+  overruns        INTEGER NOT NULL,
+  latency_p50_ns  INTEGER NOT NULL,
+  latency_p99_ns  INTEGER NOT NULL,
+  latency_p999_ns INTEGER NOT NULL,
+  latency_max_ns  INTEGER NOT NULL,
+  compute_p50_ns  INTEGER NOT NULL,
+  compute_p99_ns  INTEGER NOT NULL,
+  compute_p999_ns INTEGER NOT NULL,
+  compute_max_ns  INTEGER NOT NULL
+);
+
+CREATE TABLE trips (
+  id     INTEGER PRIMARY KEY AUTOINCREMENT,
+  run_id INTEGER NOT NULL REFERENCES runs(id),
+  reason TEXT    NOT NULL,
+  tick   INTEGER NOT NULL,
+  value  REAL    NOT NULL,
+  time   TEXT    NOT NULL
+);
+
+CREATE TABLE events (
+  id            INTEGER PRIMARY KEY AUTOINCREMENT,
+  time          TEXT    NOT NULL,
+  kind          TEXT    NOT NULL,
+  experiment_id INTEGER REFERENCES experiments(id),
+  message       TEXT    NOT NULL
+);
+
+CREATE TABLE settings (
+  key   TEXT PRIMARY KEY,
+  value TEXT NOT NULL
+);
+)sql";
+
+constexpr Migration kMigrations[] = {{1, kVersion1}};
+
+void ensure_version_table(SQLite::Database& db) {
+  db.exec(
+      "CREATE TABLE IF NOT EXISTS schema_version ("
+      " version INTEGER PRIMARY KEY, applied_at TEXT NOT NULL)");
+}
+
+}  // namespace
+
+std::span<const Migration> migrations() {
+  return kMigrations;
+}
+
+int schema_version(SQLite::Database& db) {
+  if (!db.tableExists("schema_version")) return 0;
+  return db.execAndGet("SELECT COALESCE(MAX(version), 0) FROM schema_version").getInt();
+}
+
+int migrate(SQLite::Database& db, std::span<const Migration> steps) {
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    if (steps[i].version != static_cast<int>(i) + 1) {
+      throw std::runtime_error("schema migrations must be numbered 1, 2, 3, ... (step " +
+                               std::to_string(i) + " is version " +
+                               std::to_string(steps[i].version) + ")");
+    }
+  }
+  ensure_version_table(db);
+  const int current = schema_version(db);
+  const int latest = static_cast<int>(steps.size());
+  if (current > latest) {
+    throw std::runtime_error("database schema version " + std::to_string(current) +
+                             " is newer than this build knows (" + std::to_string(latest) + ")");
+  }
+  for (const Migration& m : steps) {
+    if (m.version <= current) continue;
+    SQLite::Transaction tx(db);
+    db.exec(std::string(m.sql));
+    SQLite::Statement mark(db,
+                           "INSERT INTO schema_version(version, applied_at) "
+                           "VALUES (?, strftime('%Y-%m-%dT%H:%M:%fZ', 'now'))");
+    mark.bind(1, m.version);
+    mark.exec();
+    tx.commit();
+  }
+  return schema_version(db);
+}
+
+}  // namespace jointrig::db

@@ -1,0 +1,91 @@
+#include "db/schema.hpp"
+
+#include <SQLiteCpp/Database.h>
+#include <gtest/gtest.h>
+
+#include "db/store.hpp"
+#include "tests/db/temp_dir.hpp"
+
+namespace jointrig::db {
+namespace {
+
+SQLite::Database memory() {
+  return SQLite::Database(":memory:", SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+}
+
+TEST(Schema, MigratesAnEmptyDatabaseToTheLatestVersion) {
+  auto db = memory();
+  EXPECT_EQ(schema_version(db), 0);
+  const int v = migrate(db);
+  EXPECT_EQ(v, static_cast<int>(migrations().size()));
+  EXPECT_GE(v, 1);
+  for (const char* table : {"experiments", "runs", "samples", "metrics", "timing", "trips",
+                            "events", "settings", "schema_version"}) {
+    EXPECT_TRUE(db.tableExists(table)) << table;
+  }
+  EXPECT_EQ(db.execAndGet("SELECT COUNT(*) FROM schema_version").getInt(), v);
+}
+
+TEST(Schema, ReopeningAnExistingDatabaseKeepsItsDataAndVersion) {
+  test::TempDir dir;
+  const std::string path = dir.file("jointrig.db");
+  std::int64_t id = 0;
+  {
+    Store store(path);
+    id = store.add_experiment({"step", R"({"amplitude_Nm": 2})", "alice", {}});
+  }
+  Store again(path);
+  EXPECT_EQ(again.schema_version(), static_cast<int>(migrations().size()));
+  EXPECT_EQ(again.experiment(id).plan_json, R"({"amplitude_Nm": 2})");
+  EXPECT_EQ(again.journal_mode(), "wal");
+}
+
+constexpr Migration kSteps[] = {
+    {1, "CREATE TABLE a (x INTEGER)"},
+    {2, "CREATE TABLE b (y INTEGER); INSERT INTO a VALUES (2)"},
+    {3, "CREATE TABLE c (z INTEGER); INSERT INTO a VALUES (3)"},
+};
+
+// A database at version 1 gets steps 2 and 3, in order, and step 1 is not re-run (it would fail:
+// table a exists).
+TEST(Schema, AppliesOnlyTheMissingStepsInOrder) {
+  auto db = memory();
+  EXPECT_EQ(migrate(db, std::span(kSteps, 1)), 1);
+  db.exec("INSERT INTO a VALUES (1)");
+  EXPECT_EQ(migrate(db, kSteps), 3);
+  SQLite::Statement q(db, "SELECT x FROM a ORDER BY rowid");
+  std::vector<int> order;
+  while (q.executeStep()) order.push_back(q.getColumn(0).getInt());
+  EXPECT_EQ(order, (std::vector<int>{1, 2, 3}));
+  EXPECT_TRUE(db.tableExists("c"));
+  EXPECT_EQ(migrate(db, kSteps), 3);  // idempotent
+}
+
+TEST(Schema, AFailingStepLeavesTheLastCompletedVersion) {
+  constexpr Migration bad[] = {
+      {1, "CREATE TABLE a (x INTEGER)"},
+      {2, "CREATE TABLE b (y INTEGER); INSERT INTO nowhere VALUES (1)"},
+  };
+  auto db = memory();
+  EXPECT_THROW(migrate(db, bad), SQLite::Exception);
+  EXPECT_EQ(schema_version(db), 1);
+  EXPECT_FALSE(db.tableExists("b"));  // step 2 rolled back whole
+}
+
+TEST(Schema, RefusesANewerDatabaseAndGappedSteps) {
+  auto db = memory();
+  migrate(db, kSteps);
+  try {
+    migrate(db, std::span(kSteps, 2));
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("version 3 is newer"), std::string::npos) << e.what();
+  }
+  constexpr Migration gapped[] = {{1, "SELECT 1"}, {3, "SELECT 1"}};
+  auto fresh = memory();
+  EXPECT_THROW(migrate(fresh, gapped), std::runtime_error);
+  EXPECT_EQ(schema_version(fresh), 0);
+}
+
+}  // namespace
+}  // namespace jointrig::db
