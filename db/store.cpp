@@ -361,6 +361,19 @@ RunRecord Store::run(std::int64_t run_id) {
   return read_run(q);
 }
 
+void Store::update_run(std::int64_t run_id, const NewRun& info) {
+  const std::lock_guard lock(mutex_);
+  SQLite::Statement q(db_,
+                      "UPDATE runs SET gains = ?, profile = ?, software_version = ?, seed = ? "
+                      "WHERE id = ?");
+  q.bind(1, info.gains_json);
+  q.bind(2, info.profile_snapshot);
+  q.bind(3, info.software_version);
+  q.bind(4, static_cast<std::int64_t>(info.seed));
+  q.bind(5, run_id);
+  if (q.exec() == 0) throw NotFound("run " + std::to_string(run_id) + " does not exist");
+}
+
 void Store::finish_run(std::int64_t run_id) {
   const std::lock_guard lock(mutex_);
   SQLite::Statement q(db_, std::string("UPDATE runs SET finished_at = ") + kNow +

@@ -63,6 +63,8 @@ class Store {
   [[nodiscard]] std::vector<RunRecord> runs(std::int64_t experiment_id);
   /// Throws NotFound.
   [[nodiscard]] RunRecord run(std::int64_t run_id);
+  /// Replaces the description of a run (known once the experiment is prepared).
+  void update_run(std::int64_t run_id, const NewRun& info);
   void finish_run(std::int64_t run_id);
 
   /// Writes chunks in one transaction (all or none).

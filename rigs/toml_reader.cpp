@@ -77,6 +77,21 @@ bool TomlReader::boolean_or(const std::string& key, bool fallback) {
   return b->get();
 }
 
+long long TomlReader::integer_or(const std::string& key, long long fallback, long long min,
+                                 long long max) {
+  read_.push_back(key);
+  const toml::node* n = node(key);
+  if (n == nullptr) return fallback;
+  const auto* i = n->as_integer();
+  if (i == nullptr) fail(key, "must be an integer");
+  const long long v = i->get();
+  if (v < min || v > max) {
+    fail(key, "must be between " + std::to_string(min) + " and " + std::to_string(max) + " (got " +
+                  std::to_string(v) + ")");
+  }
+  return v;
+}
+
 std::string TomlReader::string(const std::string& key) {
   read_.push_back(key);
   const toml::node* n = node(key);

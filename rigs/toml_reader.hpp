@@ -20,6 +20,9 @@ class TomlReader {
   [[nodiscard]] double positive_or(const std::string& key, double fallback);
   [[nodiscard]] double non_negative_or(const std::string& key, double fallback);
   [[nodiscard]] bool boolean_or(const std::string& key, bool fallback);
+  /// An integer (a TOML integer, not a float) in [min, max], or `fallback` when absent.
+  [[nodiscard]] long long integer_or(const std::string& key, long long fallback, long long min,
+                                     long long max);
   [[nodiscard]] std::string string(const std::string& key);
   [[nodiscard]] std::string string_or(const std::string& key, const std::string& fallback);
   [[nodiscard]] bool has(const std::string& key) const;

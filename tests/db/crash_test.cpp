@@ -10,7 +10,7 @@
 #include <cstring>
 
 #include "db/store.hpp"
-#include "tests/db/temp_dir.hpp"
+#include "tests/support/temp_dir.hpp"
 
 namespace jointrig::db {
 namespace {

@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "db/store.hpp"
-#include "tests/db/temp_dir.hpp"
+#include "tests/support/temp_dir.hpp"
 
 namespace jointrig::db {
 namespace {

@@ -1,0 +1,160 @@
+#include "daemon/config.hpp"
+
+#include <toml++/toml.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "rigs/toml_reader.hpp"
+
+namespace jointrig {
+
+namespace {
+
+void check_rig(const std::string& rig, const std::string& where) {
+  if (rig != "sim") {
+    throw ConfigError(where + ": unknown rig '" + rig + "' (known: sim)");
+  }
+}
+
+Pace parse_pace(const std::string& text, const std::string& where) {
+  if (text == "realtime") return Pace::realtime;
+  if (text == "fast") return Pace::fast;
+  throw ConfigError(where + ": must be \"realtime\" or \"fast\" (got \"" + text + "\")");
+}
+
+void check_priority(long long p, const std::string& where) {
+  if (p < 1 || p > 99) {
+    throw ConfigError(where + ": must be a SCHED_FIFO priority 1..99 (got " + std::to_string(p) +
+                      ")");
+  }
+}
+
+void check_cpu(long long cpu, const std::string& where) {
+  if (cpu < -1 || cpu > 1023) {
+    throw ConfigError(where + ": must be -1 (no pinning) or a CPU number 0..1023 (got " +
+                      std::to_string(cpu) + ")");
+  }
+}
+
+}  // namespace
+
+std::string DaemonConfig::http_address() const {
+  const bool v6 = http_host.find(':') != std::string::npos;
+  return (v6 ? "[" + http_host + "]" : http_host) + ":" + std::to_string(http_port);
+}
+
+void parse_http_address(const std::string& text, const std::string& field, std::string& host,
+                        std::uint16_t& port) {
+  const auto bad = [&](const std::string& why) {
+    throw ConfigError(field + ": " + why + " (got \"" + text + "\"; expected host:port)");
+  };
+  const auto colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size()) bad("no port");
+  std::string h = text.substr(0, colon);
+  if (h.front() == '[') {
+    if (h.back() != ']' || h.size() < 3) bad("unbalanced brackets");
+    h = h.substr(1, h.size() - 2);
+  } else if (h.find(':') != std::string::npos) {
+    bad("an IPv6 host must be in brackets");
+  }
+  const std::string p = text.substr(colon + 1);
+  if (p.find_first_not_of("0123456789") != std::string::npos || p.size() > 5) bad("bad port");
+  const int n = std::stoi(p);
+  if (n < 1 || n > 65535) bad("port must be 1..65535");
+  host = h;
+  port = static_cast<std::uint16_t>(n);
+}
+
+DaemonConfig parse_config(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream msg;
+    msg << source << ":" << e.source().begin.line << ": " << e.description();
+    throw ConfigError(msg.str());
+  }
+  try {
+    TomlReader r(root, source);
+    DaemonConfig c;
+    c.source = source;
+    c.rig = r.string_or("rig.kind", c.rig);
+    check_rig(c.rig, source + ": rig.kind");
+    c.profile = r.string_or("rig.profile", c.profile);
+    if (c.profile.empty()) r.fail("rig.profile", "must not be empty");
+    c.database_path = r.string_or("database.path", c.database_path);
+    if (c.database_path.empty()) r.fail("database.path", "must not be empty");
+    parse_http_address(r.string_or("http.address", c.http_address()), source + ": http.address",
+                       c.http_host, c.http_port);
+    c.rt_priority = static_cast<int>(r.integer_or("realtime.priority", c.rt_priority, 1, 99));
+    c.rt_cpu = static_cast<int>(r.integer_or("realtime.cpu", c.rt_cpu, -1, 1023));
+    c.pace = parse_pace(r.string_or("realtime.pace", "realtime"), source + ": realtime.pace");
+    r.finish();
+    return c;
+  } catch (const ConfigError&) {
+    throw;
+  } catch (const std::invalid_argument& e) {  // the reader's errors name file and key
+    throw ConfigError(e.what());
+  }
+}
+
+DaemonConfig load_config(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw ConfigError(path + ": config file does not exist");
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  if (!in) throw ConfigError(path + ": cannot read");
+  return parse_config(text.str(), path);
+}
+
+void add_daemon_options(CLI::App& app, DaemonOptions& o) {
+  app.add_option("--config", o.config_path, "TOML configuration file");
+  app.add_option("--rig", o.rig, "Rig: sim");
+  app.add_option("--profile", o.profile, "Rig profile: a builtin name or a file");
+  app.add_option("--db", o.database_path, "SQLite database file");
+  app.add_option("--http", o.http_address, "HTTP address host:port");
+  app.add_option("--rt-priority", o.rt_priority, "SCHED_FIFO priority of the loop (1..99)");
+  app.add_option("--rt-cpu", o.rt_cpu, "CPU to pin the loop to (-1: do not pin)");
+  app.add_option("--pace", o.pace, "realtime or fast (simulated rigs)");
+}
+
+DaemonConfig resolve_config(const DaemonOptions& o) {
+  DaemonConfig c = o.config_path.empty() ? DaemonConfig{} : load_config(o.config_path);
+  if (o.rig) {
+    check_rig(*o.rig, "--rig");
+    c.rig = *o.rig;
+  }
+  if (o.profile) {
+    if (o.profile->empty()) throw ConfigError("--profile: must not be empty");
+    c.profile = *o.profile;
+  }
+  if (o.database_path) {
+    if (o.database_path->empty()) throw ConfigError("--db: must not be empty");
+    c.database_path = *o.database_path;
+  }
+  if (o.http_address) parse_http_address(*o.http_address, "--http", c.http_host, c.http_port);
+  if (o.rt_priority) {
+    check_priority(*o.rt_priority, "--rt-priority");
+    c.rt_priority = *o.rt_priority;
+  }
+  if (o.rt_cpu) {
+    check_cpu(*o.rt_cpu, "--rt-cpu");
+    c.rt_cpu = *o.rt_cpu;
+  }
+  if (o.pace) c.pace = parse_pace(*o.pace, "--pace");
+  return c;
+}
+
+LoopConfig loop_config(const DaemonConfig& config, double period_s) {
+  LoopConfig l;
+  l.period_s = period_s;
+  l.paced = config.pace == Pace::realtime;
+  l.priority = config.rt_priority;
+  l.cpu = config.rt_cpu;
+  l.validate();
+  return l;
+}
+
+}  // namespace jointrig

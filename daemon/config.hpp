@@ -1,0 +1,76 @@
+#pragma once
+// jointrigd's configuration: a strict TOML file (every key checked; an unknown key is an error
+// that names it and the file), then command-line options on top.
+//
+//   [rig]
+//   kind = "sim"                 # the simulated rig (SocketCAN to come)
+//   profile = "default"          # a builtin profile name or a profile file
+//   [database]
+//   path = "./jointrig.db"
+//   [http]
+//   address = "127.0.0.1:8080"   # host:port ([v6]:port for IPv6)
+//   [realtime]
+//   priority = 80                # SCHED_FIFO priority 1..99
+//   cpu = -1                     # CPU to pin the loop to; -1 = do not pin
+//   pace = "realtime"            # or "fast" (simulated rigs only: as fast as possible)
+//
+// Every key is optional; the defaults are the ones above.
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include "rt_core/rt_thread.hpp"
+
+namespace jointrig {
+
+/// Invalid configuration; what() names the source and the key (or the option).
+class ConfigError : public std::invalid_argument {
+ public:
+  using std::invalid_argument::invalid_argument;
+};
+
+enum class Pace { realtime, fast };
+
+struct DaemonConfig {
+  std::string source = "defaults";  ///< the file it came from, if any
+  std::string rig = "sim";
+  std::string profile = "default";
+  std::string database_path = "./jointrig.db";
+  std::string http_host = "127.0.0.1";
+  std::uint16_t http_port = 8080;
+  int rt_priority = 80;
+  int rt_cpu = -1;
+  Pace pace = Pace::realtime;
+
+  /// "host:port" ("[host]:port" when the host is IPv6).
+  [[nodiscard]] std::string http_address() const;
+};
+
+/// Parses config text; `source` names it in errors.
+DaemonConfig parse_config(const std::string& toml_text, const std::string& source);
+/// Reads and parses a config file.
+DaemonConfig load_config(const std::string& path);
+
+/// Parses "host:port" / "[v6]:port"; `field` names it in errors.
+void parse_http_address(const std::string& text, const std::string& field, std::string& host,
+                        std::uint16_t& port);
+
+/// The command-line options of jointrigd; each one, when given, overrides the file.
+struct DaemonOptions {
+  std::string config_path;
+  std::optional<std::string> rig, profile, database_path, http_address, pace;
+  std::optional<int> rt_priority, rt_cpu;
+};
+
+/// Registers --config, --rig, --profile, --db, --http, --rt-priority, --rt-cpu, --pace.
+void add_daemon_options(CLI::App& app, DaemonOptions& options);
+/// The file (if --config was given) with the options applied. Throws ConfigError.
+DaemonConfig resolve_config(const DaemonOptions& options);
+
+/// The real-time loop's settings for a rig running at `period_s`.
+LoopConfig loop_config(const DaemonConfig& config, double period_s);
+
+}  // namespace jointrig

@@ -1,0 +1,97 @@
+#pragma once
+// The experiment scheduler: a persistent queue over the store, one experiment at a time.
+//
+//   queued -> running -> completed | failed | tripped | cancelled | interrupted
+//   queued -> cancelled
+//
+// Every transition is written to the store before it takes effect: an experiment is `running`
+// in the database before the runner is called, `cancelled` before the abort reaches the
+// runner, `interrupted` before a shutdown stops it. A final state the runner reports is written
+// only if the experiment is still running (an abort already wrote its own). On construction,
+// experiments left `running` by a previous process become `interrupted`; their partial samples
+// stay. A trip pauses the queue (persisted, like pause()), so that nothing else runs until an
+// operator has looked and resumed; the supervisor's latch itself is cleared only by its reset.
+//
+// Errors: an unknown id throws db::NotFound, a request that does not fit the experiment's state
+// (cancel a running or finished one, abort one that is not running, move one that is not
+// queued, re-run one that has not finished) throws db::Conflict; both name the experiment and
+// change nothing.
+
+#include <atomic>
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <stop_token>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "daemon/experiment_runner.hpp"
+#include "daemon/recorder.hpp"
+#include "db/store.hpp"
+
+namespace jointrig {
+
+class Scheduler {
+ public:
+  /// `recorder` (optional) records telemetry; `heartbeat` (optional) is bumped by the worker
+  /// and by RunContext::alive (the supervisor's watchdog input).
+  Scheduler(db::Store& store, ExperimentRunner& runner, Recorder* recorder = nullptr,
+            std::atomic<std::uint64_t>* heartbeat = nullptr);
+  ~Scheduler();
+  Scheduler(const Scheduler&) = delete;
+  Scheduler& operator=(const Scheduler&) = delete;
+
+  /// Experiments that construction found `running` and marked `interrupted`.
+  [[nodiscard]] const std::vector<std::int64_t>& recovered() const { return recovered_; }
+
+  /// Queues a new experiment at the end; returns its id.
+  std::int64_t submit(const std::string& type, const std::string& plan_json,
+                      const std::string& submitted_by);
+  /// queued -> cancelled.
+  void cancel(std::int64_t id);
+  /// running -> cancelled, then asks the runner to stop.
+  void abort(std::int64_t id);
+  /// Moves a queued experiment to `position` (0 = next); std::invalid_argument naming
+  /// "position" when out of range.
+  void move(std::int64_t id, std::size_t position);
+  /// Queues a copy of a finished experiment (same type and plan); returns the new id.
+  std::int64_t rerun(std::int64_t id, const std::string& submitted_by);
+
+  void pause(const std::string& why = "paused by operator");
+  void resume();
+  [[nodiscard]] bool paused();
+  /// The experiment being run, if any.
+  [[nodiscard]] std::optional<std::int64_t> current() const;
+
+  /// Runs the head of the queue to its end in the calling thread. Returns false when there was
+  /// nothing to run (queue empty or paused).
+  bool run_next();
+
+  /// Starts the worker thread that runs the queue.
+  void start();
+  /// Stops the worker: a running experiment becomes interrupted and is asked to stop.
+  void stop();
+
+ private:
+  void finish(const db::ExperimentRecord& experiment, std::int64_t run_id,
+              const RunOutcome& outcome);
+  void beat();
+
+  db::Store& store_;
+  ExperimentRunner& runner_;
+  Recorder* recorder_;
+  std::atomic<std::uint64_t>* heartbeat_;
+  std::vector<std::int64_t> recovered_;
+
+  mutable std::mutex mutex_;  // queue decisions; never held while the runner runs
+  std::optional<std::int64_t> current_;
+  std::stop_source stop_source_;
+
+  std::condition_variable wake_;
+  std::thread worker_;
+  bool stopping_ = false;
+};
+
+}  // namespace jointrig

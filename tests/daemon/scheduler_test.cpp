@@ -1,0 +1,416 @@
+#include "daemon/scheduler.hpp"
+
+#include <gtest/gtest.h>
+
+#include <condition_variable>
+#include <functional>
+#include <memory>
+#include <mutex>
+
+#include "tests/support/temp_dir.hpp"
+
+namespace jointrig {
+namespace {
+
+using db::Conflict;
+using db::NotFound;
+using S = db::ExperimentStatus;
+
+// A runner whose behaviour each test scripts.
+struct FakeRunner : ExperimentRunner {
+  std::function<RunSetup(const db::ExperimentRecord&)> on_prepare =
+      [](const db::ExperimentRecord&) {
+        RunSetup s;
+        s.run = {R"({"K_p": 2.5})", "[rig]\nname = \"default\"", "test-1.0", 1234};
+        s.channels = {"tau_s_Nm", "iq_A"};
+        s.period_s = 125e-6;
+        return s;
+      };
+  std::function<RunOutcome(const db::ExperimentRecord&, const RunContext&)> on_run =
+      [](const db::ExperimentRecord&, const RunContext&) { return RunOutcome{}; };
+  std::vector<std::int64_t> ran;
+
+  RunSetup prepare(const db::ExperimentRecord& e) override { return on_prepare(e); }
+  RunOutcome run(const db::ExperimentRecord& e, const RunContext& c) override {
+    ran.push_back(e.id);
+    return on_run(e, c);
+  }
+};
+
+struct Fixture {
+  db::Store store{":memory:"};
+  FakeRunner runner;
+  std::atomic<std::uint64_t> heartbeat{0};
+  Scheduler scheduler{store, runner, nullptr, &heartbeat};
+};
+
+// An invalid request must leave the experiment and the event log exactly as they were.
+template <class Error, class F>
+void expect_refused(db::Store& store, std::int64_t id, F request) {
+  const auto before = store.find_experiment(id);
+  const auto events = store.events(1000).size();
+  EXPECT_THROW(request(), Error);
+  const auto after = store.find_experiment(id);
+  ASSERT_EQ(before.has_value(), after.has_value());
+  if (before) {
+    EXPECT_EQ(before->status, after->status);
+    EXPECT_EQ(before->queue_position, after->queue_position);
+    EXPECT_EQ(before->message, after->message);
+  }
+  EXPECT_EQ(store.events(1000).size(), events);
+}
+
+TEST(Scheduler, RunsTheQueueInOrderOneAtATime) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", R"({"a": 1})", "alice");
+  const auto b = fx.scheduler.submit("frf", R"({"b": 2})", "bob");
+  EXPECT_TRUE(fx.scheduler.run_next());
+  EXPECT_EQ(fx.store.experiment(a).status, S::completed);
+  EXPECT_EQ(fx.store.experiment(b).status, S::queued);
+  EXPECT_TRUE(fx.scheduler.run_next());
+  EXPECT_FALSE(fx.scheduler.run_next());  // empty
+  EXPECT_EQ(fx.runner.ran, (std::vector<std::int64_t>{a, b}));
+  EXPECT_EQ(fx.store.experiment(b).status, S::completed);
+  EXPECT_FALSE(fx.store.experiment(b).finished_at.empty());
+}
+
+// Written before it takes effect: while the runner runs, the store already says running, the run
+// row exists with what prepare() designed, and nothing else is running.
+TEST(Scheduler, RunningIsInTheStoreBeforeTheRunnerStarts) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "alice");
+  bool checked = false;
+  fx.runner.on_run = [&](const db::ExperimentRecord& e, const RunContext& ctx) {
+    const auto rec = fx.store.experiment(e.id);
+    EXPECT_EQ(rec.status, S::running);
+    EXPECT_FALSE(rec.started_at.empty());
+    EXPECT_EQ(fx.scheduler.current(), a);
+    const auto run = fx.store.run(ctx.run_id);
+    EXPECT_EQ(run.experiment_id, a);
+    EXPECT_EQ(run.info.gains_json, R"({"K_p": 2.5})");
+    EXPECT_EQ(run.info.seed, 1234u);
+    EXPECT_EQ(run.info.software_version, "test-1.0");
+    EXPECT_EQ(ctx.telemetry, nullptr);  // no recorder in this fixture
+    checked = true;
+    return RunOutcome{};
+  };
+  fx.scheduler.run_next();
+  EXPECT_TRUE(checked);
+  EXPECT_FALSE(fx.scheduler.current().has_value());
+}
+
+TEST(Scheduler, OutcomesBecomeFinalStatesWithMetricsAndTiming) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  fx.runner.on_run = [](const db::ExperimentRecord&, const RunContext&) {
+    RunOutcome o;
+    o.kind = RunOutcome::Kind::failed;
+    o.message = "plan rejected by the rig";
+    o.metrics_json = R"({"overshoot": 0.1})";
+    o.timing = db::TimingRecord{100, 1, 2000, 3000, 4000, 5000, 600, 700, 800, 900};
+    return o;
+  };
+  fx.scheduler.run_next();
+  const auto rec = fx.store.experiment(a);
+  EXPECT_EQ(rec.status, S::failed);
+  EXPECT_EQ(rec.message, "plan rejected by the rig");
+  const auto run = fx.store.runs(a).at(0);
+  EXPECT_EQ(fx.store.metrics(run.id), R"({"overshoot": 0.1})");
+  EXPECT_EQ(fx.store.timing(run.id)->overruns, 1u);
+  EXPECT_FALSE(run.finished_at.empty());
+}
+
+TEST(Scheduler, ARunnerOrPrepareExceptionFailsTheExperiment) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  const auto b = fx.scheduler.submit("step", "{}", "");
+  fx.runner.on_prepare = [](const db::ExperimentRecord& e) -> RunSetup {
+    if (e.id % 2 == 1) throw std::invalid_argument("plan.amplitude_Nm must be positive");
+    return {};
+  };
+  fx.runner.on_run = [](const db::ExperimentRecord&, const RunContext&) -> RunOutcome {
+    throw std::runtime_error("rig lost");
+  };
+  fx.scheduler.run_next();
+  fx.scheduler.run_next();
+  const auto odd = fx.store.experiment(a % 2 == 1 ? a : b);
+  const auto even = fx.store.experiment(a % 2 == 1 ? b : a);
+  EXPECT_EQ(odd.status, S::failed);
+  EXPECT_EQ(odd.message, "prepare: plan.amplitude_Nm must be positive");
+  EXPECT_EQ(even.status, S::failed);
+  EXPECT_EQ(even.message, "rig lost");
+  EXPECT_EQ(fx.runner.ran, (std::vector<std::int64_t>{even.id}));  // not run when not prepared
+}
+
+TEST(Scheduler, ATripIsRecordedAndPausesTheQueue) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  const auto b = fx.scheduler.submit("step", "{}", "");
+  fx.runner.on_run = [](const db::ExperimentRecord&, const RunContext&) {
+    RunOutcome o;
+    o.kind = RunOutcome::Kind::tripped;
+    o.trip = db::TripRecord{0, "torsion_torque_limit", 4711, 31.5, {}};
+    return o;
+  };
+  fx.scheduler.run_next();
+  const auto rec = fx.store.experiment(a);
+  EXPECT_EQ(rec.status, S::tripped);
+  EXPECT_EQ(rec.message, "torsion_torque_limit");
+  const auto trips = fx.store.trips(fx.store.runs(a).at(0).id);
+  ASSERT_EQ(trips.size(), 1u);
+  EXPECT_EQ(trips[0].tick, 4711u);
+  EXPECT_TRUE(fx.scheduler.paused());
+  EXPECT_FALSE(fx.scheduler.run_next());  // b waits for an operator
+  EXPECT_EQ(fx.store.experiment(b).status, S::queued);
+  fx.scheduler.resume();
+  EXPECT_TRUE(fx.scheduler.run_next());
+}
+
+TEST(Scheduler, CancelAQueuedExperiment) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  const auto b = fx.scheduler.submit("step", "{}", "");
+  fx.scheduler.cancel(a);
+  EXPECT_EQ(fx.store.experiment(a).status, S::cancelled);
+  EXPECT_EQ(fx.store.experiment(a).message, "cancelled by operator");
+  fx.scheduler.run_next();
+  EXPECT_EQ(fx.runner.ran, (std::vector<std::int64_t>{b}));
+}
+
+TEST(Scheduler, CancelOfAFinishedRunningOrUnknownExperimentIsRefused) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  fx.scheduler.run_next();
+  expect_refused<Conflict>(fx.store, a, [&] { fx.scheduler.cancel(a); });
+  expect_refused<NotFound>(fx.store, 999, [&] { fx.scheduler.cancel(999); });
+  try {
+    fx.scheduler.cancel(a);
+  } catch (const Conflict& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "experiment " + std::to_string(a) +
+                  " is completed: only a queued experiment can be cancelled");
+  }
+  const auto b = fx.scheduler.submit("step", "{}", "");
+  fx.runner.on_run = [&](const db::ExperimentRecord& e, const RunContext&) {
+    expect_refused<Conflict>(fx.store, e.id, [&] { fx.scheduler.cancel(e.id); });
+    return RunOutcome{};
+  };
+  fx.scheduler.run_next();
+  EXPECT_EQ(fx.store.experiment(b).status, S::completed);
+}
+
+// The abort is written (cancelled) before the runner sees the stop request; the runner's own
+// result afterwards does not overwrite it.
+TEST(Scheduler, AbortTheRunningExperiment) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  fx.runner.on_run = [&](const db::ExperimentRecord& e, const RunContext& ctx) {
+    EXPECT_FALSE(ctx.stop.stop_requested());
+    fx.scheduler.abort(e.id);  // as if from an HTTP thread
+    EXPECT_TRUE(ctx.stop.stop_requested());
+    EXPECT_EQ(fx.store.experiment(e.id).status, S::cancelled);
+    return RunOutcome{};  // "completed", too late
+  };
+  fx.scheduler.run_next();
+  EXPECT_EQ(fx.store.experiment(a).status, S::cancelled);
+  EXPECT_EQ(fx.store.experiment(a).message, "aborted by operator");
+}
+
+TEST(Scheduler, AbortOfAnExperimentThatIsNotRunningIsRefused) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  expect_refused<Conflict>(fx.store, a, [&] { fx.scheduler.abort(a); });
+  expect_refused<NotFound>(fx.store, 77, [&] { fx.scheduler.abort(77); });
+  fx.scheduler.run_next();
+  expect_refused<Conflict>(fx.store, a, [&] { fx.scheduler.abort(a); });
+}
+
+TEST(Scheduler, MoveAQueuedExperiment) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  const auto b = fx.scheduler.submit("step", "{}", "");
+  const auto c = fx.scheduler.submit("step", "{}", "");
+  fx.scheduler.move(c, 0);
+  auto q = fx.store.queue();
+  EXPECT_EQ(q[0].id, c);
+  EXPECT_EQ(q[1].id, a);
+  EXPECT_EQ(q[2].id, b);
+  fx.scheduler.move(c, 2);
+  q = fx.store.queue();
+  EXPECT_EQ(q[2].id, c);
+  fx.scheduler.move(b, 0);
+  fx.scheduler.run_next();
+  EXPECT_EQ(fx.runner.ran.front(), b);
+}
+
+TEST(Scheduler, MoveOutOfRangeFinishedOrUnknownIsRefused) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  const auto b = fx.scheduler.submit("step", "{}", "");
+  try {
+    fx.scheduler.move(a, 2);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("position"), std::string::npos);
+  }
+  EXPECT_EQ(fx.store.queue()[0].id, a);
+  fx.scheduler.run_next();
+  expect_refused<Conflict>(fx.store, a, [&] { fx.scheduler.move(a, 0); });
+  expect_refused<NotFound>(fx.store, 5000, [&] { fx.scheduler.move(5000, 0); });
+  EXPECT_EQ(fx.store.queue()[0].id, b);
+}
+
+TEST(Scheduler, RerunQueuesACopyOfAFinishedExperiment) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("frf", R"({"f_max_Hz": 200})", "alice");
+  fx.scheduler.run_next();
+  const auto copy = fx.scheduler.rerun(a, "bob");
+  const auto rec = fx.store.experiment(copy);
+  EXPECT_NE(copy, a);
+  EXPECT_EQ(rec.status, S::queued);
+  EXPECT_EQ(rec.type, "frf");
+  EXPECT_EQ(rec.plan_json, R"({"f_max_Hz": 200})");
+  EXPECT_EQ(rec.submitted_by, "bob");
+  EXPECT_EQ(rec.rerun_of, a);
+  expect_refused<Conflict>(fx.store, copy, [&] { fx.scheduler.rerun(copy, "x"); });
+  expect_refused<NotFound>(fx.store, 31337, [&] { fx.scheduler.rerun(31337, "x"); });
+}
+
+TEST(Scheduler, PauseStopsTheQueueAndPersists) {
+  db::Store store(":memory:");
+  FakeRunner runner;
+  std::int64_t a = 0;
+  {
+    Scheduler s(store, runner);
+    a = s.submit("step", "{}", "");
+    s.pause();
+    EXPECT_TRUE(s.paused());
+    EXPECT_FALSE(s.run_next());
+  }
+  Scheduler again(store, runner);  // a restarted daemon stays paused
+  EXPECT_TRUE(again.paused());
+  EXPECT_FALSE(again.run_next());
+  again.resume();
+  EXPECT_TRUE(again.run_next());
+  EXPECT_EQ(store.experiment(a).status, S::completed);
+}
+
+// A daemon killed mid-run leaves the experiment running in the file; the next start marks it
+// interrupted and keeps its samples, and the rest of the queue is untouched.
+TEST(Scheduler, RestartMarksALeftoverRunningExperimentInterruptedAndKeepsItsSamples) {
+  test::TempDir dir;
+  const std::string path = dir.file("jointrig.db");
+  std::int64_t a = 0;
+  std::int64_t b = 0;
+  std::int64_t run = 0;
+  {
+    db::Store store(path);
+    a = store.add_experiment({"step", "{}", "", {}});
+    b = store.add_experiment({"step", "{}", "", {}});
+    run = *store.start_experiment(a, {});
+    store.write_chunks({{run, "tau_s_Nm", 0, 0, 125e-6, {1.0, 2.0, 3.0}}});
+  }  // "killed": never finished
+  db::Store store(path);
+  FakeRunner runner;
+  Scheduler s(store, runner);
+  EXPECT_EQ(s.recovered(), (std::vector<std::int64_t>{a}));
+  const auto rec = store.experiment(a);
+  EXPECT_EQ(rec.status, S::interrupted);
+  EXPECT_FALSE(rec.finished_at.empty());
+  EXPECT_EQ(store.chunks(run, "tau_s_Nm").at(0).data, (std::vector<double>{1.0, 2.0, 3.0}));
+  EXPECT_EQ(store.experiment(b).status, S::queued);
+  EXPECT_EQ(store.events().front().kind, "recovery");
+  // Interrupted is final: it can be re-run, not cancelled.
+  EXPECT_THROW(s.cancel(a), Conflict);
+  EXPECT_EQ(store.experiment(s.rerun(a, "")).rerun_of, a);
+}
+
+TEST(Scheduler, TelemetryPushedByTheRunIsRecorded) {
+  db::Store store(":memory:");
+  auto queue = std::make_unique<TelemetryQueue>();
+  Recorder recorder(store, *queue, {100, std::chrono::milliseconds(5)});
+  FakeRunner runner;
+  runner.on_run = [](const db::ExperimentRecord&, const RunContext& ctx) {
+    for (std::uint64_t k = 0; k < 250; ++k) {
+      TelemetryFrame f;
+      f.sample = k;
+      f.count = 2;
+      f.values[0] = static_cast<double>(k);
+      f.values[1] = -static_cast<double>(k);
+      ctx.telemetry->push(f);
+    }
+    return RunOutcome{};
+  };
+  Scheduler s(store, runner, &recorder);
+  const auto a = s.submit("step", "{}", "");
+  s.run_next();
+  const auto run = store.runs(a).at(0).id;
+  EXPECT_EQ(store.channels(run), (std::vector<std::string>{"iq_A", "tau_s_Nm"}));
+  const auto chunks = store.chunks(run, "iq_A");
+  ASSERT_EQ(chunks.size(), 3u);
+  EXPECT_EQ(chunks[2].first_sample, 200);
+  EXPECT_EQ(chunks[2].data.back(), -249.0);
+  EXPECT_FALSE(recorder.in_run());
+}
+
+TEST(Scheduler, AliveBumpsTheWatchdogHeartbeat) {
+  Fixture fx;
+  fx.scheduler.submit("step", "{}", "");
+  std::uint64_t during = 0;
+  fx.runner.on_run = [&](const db::ExperimentRecord&, const RunContext& ctx) {
+    const auto before = fx.heartbeat.load();
+    for (int i = 0; i < 5; ++i) ctx.alive();
+    during = fx.heartbeat.load() - before;
+    return RunOutcome{};
+  };
+  fx.scheduler.run_next();
+  EXPECT_EQ(during, 5u);
+}
+
+// The worker thread: runs what is submitted; stop() interrupts the running experiment (written
+// before the runner is told) and returns once the runner has.
+TEST(Scheduler, WorkerThreadRunsTheQueueAndStopInterruptsTheRunningOne) {
+  db::Store store(":memory:");
+  FakeRunner runner;
+  std::mutex m;
+  std::condition_variable cv;
+  int finished = 0;
+  bool blocking_started = false;
+  runner.on_run = [&](const db::ExperimentRecord& e, const RunContext& ctx) {
+    if (e.type == "block") {
+      std::unique_lock lock(m);
+      blocking_started = true;
+      cv.notify_all();
+      std::stop_callback wake(ctx.stop, [&] { cv.notify_all(); });
+      cv.wait(lock, [&] { return ctx.stop.stop_requested(); });
+      RunOutcome o;
+      o.kind = RunOutcome::Kind::cancelled;
+      return o;
+    }
+    const std::lock_guard lock(m);
+    ++finished;
+    cv.notify_all();
+    return RunOutcome{};
+  };
+  Scheduler s(store, runner);
+  s.start();
+  const auto a = s.submit("step", "{}", "");
+  const auto b = s.submit("step", "{}", "");
+  {
+    std::unique_lock lock(m);
+    ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(30), [&] { return finished == 2; }));
+  }
+  const auto c = s.submit("block", "{}", "");
+  {
+    std::unique_lock lock(m);
+    ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(30), [&] { return blocking_started; }));
+  }
+  s.stop();
+  EXPECT_EQ(store.experiment(a).status, S::completed);
+  EXPECT_EQ(store.experiment(b).status, S::completed);
+  EXPECT_EQ(store.experiment(c).status, S::interrupted);
+  EXPECT_EQ(store.experiment(c).message, "the daemon was stopped");
+}
+
+}  // namespace
+}  // namespace jointrig
