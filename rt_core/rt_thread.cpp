@@ -4,6 +4,7 @@
 #include <sched.h>
 #include <sys/mman.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -109,13 +110,21 @@ std::vector<std::string> RtThread::start(TickFn tick) {
   running_.store(true, std::memory_order_release);
   std::promise<std::vector<std::string>> setup_done;
   auto warnings = setup_done.get_future();
-  thread_ = std::thread([this, tick, &setup_done] {
-    setup_done.set_value(apply_realtime_setup(config_));
+  // The thread owns the promise: start() may return (and its frame vanish) as soon as the
+  // warnings are set.
+  thread_ = std::thread([this, tick, done = std::move(setup_done)]() mutable {
+    done.set_value(apply_realtime_setup(config_));
     MonotonicClock clock;
     ticks_.store(run_loop(clock, config_, tick, stats_, stop_), std::memory_order_release);
     running_.store(false, std::memory_order_release);
   });
-  return warnings.get();
+  std::vector<std::string> fresh;
+  for (auto& w : warnings.get()) {
+    if (std::find(said_.begin(), said_.end(), w) != said_.end()) continue;
+    said_.push_back(w);
+    fresh.push_back(std::move(w));
+  }
+  return fresh;
 }
 
 void RtThread::join() {

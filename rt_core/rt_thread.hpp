@@ -122,8 +122,9 @@ class RtThread {
   RtThread& operator=(const RtThread&) = delete;
 
   /// Starts the thread and blocks until its real-time setup is done; returns one warning for
-  /// each part of the setup the process was not allowed to do. Throws std::logic_error if the
-  /// loop is already running.
+  /// each part of the setup the process was not allowed to do, each said once: a restart of
+  /// the same RtThread returns only warnings it has not returned before. Throws
+  /// std::logic_error if the loop is already running.
   std::vector<std::string> start(TickFn tick);
   /// Asks the loop to end after the current tick. Any thread.
   void request_stop() noexcept { stop_.store(true, std::memory_order_release); }
@@ -147,6 +148,7 @@ class RtThread {
   std::atomic<bool> stop_{false};
   std::atomic<bool> running_{false};
   std::atomic<std::uint64_t> ticks_{0};
+  std::vector<std::string> said_;  // warnings already returned
 };
 
 /// Applies the real-time setup of `config` to the calling thread; returns what could not be

@@ -244,11 +244,16 @@ TEST(RtThread, ImpossibleSetupIsReportedAsAWarningAndTheLoopStillRuns) {
   EXPECT_NE(warnings[0].find("CPU " + std::to_string(CPU_SETSIZE - 1)), std::string::npos)
       << warnings[0];
   EXPECT_EQ(rt.ticks(), 10u);
+  // Said once: a restart does not repeat it.
+  EXPECT_TRUE(rt.start(tick).empty());
+  rt.join();
+  EXPECT_EQ(rt.ticks(), 10u);
 }
 
 TEST(RtThread, PacedLoopStopsOnRequest) {
   LoopConfig c;
   c.period_s = 1e-3;
+  c.lock_memory = false;  // do not lock the whole test process
   RtThread rt(c);
   std::atomic<std::uint64_t> calls{0};
   auto tick = [&](const TickInfo&) noexcept {
