@@ -42,8 +42,8 @@ endif()
 
 add_subdirectory(rt_core)
 add_subdirectory(rigs)
-add_subdirectory(db)
 add_subdirectory(daemon)
+add_subdirectory(db)
 
 if(JOINTRIG_BUILD_TESTS)
   enable_testing()
