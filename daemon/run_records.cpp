@@ -1,0 +1,28 @@
+#include "daemon/run_records.hpp"
+
+namespace jointrig {
+
+db::TimingRecord timing_record(const TimingSummary& t) {
+  db::TimingRecord r;
+  r.ticks = t.ticks;
+  r.overruns = t.overruns;
+  r.latency_p50_ns = t.wake_latency.p50_ns;
+  r.latency_p99_ns = t.wake_latency.p99_ns;
+  r.latency_p999_ns = t.wake_latency.p999_ns;
+  r.latency_max_ns = t.wake_latency.max_ns;
+  r.compute_p50_ns = t.compute.p50_ns;
+  r.compute_p99_ns = t.compute.p99_ns;
+  r.compute_p999_ns = t.compute.p999_ns;
+  r.compute_max_ns = t.compute.max_ns;
+  return r;
+}
+
+db::TripRecord trip_record(const TripRecord& trip) {
+  db::TripRecord r;
+  r.reason = to_string(trip.reason);
+  r.tick = trip.tick;
+  r.value = trip.value;
+  return r;
+}
+
+}  // namespace jointrig
