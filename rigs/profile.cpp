@@ -9,6 +9,44 @@
 
 namespace jointrig {
 
+namespace {
+
+// [sim]: every key of sim_fields() may appear; the TomlReader's finish() rejects any other.
+void read_sim(TomlReader& r, RigProfile& p) {
+  p.sim = SimConfig::nominal(p.plant);
+  p.has_sim = r.has("sim");
+  if (!p.has_sim) return;
+  p.sim.ideal = false;
+  for (const auto& f : sim_fields()) {
+    const std::string key = "sim." + std::string(f.key);
+    if (!r.has(key)) continue;
+    try {
+      switch (f.kind) {
+        case SimField::Kind::boolean:
+          set_sim_bool(p.sim, f.key, r.boolean_or(key, false), "sim.");
+          break;
+        case SimField::Kind::mode:
+          set_sim_string(p.sim, f.key, r.string(key), "sim.");
+          break;
+        default:
+          set_sim_number(p.sim, f.key, r.finite(key), "sim.");
+          break;
+      }
+    } catch (const ProfileError&) {
+      throw;
+    } catch (const std::invalid_argument& e) {
+      throw ProfileError(p.source + ": " + e.what());
+    }
+  }
+  try {
+    p.sim.validate();
+  } catch (const std::invalid_argument& e) {
+    throw ProfileError(p.source + ": " + e.what());
+  }
+}
+
+}  // namespace
+
 std::vector<std::string> builtin_profiles() {
   std::vector<std::string> names;
   for (const auto& p : kBuiltinProfiles) names.emplace_back(p.name);
@@ -52,6 +90,7 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
   if (l.load_angle_min_rad >= l.load_angle_max_rad) {
     r.fail("limits.load_angle_min_rad", "must be below limits.load_angle_max_rad");
   }
+  read_sim(r, p);
   r.finish();
   return p;
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "rigs/sim_config.hpp"
 #include "rt_core/limits.hpp"
 #include "rt_core/plant_params.hpp"
 
@@ -20,6 +21,10 @@ struct RigProfile {
   double period_s = 0.0;    ///< [rig] period_s, the control period Ts [s]
   PlantParams plant;        ///< [plant]
   Limits limits;            ///< [limits]
+  /// [sim], optional: how the simulated rig emulates this joint. Without the table, the ideal
+  /// rig of the nominal plant (SimConfig::nominal); has_sim says whether the table was there.
+  SimConfig sim;
+  bool has_sim = false;
 };
 
 /// Thrown for any invalid profile; what() names the file and the key.

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <regex>
 
 namespace jointrig {
@@ -91,6 +92,99 @@ TEST(Profile, WrongTypeAndSyntaxErrorsAreNamed) {
 
 TEST(Profile, UnknownNameOrMissingFileIsAnError) {
   EXPECT_THROW((void)load_profile("/nonexistent/profile.toml"), ProfileError);
+}
+
+}  // namespace
+}  // namespace jointrig
+
+namespace jointrig {
+namespace {
+
+const char* kSimTable = R"(
+[sim]
+seed = 7
+substeps = 8
+[sim.plant]
+coulomb_Nm = 0.02
+[sim.environment]
+mode = "bilateral"
+theta_c_rad = -0.1
+[sim.sensors]
+encoder_counts = 4096
+torque_noise_Nm = 0.05
+)";
+
+TEST(ProfileSim, BuiltinProfilesCarryARealisticSimTable) {
+  for (const auto& name : builtin_profiles()) {
+    const RigProfile p = load_profile(name);
+    ASSERT_TRUE(p.has_sim) << name;
+    EXPECT_FALSE(p.sim.ideal);
+    EXPECT_GT(p.sim.coulomb_Nm, 0.0);
+    EXPECT_GT(p.sim.sensors.torque_noise_Nm, 0.0);
+    EXPECT_GT(p.sim.sensors.encoder_counts, 0);
+    EXPECT_EQ(p.sim.environment.mode, EnvironmentMode::unilateral);
+    // The nominal load inertia is that of the load with the disturbance actuator's rotor.
+    EXPECT_NEAR(p.sim.load_inertia_kgm2(), p.plant.Jl_kgm2, 1e-12) << name;
+    EXPECT_DOUBLE_EQ(p.sim.plant.Ks_Nm_rad, p.plant.Ks_Nm_rad);
+  }
+}
+
+TEST(ProfileSim, WithoutSimTableTheRigIsTheIdealNominalOne) {
+  const RigProfile p = parse_profile(default_text(), "test.toml");
+  EXPECT_FALSE(p.has_sim);
+  EXPECT_TRUE(p.sim.ideal);
+  EXPECT_DOUBLE_EQ(p.sim.plant.Jl_kgm2, p.plant.Jl_kgm2);
+  EXPECT_DOUBLE_EQ(p.sim.environment.Ke_Nm_rad, p.plant.Ke_Nm_rad);
+}
+
+TEST(ProfileSim, ReadsKeysAndKeepsDefaultsForTheRest) {
+  const RigProfile p = parse_profile(default_text() + kSimTable, "test.toml");
+  ASSERT_TRUE(p.has_sim);
+  EXPECT_FALSE(p.sim.ideal);
+  EXPECT_EQ(p.sim.seed, 7u);
+  EXPECT_EQ(p.sim.substeps, 8);
+  EXPECT_DOUBLE_EQ(p.sim.coulomb_Nm, 0.02);
+  EXPECT_EQ(p.sim.environment.mode, EnvironmentMode::bilateral);
+  EXPECT_DOUBLE_EQ(p.sim.environment.theta_c_rad, -0.1);
+  EXPECT_EQ(p.sim.sensors.encoder_counts, 4096);
+  EXPECT_DOUBLE_EQ(p.sim.sensors.torque_noise_Nm, 0.05);
+  EXPECT_DOUBLE_EQ(p.sim.plant.Jm_kgm2, p.plant.Jm_kgm2);  // not given: the nominal value
+  EXPECT_DOUBLE_EQ(p.sim.sensors.accelerometer_noise_rad_s2, 0.0);
+}
+
+TEST(ProfileSim, BadKeysAndValuesAreNamed) {
+  const std::string base = default_text() + kSimTable;
+  expect_error(base + "bogus = 1\n", "sim.sensors.bogus: unknown key");
+  expect_error(
+      std::regex_replace(base, std::regex("torque_noise_Nm = 0.05"), "torque_noise_Nm = -0.05"),
+      "sim.sensors.torque_noise_Nm: must not be negative");
+  expect_error(std::regex_replace(base, std::regex("\"bilateral\""), "\"sticky\""),
+               "sim.environment.mode: unknown environment mode 'sticky'");
+  expect_error(std::regex_replace(base, std::regex("substeps = 8"), "substeps = 2.5"),
+               "sim.substeps: must be an integer");
+  expect_error(std::regex_replace(base, std::regex("substeps = 8"), "substeps = 0"),
+               "sim.substeps: must be in 1");
+  expect_error(std::regex_replace(base, std::regex("seed = 7"), "seed = \"x\""),
+               "sim.seed: must be a number");
+}
+
+TEST(ProfileSim, EveryListedFieldIsSettable) {
+  for (const auto& f : sim_fields()) {
+    SimConfig c = SimConfig::nominal(load_profile("default").plant);
+    switch (f.kind) {
+      case SimField::Kind::boolean:
+        EXPECT_NO_THROW(set_sim_bool(c, f.key, true, "sim.")) << f.key;
+        break;
+      case SimField::Kind::mode:
+        EXPECT_NO_THROW(set_sim_string(c, f.key, "unilateral", "sim.")) << f.key;
+        break;
+      default:
+        EXPECT_NO_THROW(set_sim_number(c, f.key, 3.0, "sim.")) << f.key;
+        EXPECT_THROW(set_sim_number(c, f.key, std::nan(""), "sim."), std::invalid_argument);
+    }
+  }
+  SimConfig c;
+  EXPECT_THROW(set_sim_number(c, "nope", 1.0, "rig."), std::invalid_argument);
 }
 
 }  // namespace

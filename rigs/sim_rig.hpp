@@ -1,0 +1,114 @@
+#pragma once
+// The simulated rig: a nonlinear two-inertia joint with its drive, a disturbance actuator on the
+// load side, an environment, and sensors like a real rig's. Implements rt_core/rig.hpp.
+//
+// Plant (sign conventions of rt_core/types.hpp; J_L = J_l + J_d, the load with the disturbance
+// actuator's rotor rigidly coupled to it):
+//   J_m omega_m' = K_t i_q - D_m omega_m - tau_c(omega_m) - tau_s / R_g                 (2.9)
+//   tau_s        = K_s (theta_m / R_g - theta_l) + D_s (omega_m / R_g - omega_l)
+//   J_L omega_l' = tau_s - tau_e + tau_d,  i.e. tau_l^ext = tau_e - tau_d               (2.65)
+//   tau_c(w)     = F_c w / sqrt(w^2 + w_eps^2)   (Coulomb friction, smoothly regularised)
+//   i_q'         = g_c (sat(i_q^ref) - i_q)      (current loop; i_q = sat(i_q^ref) if ideal)
+//   tau_d'       = g_d (sat(tau_d^cmd) - tau_d)  (disturbance torque loop, or ideal)
+//   tau_e        = K_e (theta_l - theta_c) + D_e omega_l           bilateral
+//                = max(0, that) while theta_l > theta_c, else 0    unilateral (never pulls)
+//                = 0                                               none
+//
+// Sensors, sampled at the end of each period (the left limit at the next tick's start):
+//   motor and load encoders: floor(theta / q) q with q = 2 pi / counts (or exact);
+//   velocities: the drive's estimate, the backward difference of the encoder angle over one
+//     period through a first-order low-pass y += (1 - exp(-g Ts)) (v - y) (or the exact
+//     velocity when there is neither quantisation nor filter);
+//   torsion torque and load acceleration through first-order lags g / (s + g), integrated with
+//     the plant, plus Gaussian noise; current and disturbance torque plus Gaussian noise.
+//
+// Integration: classical fourth-order Runge-Kutta, `substeps` equal steps per control period,
+// the commands held constant over the period (zero-order hold). Everything is deterministic: the
+// noise comes from the rig's own xoshiro256** (rigs/rng.hpp) seeded by config.seed at activate().
+// write() advances the plant by one period; read() returns the sample taken at the end of the
+// last write(); both are noexcept and allocation-free.
+
+#include <array>
+#include <string>
+
+#include "rigs/rng.hpp"
+#include "rigs/sim_config.hpp"
+#include "rt_core/recording.hpp"
+#include "rt_core/rig.hpp"
+
+namespace jointrig {
+
+class SimRig final : public Rig, public ChannelSource {
+ public:
+  /// The plant's true state and a few derived signals, for tests and recording.
+  struct Truth {
+    double theta_m_rad = 0.0;
+    double omega_m_rad_s = 0.0;
+    double theta_l_rad = 0.0;
+    double omega_l_rad_s = 0.0;
+    double iq_A = 0.0;
+    double tau_d_Nm = 0.0;
+    double tau_s_Nm = 0.0;
+    double tau_e_Nm = 0.0;  ///< environment torque tau_e (against positive load motion)
+    double a_l_rad_s2 = 0.0;
+    bool in_contact = false;
+  };
+
+  /// Throws std::invalid_argument naming the bad field.
+  SimRig(const SimConfig& config, double period_s, std::string name = "sim");
+
+  [[nodiscard]] std::string_view name() const override { return name_; }
+  void configure() override {}
+  void activate() override;
+  void deactivate() noexcept override;
+  RigStatus read(Sensors& out) noexcept override;
+  RigStatus write(const Actuation& command) noexcept override;
+  [[nodiscard]] double period_s() const override { return period_s_; }
+  [[nodiscard]] bool can_run_fast() const override { return true; }
+
+  [[nodiscard]] std::span<const std::string_view> channel_names() const override;
+  void sample_channels(std::span<double> out) const noexcept override;
+
+  [[nodiscard]] const Truth& truth() const { return truth_; }
+  /// The configuration as run (SimConfig::effective()).
+  [[nodiscard]] const SimConfig& config() const { return c_; }
+
+ private:
+  static constexpr int kStates = 8;
+  using State = std::array<double, kStates>;
+  enum : int { kThm, kWm, kThl, kWl, kIq, kTd, kTrq, kAcc };
+
+  void derivative(const State& x, State& dx) const noexcept;
+  void rk4(double h) noexcept;
+  void take_sample() noexcept;
+  [[nodiscard]] double environment_torque(double theta_l, double omega_l) const noexcept;
+
+  SimConfig c_;
+  double period_s_;
+  std::string name_;
+  // Derived constants.
+  double inv_jm_ = 0.0;
+  double inv_jl_ = 0.0;
+  double q_motor_ = 0.0;  // encoder quantum [rad]; 0: exact
+  double q_load_ = 0.0;
+  double velocity_alpha_ = 1.0;
+  bool estimate_velocity_ = false;
+  bool estimate_load_velocity_ = false;
+
+  // Run state.
+  bool active_ = false;
+  bool fault_ = false;
+  State x_{};
+  double iq_cmd_ = 0.0;  // saturated commands held over the period
+  double td_cmd_ = 0.0;
+  double theta_m_meas_prev_ = 0.0;
+  double theta_l_meas_prev_ = 0.0;
+  double omega_m_est_ = 0.0;
+  double omega_l_est_ = 0.0;
+  std::uint64_t sequence_ = 0;
+  Rng rng_;
+  Sensors sample_;
+  Truth truth_;
+};
+
+}  // namespace jointrig
