@@ -1,0 +1,87 @@
+#include "rt_core/experiment.hpp"
+
+#include <gtest/gtest.h>
+
+#include "rigs/profile.hpp"
+#include "rigs/sim_rig.hpp"
+#include "tests/support/alloc_counter.hpp"
+
+namespace jointrig {
+namespace {
+
+TEST(ExperimentTick, CommandsTheControllerOutputPlusExcitationAndRecordsEveryTick) {
+  const RigProfile p = load_profile("default");
+  SimRig rig(p.sim, p.period_s);
+  rig.activate();
+  Controller c = make_controller({"none", {}, {}}, p.plant, p.period_s);
+  const ExperimentSignals signals{Signal::step(1.0, 0.01), Signal::pulse(2.0, 0.02, 0.005),
+                                  Signal::constant(0.25)};
+  ExperimentTick tick(c, signals);
+  Recording rec(recording_channels(&rig), 400, p.period_s);
+  EXPECT_TRUE(rec.has("sim.tau_e_Nm"));
+  const RunOutcome out = run_ticks(rig, tick, rec, 400, &rig, nullptr);
+  EXPECT_EQ(out.end, RunOutcome::End::completed);
+  ASSERT_EQ(rec.rows(), 400u);
+  const auto t = rec.channel("t_s");
+  const auto iq = rec.channel("iq_ref_A");
+  const auto td = rec.channel("tau_d_cmd_Nm");
+  for (std::size_t k = 0; k < rec.rows(); ++k) {
+    EXPECT_DOUBLE_EQ(t[k], static_cast<double>(k) * p.period_s);
+    EXPECT_DOUBLE_EQ(iq[k], signals.reference(t[k]) + 0.25);
+    EXPECT_DOUBLE_EQ(td[k], signals.disturbance_Nm(t[k]));
+  }
+  // Sensors are recorded as read at the start of the tick: the first row is the rest state.
+  EXPECT_DOUBLE_EQ(rec.channel("theta_m_rad")[0], 0.0);
+  EXPECT_GT(rec.channel("theta_m_rad")[399], 0.0);
+}
+
+TEST(ExperimentTick, OfflineLoopDoesNotAllocate) {
+  const RigProfile p = load_profile("default");
+  SimRig rig(p.sim, p.period_s);
+  rig.activate();
+  Controller c = make_controller({"dob", {}, {}}, p.plant, p.period_s);
+  const ExperimentSignals signals{Signal::chirp(10.0, 1.0, 50.0, 0.0, 0.1, false),
+                                  Signal::constant(0.0), Signal::constant(0.0)};
+  ExperimentTick tick(c, signals);
+  Recording rec(recording_channels(&rig), 800, p.period_s);
+  test::AllocationGuard guard;
+  (void)run_ticks(rig, tick, rec, 800, &rig, &p.limits);
+  EXPECT_EQ(guard.allocations(), 0u);
+  EXPECT_EQ(rec.rows(), 800u);
+}
+
+TEST(ExperimentTick, StopsAtTheFirstSampleBeyondALimitAndClampsCommands) {
+  RigProfile p = load_profile("default");
+  SimRig rig(p.sim, p.period_s);
+  rig.activate();
+  Controller c = make_controller({"none", {}, {}}, p.plant, p.period_s);
+  // 50 A asked into the wall: clamped to the 12 A limit, the torsion torque still passes 30 N m.
+  const ExperimentSignals signals{Signal::constant(50.0), Signal::constant(0.0),
+                                  Signal::constant(0.0)};
+  ExperimentTick tick(c, signals);
+  Recording rec(recording_channels(&rig), 80000, p.period_s);
+  const RunOutcome out = run_ticks(rig, tick, rec, 80000, &rig, &p.limits);
+  EXPECT_EQ(out.end, RunOutcome::End::limit);
+  EXPECT_EQ(out.reason, "torsion torque limit");
+  EXPECT_LT(out.ticks, 80000u);
+  EXPECT_EQ(rec.rows(), out.ticks);
+  const auto tau = rec.channel("tau_s_Nm");
+  EXPECT_GT(std::abs(tau[rec.rows() - 1]), p.limits.torsion_torque_Nm);
+  EXPECT_LE(std::abs(tau[rec.rows() - 2]), p.limits.torsion_torque_Nm);
+  for (const double i : rec.channel("iq_ref_A")) EXPECT_LE(i, p.limits.current_A);
+}
+
+TEST(Recording, DropsAndCountsRowsBeyondItsCapacity) {
+  Recording rec({"a", "b"}, 2, 1e-3);
+  const double row[] = {1.0, 2.0};
+  EXPECT_TRUE(rec.push(row));
+  EXPECT_TRUE(rec.push(row));
+  EXPECT_FALSE(rec.push(row));
+  EXPECT_EQ(rec.dropped(), 1u);
+  EXPECT_EQ(rec.channel("b")[1], 2.0);
+  EXPECT_THROW((void)rec.channel("c"), std::invalid_argument);
+  EXPECT_THROW(Recording({"a", "a"}, 1, 1e-3), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace jointrig
