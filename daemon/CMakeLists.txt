@@ -3,6 +3,10 @@
 set(DAEMON_LIB_SOURCES cli.cpp cli_design.cpp)
 add_library(daemon ${DAEMON_LIB_SOURCES})
 target_include_directories(daemon PUBLIC ${PROJECT_SOURCE_DIR})
+# Experiment plans (schema-validated) and the offline run.
+target_sources(daemon PRIVATE json_schema.cpp plan.cpp experiment_run.cpp cli_run.cpp)
+jointrig_embed_text(daemon ${CMAKE_CURRENT_SOURCE_DIR}/plan_schema.json daemon/plan_schema_embedded.hpp
+                    kPlanSchemaJson)
 target_link_libraries(daemon PUBLIC rigs rt_core CLI11::CLI11 Boost::json PRIVATE jointrig_warnings)
 
 add_executable(jointrig jointrig_main.cpp)

@@ -3,6 +3,8 @@
 #include <iostream>
 #include <map>
 
+#include "daemon/plan.hpp"
+
 namespace jointrig::cli {
 
 namespace {
@@ -56,6 +58,7 @@ int run(int argc, char** argv) {
     verbs[app.get_subcommands({})[before]] = std::move(v);
   };
   add(add_design);
+  add(add_run);
 
   try {
     app.parse(argc, argv);
@@ -71,6 +74,14 @@ int run(int argc, char** argv) {
     if (!sub->parsed()) continue;
     try {
       return verb();
+    } catch (const PlanError& e) {
+      if (common.json) {
+        print_json(
+            {{"error", {{"code", "bad_input"}, {"message", e.what()}, {"field", e.field()}}}});
+      } else {
+        std::cerr << "jointrig: " << e.what() << "\n";
+      }
+      return kExitBadInput;
     } catch (const std::invalid_argument& e) {
       if (common.json) {
         print_json({{"error", {{"code", "bad_input"}, {"message", e.what()}}}});

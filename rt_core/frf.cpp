@@ -9,6 +9,28 @@
 
 namespace jointrig {
 
+namespace {
+
+// out = (x - its least-squares line) * w, or (x - its mean) * w when !linear.
+void detrend(std::span<const double> x, const std::vector<double>& w, bool linear,
+             std::vector<std::complex<double>>& out) {
+  const double n = static_cast<double>(x.size());
+  double sx = 0.0;
+  double sxy = 0.0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sx += x[i];
+    sxy += static_cast<double>(i) * x[i];
+  }
+  const double mi = 0.5 * (n - 1.0);
+  const double slope = linear ? (sxy - mi * sx) / (n * (n * n - 1.0) / 12.0) : 0.0;
+  const double intercept = sx / n - slope * mi;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    out[i] = (x[i] - intercept - slope * static_cast<double>(i)) * w[i];
+  }
+}
+
+}  // namespace
+
 FrequencyResponse h1_estimate(std::span<const double> x, std::span<const double> y,
                               double sample_rate_hz, std::size_t segment, SpectralWindow window) {
   if (x.size() != y.size()) throw std::invalid_argument("h1_estimate: records differ in length");
@@ -25,19 +47,12 @@ FrequencyResponse h1_estimate(std::span<const double> x, std::span<const double>
   std::vector<std::complex<double>> fx(segment);
   std::vector<std::complex<double>> fy(segment);
   for (std::size_t start = 0; start + segment <= x.size(); start += hop) {
-    // Each segment's mean is removed: a drift would leak into the lowest bins.
-    double mx = 0.0;
-    double my = 0.0;
-    for (std::size_t i = 0; i < segment; ++i) {
-      mx += x[start + i];
-      my += y[start + i];
-    }
-    mx /= static_cast<double>(segment);
-    my /= static_cast<double>(segment);
-    for (std::size_t i = 0; i < segment; ++i) {
-      fx[i] = (x[start + i] - mx) * w[i];
-      fy[i] = (y[start + i] - my) * w[i];
-    }
+    // A Hann-windowed segment loses its least-squares line (a drift would leak into every
+    // bin); a rectangular one, meant to hold whole periods of a periodic excitation, only its
+    // mean (removing a line would leak the periodic response's own trend).
+    const bool linear = window == SpectralWindow::hann;
+    detrend(x.subspan(start, segment), w, linear, fx);
+    detrend(y.subspan(start, segment), w, linear, fy);
     fft(fx);
     fft(fy);
     for (std::size_t k = 0; k < bins; ++k) {

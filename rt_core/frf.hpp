@@ -1,9 +1,11 @@
 #pragma once
 // Frequency-response estimation and a parametric fit, for the frf and backdrive experiments.
 //
-// H1 estimate (Welch): the records are cut into segments of length L (power of two) with 50 %
-// overlap, each Hann-windowed (or not, for periodic excitations whose period is L) and
-// transformed; with S_xx = <|X|^2>, S_yy = <|Y|^2>, S_yx = <Y X*> averaged over segments,
+// H1 estimate (Welch): the records are cut into segments of length L (power of two), either
+// Hann-windowed with 50 % overlap after removing each segment's least-squares line, or (for
+// periodic excitations whose period divides L) rectangular, without overlap, after removing the
+// mean; each is transformed and with S_xx = <|X|^2>, S_yy = <|Y|^2>, S_yx = <Y X*> averaged over
+// segments,
 //   H1(f) = S_yx / S_xx,   coherence gamma^2(f) = |S_yx|^2 / (S_xx S_yy).
 //
 // Resonance fit: the response H(s) = K (s^2 + b1' s + b0') / (s^2 + a1 s + a0), i.e. zeros

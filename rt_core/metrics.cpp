@@ -283,16 +283,24 @@ FrfMetrics frf_metrics(std::span<const double> x, std::span<const double> y, dou
   const std::size_t k0 = index_at(spec.start_s, fs, x.size());
   const auto xs = x.subspan(k0);
   const auto ys = y.subspan(k0);
+  if (xs.size() < 64) throw std::invalid_argument("frf: the record after start_s is too short");
   std::size_t segment = spec.segment;
-  while (segment > xs.size() && segment > 8) segment /= 2;
+  while (segment + 1 > xs.size() && segment > 8) segment /= 2;
   FrfMetrics m;
-  m.response = h1_estimate(xs, ys, fs, segment, spec.window);
   if (spec.input == FrfInput::current) {
-    // theta_m / i_q -> a_m / tau_m = (j w)^2 theta_m / (K_tn i_q).
+    // The mean motor velocity over each period, (theta_m[k] - theta_m[k-1]) / Ts, against the
+    // current held over that same period: a_m / tau_m = j w (omega_m / i_q) / K_tn, without the
+    // half-period offset that theta_m itself would have, and with no rigid-body ramp.
+    std::vector<double> v(ys.size(), 0.0);
+    for (std::size_t k = 1; k < ys.size(); ++k) v[k] = (ys[k] - ys[k - 1]) * fs;
+    m.response =
+        h1_estimate(xs.subspan(1), std::span<const double>(v).subspan(1), fs, segment, spec.window);
     for (std::size_t i = 0; i < m.response.h.size(); ++i) {
       const double w = kTwoPi * m.response.frequency_hz[i];
-      m.response.h[i] *= -w * w / spec.nominal.Kt_Nm_A;
+      m.response.h[i] *= std::complex<double>(0.0, w) / spec.nominal.Kt_Nm_A;
     }
+  } else {
+    m.response = h1_estimate(xs, ys, fs, segment, spec.window);
   }
   double coh = 0.0;
   int count = 0;

@@ -1,0 +1,75 @@
+// jointrig run PLAN.json [--out DIR] [--profile P]
+// Runs one experiment offline on the simulated rig, as fast as possible; prints its metrics and,
+// with --out, writes DIR/samples.csv and DIR/metrics.json. A bad plan exits 2 and writes nothing.
+
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "daemon/cli.hpp"
+#include "daemon/experiment_run.hpp"
+#include "daemon/plan.hpp"
+
+namespace jointrig::cli {
+
+namespace {
+
+struct RunArgs {
+  std::string plan;
+  std::string out;
+  std::string profile = "default";
+};
+
+void print_text(const boost::json::object& doc) {
+  std::cout << doc.at("type").as_string() << " with " << doc.at("controller").as_string()
+            << " on profile " << doc.at("profile").as_string() << ": "
+            << (doc.at("failed").as_bool() ? "FAILED" : "ok") << "\n";
+  for (const auto& [k, v] : doc.at("metrics").as_object()) {
+    if (v.is_array() && v.as_array().size() > 8) continue;  // spectra: see metrics.json
+    std::cout << "  " << k << " = " << boost::json::serialize(v) << "\n";
+  }
+}
+
+}  // namespace
+
+Verb add_run(CLI::App& app, const Common& common) {
+  auto args = std::make_shared<RunArgs>();
+  auto* cmd = app.add_subcommand("run", "Run one experiment plan offline on the simulated rig");
+  cmd->add_option("plan", args->plan, "Experiment plan (JSON)")->required();
+  cmd->add_option("--out", args->out, "Directory for samples.csv and metrics.json");
+  cmd->add_option("--profile", args->profile, "Builtin profile name or TOML path")
+      ->capture_default_str();
+  return [args, &common]() {
+    std::ifstream in(args->plan);
+    if (!in) throw BadInput(args->plan + ": cannot read the plan");
+    std::stringstream text;
+    text << in.rdbuf();
+    const RigProfile profile = load_profile(args->profile);
+    const auto plan = parse_plan(text.str());
+    check_plan(*plan, profile);
+    const ExperimentResult result = run_experiment(*plan, profile);
+    const boost::json::object doc = result_document(*plan, profile, result);
+    if (!args->out.empty()) {
+      try {
+        const std::filesystem::path dir(args->out);
+        std::filesystem::create_directories(dir);
+        write_samples_csv(dir / "samples.csv", *plan, profile, result);
+        std::ofstream m(dir / "metrics.json");
+        m << boost::json::serialize(doc) << "\n";
+        if (!m) throw std::runtime_error((dir / "metrics.json").string() + ": write failed");
+      } catch (const std::exception& e) {
+        std::cerr << "jointrig: " << e.what() << "\n";
+        return kExitFailed;
+      }
+    }
+    if (common.json) {
+      print_json(doc);
+    } else {
+      print_text(doc);
+    }
+    return result.failed ? kExitFailed : kExitOk;
+  };
+}
+
+}  // namespace jointrig::cli

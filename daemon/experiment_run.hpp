@@ -1,0 +1,42 @@
+#pragma once
+// Runs a checked ExperimentPlan offline on the simulated rig of a profile, as fast as possible:
+// for each run (one, or one per ke_sweep point) a fresh SimRig and controller, the tick of
+// rt_core/experiment.hpp with the profile's limits, then the type's metrics.
+
+#include <boost/json.hpp>
+#include <filesystem>
+#include <vector>
+
+#include "daemon/plan.hpp"
+#include "rt_core/experiment.hpp"
+#include "rt_core/recording.hpp"
+
+namespace jointrig {
+
+struct RunRecord {
+  RunOutcome outcome;
+  Recording recording;
+  KeSweepPoint point;  ///< for ke_sweep
+};
+
+struct ExperimentResult {
+  std::vector<RunRecord> runs;
+  boost::json::object metrics;
+  /// A run ended before its duration (a limit or a rig fault) where that fails the experiment
+  /// (every type but ke_sweep, whose unstable points are results).
+  bool failed = false;
+};
+
+/// Runs `plan` (check_plan() must have accepted it for `profile`).
+ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile);
+
+/// The JSON document `jointrig run` prints and writes as metrics.json.
+boost::json::object result_document(const ExperimentPlan& plan, const RigProfile& profile,
+                                    const ExperimentResult& result);
+
+/// Writes the samples (the plan's channels, every decimation-th row; for ke_sweep a leading
+/// "point" column) as CSV with a header line. Throws std::runtime_error on I/O failure.
+void write_samples_csv(const std::filesystem::path& file, const ExperimentPlan& plan,
+                       const RigProfile& profile, const ExperimentResult& result);
+
+}  // namespace jointrig
