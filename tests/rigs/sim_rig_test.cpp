@@ -316,16 +316,21 @@ TEST(SimRigRealistic, ALoadThrownAtTheWallBouncesOff) {
   SimRig rig(c, kTs);
   rig.activate();
   int contacts = 0;
+  int separations = 0;
   bool was = false;
   double max_te = 0.0;
   for (int k = 0; k < 16000; ++k) {
     (void)rig.write({0.0, k < 160 ? 5.0 : 0.0});  // a 20 ms push toward the wall, then nothing
     const bool now = rig.truth().in_contact;
     contacts += (now && !was) ? 1 : 0;
+    separations += (!now && was) ? 1 : 0;
     was = now;
     max_te = std::max(max_te, rig.truth().tau_e_Nm);
   }
-  EXPECT_GE(contacts, 2);  // free load, stiff lightly damped wall: it comes back
+  // No controller holds it: the wall throws the joint back, and friction stops it off the wall.
+  EXPECT_GE(contacts, 1);
+  EXPECT_EQ(separations, contacts);
+  EXPECT_LT(rig.truth().theta_l_rad, c.environment.theta_c_rad);
   EXPECT_GT(max_te, 1.0);
 }
 
