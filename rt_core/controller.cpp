@@ -16,6 +16,14 @@ const std::vector<std::pair<std::string, Builder>>& registry() {
   static const std::vector<std::pair<std::string, Builder>> table = {
       {"none", build_none},
       {"dob", build_dob},
+      {"ltc_dob", build_ltc_dob},
+      {"rrc_ltc", build_rrc_ltc},
+      {"ttc_mnc", build_ttc_mnc},
+      {"ttc_pid", build_ttc_pid},
+      {"errc_ltc", build_errc_ltc},
+      {"force_impulse", build_force_impulse},
+      {"force_impulse_ltc", build_force_impulse_ltc},
+      {"velocity_pi", build_velocity_pi},
   };
   return table;
 }
