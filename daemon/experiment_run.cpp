@@ -179,6 +179,7 @@ void single_run_metrics(const ExperimentPlan& plan, const RunRecord& run,
     case ExperimentType::backdrive: {
       BackdriveSpec spec = plan.backdrive;
       spec.Jl_nominal_kgm2 = nominal.Jl_kgm2;
+      spec.excitation_start_s = plan.disturbance_Nm.start_s();
       spec.excitation_end_s = std::min(plan.disturbance_Nm.end_s(), plan.duration_s);
       const auto b = backdrive_metrics(rec.channel("a_l_rad_s2"), rec.channel("tau_d_Nm"),
                                        rec.channel("tau_s_Nm"), fs, spec);
@@ -187,7 +188,9 @@ void single_run_metrics(const ExperimentPlan& plan, const RunRecord& run,
       m.emplace("gbf_ideal_kgm2_inv", number(1.0 / nominal.Jl_kgm2));
       m.emplace("resonance_peak_db", number(b.resonance_peak_db));
       m.emplace("resonance_frequency_rad_s", number(b.resonance_frequency_rad_s));
-      m.emplace("residual_vibration_rms_rad_s2", number(b.residual_rms_rad_s2));
+      m.emplace("residual_rms_rad_s2", number(b.residual_rms_rad_s2));
+      m.emplace("noise_rms_rad_s2", number(b.noise_rms_rad_s2));
+      m.emplace("residual_vibration_rms_rad_s2", number(b.residual_vibration_rms_rad_s2));
       m.emplace("residual_frequency_rad_s", number(b.residual_frequency_rad_s));
       m.emplace("impact_torque_Nm", number(b.impact_torque_Nm));
       m.emplace("omega_a_nominal_rad_s", number(nominal.omega_a()));

@@ -256,6 +256,7 @@ std::shared_ptr<const ExperimentPlan> parse_plan(const json::value& v) {
   p.backdrive.low_max_hz = num(m, "low_max_hz", 2.0);
   p.backdrive.max_hz = num(m, "max_hz", 200.0);
   p.backdrive.residual_delay_s = num(m, "residual_delay_s", 0.0);
+  p.backdrive.residual_window_s = num(m, "residual_window_s", 0.25);
   p.frf.input = str(m, "input", "current") == "current" ? FrfInput::current : FrfInput::disturbance;
   p.frf.start_s = num(m, "start_s", 0.0);
   p.frf.f_min_hz = num(m, "f_min_hz", 10.0);

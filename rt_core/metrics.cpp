@@ -244,14 +244,24 @@ BackdriveMetrics backdrive_metrics(std::span<const double> a_l, std::span<const 
   }
   m.gbf_low_db = low_count > 0 ? low_db / low_count : kNaN;
   m.gbf_low_kgm2_inv = low_count > 0 ? low_abs / low_count : kNaN;
-  const std::size_t kr = index_at(spec.excitation_end_s + spec.residual_delay_s, fs, a_l.size());
-  if (a_l.size() - kr >= 64) {
-    m.residual_rms_rad_s2 = rms_about_mean(a_l.subspan(kr));
-    m.residual_frequency_rad_s = dominant_frequency(a_l.subspan(kr), fs);
+  const double from_s = spec.excitation_end_s + spec.residual_delay_s;
+  const std::size_t kr = index_at(from_s, fs, a_l.size());
+  const std::size_t ke = spec.residual_window_s > 0.0
+                             ? index_at(from_s + spec.residual_window_s, fs, a_l.size())
+                             : a_l.size();
+  if (ke > kr && ke - kr >= 64) {
+    const auto w = a_l.subspan(kr, ke - kr);
+    m.residual_rms_rad_s2 = rms_about_mean(w);
+    m.residual_frequency_rad_s = dominant_frequency(w, fs);
   } else {
     m.residual_rms_rad_s2 = kNaN;
     m.residual_frequency_rad_s = kNaN;
   }
+  const std::size_t kn = index_at(spec.excitation_start_s, fs, a_l.size());
+  m.noise_rms_rad_s2 = kn >= 64 ? rms_about_mean(a_l.subspan(0, kn)) : kNaN;
+  const double noise = std::isnan(m.noise_rms_rad_s2) ? 0.0 : m.noise_rms_rad_s2;
+  m.residual_vibration_rms_rad_s2 =
+      std::sqrt(std::max(0.0, m.residual_rms_rad_s2 * m.residual_rms_rad_s2 - noise * noise));
   m.impact_torque_Nm = max_abs(tau_s);
   return m;
 }

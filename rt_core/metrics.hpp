@@ -10,8 +10,9 @@
 //  backdrive the disturbance actuator applies tau_d: G_bf = a_l / tau_l^ext with tau_l^ext = -tau_d
 //            (rt_core/types.hpp), so an ideally back-drivable joint has |G_bf| = 1/J_ln (2.8):
 //            its low-frequency level relative to 1/J_ln in dB, the largest resonance peak, the
-//            residual vibration of a_l after the excitation (RMS, dominant frequency) and the
-//            impact torque max |tau_s|.
+//            residual vibration of a_l in a window after the excitation (RMS less the noise
+//            floor measured at rest before it, and the dominant frequency) and the impact torque
+//            max |tau_s|.
 //  frf       H1 estimate with coherence, and identification of omega_a, omega_r, J_m, J_l, K_s
 //            from a fit of the two-inertia response (see identify()).
 //  contact   contacts with the environment at theta_c (theta_l beyond it, with hysteresis),
@@ -69,16 +70,21 @@ struct BackdriveSpec {
   double Jl_nominal_kgm2 = 0.0;  ///< J_ln of the ideal G_bf
   double low_min_hz = 0.5;       ///< low-frequency band of the G_bf level
   double low_max_hz = 2.0;
-  double max_hz = 200.0;          ///< resonance search up to here
-  double excitation_end_s = 0.0;  ///< residual vibration is measured from here + delay
+  double max_hz = 200.0;            ///< resonance search up to here
+  double excitation_start_s = 0.0;  ///< the sensor noise floor is measured before this
+  double excitation_end_s = 0.0;    ///< residual vibration is measured from here + delay
   double residual_delay_s = 0.0;
+  double residual_window_s = 0.25;  ///< for this long; 0: to the end of the record
 };
 struct BackdriveMetrics {
   double gbf_low_db = 0.0;        ///< mean of 20 log10(|G_bf| J_ln) over the low band (0 dB: ideal)
   double gbf_low_kgm2_inv = 0.0;  ///< mean |G_bf| there [1/(kg m^2)]
   double resonance_peak_db = 0.0;  ///< max of 20 log10(|G_bf| J_ln) above the low band
   double resonance_frequency_rad_s = 0.0;
-  double residual_rms_rad_s2 = 0.0;
+  double residual_rms_rad_s2 = 0.0;  ///< RMS of a_l (about its mean) in the residual window
+  double noise_rms_rad_s2 = 0.0;     ///< RMS of a_l before the excitation (at rest); NaN if none
+  /// sqrt(residual^2 - noise^2): the vibration without the sensor's noise floor.
+  double residual_vibration_rms_rad_s2 = 0.0;
   double residual_frequency_rad_s = 0.0;
   double impact_torque_Nm = 0.0;
   FrequencyResponse gbf;  ///< the estimate G_bf(f) used

@@ -69,7 +69,8 @@ TEST(BackdriveMetrics, IdealInertiaIsZeroDecibelsAndHalfTheInertiaSixMore) {
   for (const double j : {jl, 0.5 * jl}) {
     std::vector<double> a_l(tau_d.size());
     for (std::size_t k = 0; k < a_l.size(); ++k) a_l[k] = tau_d[k] / j;  // a free inertia j
-    const auto m = backdrive_metrics(a_l, tau_d, tau_d, kFs, {jl, 0.5, 2.0, 200.0, 0.51, 0.0});
+    const auto m =
+        backdrive_metrics(a_l, tau_d, tau_d, kFs, {jl, 0.5, 2.0, 200.0, 0.5, 0.51, 0.0, 0.0});
     EXPECT_NEAR(m.gbf_low_db, 20.0 * std::log10(jl / j), 1e-6) << j;
     EXPECT_NEAR(m.gbf_low_kgm2_inv, 1.0 / j, 1e-6 / j);
     EXPECT_NEAR(m.residual_rms_rad_s2, 0.0, 1e-12);
@@ -88,7 +89,8 @@ TEST(BackdriveMetrics, ResidualVibrationAndResonance) {
         tau_d[k] / jl +
         (t >= 0.502 ? 2.0 * std::exp(-3.0 * (t - 0.502)) * std::sin(300.0 * (t - 0.502)) : 0.0);
   }
-  const auto m = backdrive_metrics(a_l, tau_d, tau_d, kFs, {jl, 0.5, 2.0, 200.0, 0.502, 0.0});
+  const auto m =
+      backdrive_metrics(a_l, tau_d, tau_d, kFs, {jl, 0.5, 2.0, 200.0, 0.5, 0.502, 0.0, 0.0});
   EXPECT_NEAR(m.residual_frequency_rad_s, 300.0, 1.0);
   // RMS of 2 exp(-3 t) sin(300 t) over T = 3.498 s: sqrt(2 (1 - exp(-6 T)) / (6 T)).
   EXPECT_NEAR(m.residual_rms_rad_s2, std::sqrt(2.0 / (6.0 * 3.498)), 0.005);
