@@ -69,6 +69,7 @@ json::object step_metrics_json(const ExperimentPlan& plan, const RunRecord& run,
   spec.initial = plan.reference(spec.start_s - run.recording.period_s());
   spec.band = plan.step_band;
   spec.analysis_delay_s = plan.step_analysis_delay_s;
+  spec.smoothing_s = plan.step_smoothing_s;
   const bool completed = run.outcome.end == RunOutcome::End::completed;
   const StepMetrics m = step_metrics(y, run.recording.channel("tau_s_Nm"), fs, spec, completed);
   json::object o = step_json(m);

@@ -1,6 +1,7 @@
 #include "daemon/json_schema.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <optional>
 
@@ -54,7 +55,13 @@ bool has_type(const json::value& v, std::string_view type) {
   return false;
 }
 
+// JSON text of a value, doubles in their shortest round-trip form (0.1, not 1E-1).
 std::string show(const json::value& v) {
+  if (v.is_double()) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v.get_double());
+    return {buf, r.ptr};
+  }
   return json::serialize(v);
 }
 
@@ -161,22 +168,24 @@ void JsonSchema::validate(const json::value& s, const json::value& v,
     }
   }
   if (const auto n = number(v)) {
-    const auto bound = [&](const char* key) -> std::optional<double> {
-      if (const auto* b = o.if_contains(key)) return number(*b);
-      return std::nullopt;
+    struct Bound {
+      const char* key;
+      const char* text;
+      bool (*ok)(double, double);
     };
-    auto fmt = [](double x) { return show(json::value(x)); };
-    if (const auto b = bound("minimum"); b && !(*n >= *b)) {
-      throw SchemaError(path, "must be >= " + fmt(*b) + " (got " + show(v) + ")");
-    }
-    if (const auto b = bound("exclusiveMinimum"); b && !(*n > *b)) {
-      throw SchemaError(path, "must be > " + fmt(*b) + " (got " + show(v) + ")");
-    }
-    if (const auto b = bound("maximum"); b && !(*n <= *b)) {
-      throw SchemaError(path, "must be <= " + fmt(*b) + " (got " + show(v) + ")");
-    }
-    if (const auto b = bound("exclusiveMaximum"); b && !(*n < *b)) {
-      throw SchemaError(path, "must be < " + fmt(*b) + " (got " + show(v) + ")");
+    static constexpr Bound kBounds[] = {
+        {"minimum", ">=", [](double x, double b) { return x >= b; }},
+        {"exclusiveMinimum", ">", [](double x, double b) { return x > b; }},
+        {"maximum", "<=", [](double x, double b) { return x <= b; }},
+        {"exclusiveMaximum", "<", [](double x, double b) { return x < b; }},
+    };
+    for (const auto& b : kBounds) {
+      const auto* limit = o.if_contains(b.key);
+      if (limit == nullptr) continue;
+      if (!b.ok(*n, *number(*limit))) {
+        throw SchemaError(
+            path, std::string("must be ") + b.text + " " + show(*limit) + " (got " + show(v) + ")");
+      }
     }
   }
   if (const auto* obj = v.if_object()) {

@@ -194,10 +194,10 @@ std::shared_ptr<const ExperimentPlan> parse_plan(std::string_view text) {
   json::parse_options opt;
   const json::value v = json::parse(text, ec, {}, opt);
   if (ec) throw PlanError("plan", "not valid JSON (" + ec.message() + ")");
-  return parse_plan(v);
+  return plan_from_json(v);
 }
 
-std::shared_ptr<const ExperimentPlan> parse_plan(const json::value& v) {
+std::shared_ptr<const ExperimentPlan> plan_from_json(const json::value& v) {
   try {
     schema().validate(v);
   } catch (const SchemaError& e) {
@@ -252,6 +252,7 @@ std::shared_ptr<const ExperimentPlan> parse_plan(const json::value& v) {
   p.step_output = str(m, "output", "");
   p.step_band = num(m, "band", 0.02);
   p.step_analysis_delay_s = num(m, "analysis_delay_s", 0.05);
+  p.step_smoothing_s = num(m, "smoothing_s", 0.002);
   p.backdrive.low_min_hz = num(m, "low_min_hz", 0.5);
   p.backdrive.low_max_hz = num(m, "low_max_hz", 2.0);
   p.backdrive.max_hz = num(m, "max_hz", 200.0);

@@ -72,6 +72,7 @@ struct ExperimentPlan {
   std::string step_output;  ///< empty: the controller's controlled quantity
   double step_band = 0.02;
   double step_analysis_delay_s = 0.05;
+  double step_smoothing_s = 0.002;
   BackdriveSpec backdrive;  ///< Jl_nominal and excitation_end are filled in at run time
   FrfSpec frf;              ///< nominal is filled in at run time
   ContactSpec contact;      ///< theta_c and Jl_nominal are filled in at run time
@@ -85,7 +86,7 @@ const boost::json::value& plan_schema();
 
 /// Parses and validates plan JSON text. Throws PlanError.
 std::shared_ptr<const ExperimentPlan> parse_plan(std::string_view json_text);
-std::shared_ptr<const ExperimentPlan> parse_plan(const boost::json::value& plan);
+std::shared_ptr<const ExperimentPlan> plan_from_json(const boost::json::value& plan);
 
 /// Checks a plan against a profile (see above). Throws PlanError.
 void check_plan(const ExperimentPlan& plan, const RigProfile& profile);

@@ -83,6 +83,24 @@ double dominant_frequency(std::span<const double> x, double fs) {
   return kTwoPi * (static_cast<double>(best) + delta) * fs / static_cast<double>(n);
 }
 
+// Centred moving average over n samples (shorter at the ends).
+std::vector<double> moving_average(std::span<const double> x, std::size_t n) {
+  std::vector<double> out(x.size());
+  if (n <= 1) {
+    std::copy(x.begin(), x.end(), out.begin());
+    return out;
+  }
+  std::vector<double> prefix(x.size() + 1, 0.0);
+  for (std::size_t i = 0; i < x.size(); ++i) prefix[i + 1] = prefix[i] + x[i];
+  const std::size_t half = n / 2;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const std::size_t lo = i >= half ? i - half : 0;
+    const std::size_t hi = std::min(x.size(), lo + n);
+    out[i] = (prefix[hi] - prefix[lo]) / static_cast<double>(hi - lo);
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<double> channel_values(const Recording& rec, const std::string& name,
@@ -161,7 +179,9 @@ StepMetrics step_metrics(std::span<const double> y, std::span<const double> tau_
   StepMetrics m;
   const std::size_t k0 = index_at(spec.start_s, fs, y.size());
   if (k0 >= y.size()) throw std::invalid_argument("step: the step lies beyond the record");
-  auto progress = [&](std::size_t k) { return (y[k] - spec.initial) / a; };
+  const std::vector<double> ys =
+      moving_average(y, static_cast<std::size_t>(std::max(1.0, std::round(spec.smoothing_s * fs))));
+  auto progress = [&](std::size_t k) { return (ys[k] - spec.initial) / a; };
   double t10 = kNaN;
   double t90 = kNaN;
   double peak = -std::numeric_limits<double>::infinity();

@@ -51,6 +51,10 @@ struct StepSpec {
   double target = 0.0;             ///< y_target, where it should settle
   double band = 0.02;              ///< settling band, fraction of |target - initial|
   double analysis_delay_s = 0.05;  ///< the oscillation is analysed from t0 + this
+  /// Rise, overshoot and settling are read from y through a centred moving average this long,
+  /// so that sensor noise does not count as overshoot or keep y out of the band; 0: raw. It
+  /// flattens fast peaks slightly: by (w T)^2 / 24 of an oscillation at w, T this length.
+  double smoothing_s = 0.002;
 };
 struct StepMetrics {
   double rise_time_s = 0.0;

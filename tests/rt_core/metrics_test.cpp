@@ -21,13 +21,30 @@ TEST(StepMetrics, FirstOrderResponseHasItsClosedFormRiseAndSettlingTimes) {
   const double t0 = 0.1;
   const auto y = sampled(
       1.0, [&](double t) { return t < t0 ? 0.5 : 0.5 + 4.0 * (1.0 - std::exp(-(t - t0) / tau)); });
-  const auto m = step_metrics(y, y, kFs, {t0, 0.5, 4.5, 0.02, 0.05}, true);
+  const auto m = step_metrics(y, y, kFs, {t0, 0.5, 4.5, 0.02, 0.05, 0.0}, true);
   EXPECT_NEAR(m.rise_time_s, tau * std::log(9.0), 2.0 / kFs);
   EXPECT_NEAR(m.settling_time_s, tau * std::log(50.0), 2.0 / kFs);
   EXPECT_DOUBLE_EQ(m.overshoot_pct, 0.0);
   EXPECT_NEAR(m.steady_state_error, 0.0, 1e-12);
   EXPECT_NEAR(m.peak_torsion_torque_Nm, 4.5, 1e-9);
   EXPECT_TRUE(m.stable);
+}
+
+TEST(StepMetrics, NoiseNeitherCountsAsOvershootNorKeepsTheResponseOutOfTheBand) {
+  const double tau = 0.02;
+  std::uint64_t z = 99;
+  const auto y = sampled(1.0, [&](double t) {
+    z = z * 6364136223846793005ULL + 1442695040888963407ULL;
+    const double noise = 0.3 * (static_cast<double>(z >> 11) * 0x1.0p-53 - 0.5);  // +-0.15
+    return (t < 0.1 ? 0.0 : 4.0 * (1.0 - std::exp(-(t - 0.1) / tau))) + noise;
+  });
+  const auto raw = step_metrics(y, y, kFs, {0.1, 0.0, 4.0, 0.02, 0.05, 0.0}, true);
+  const auto smooth = step_metrics(y, y, kFs, {0.1, 0.0, 4.0, 0.02, 0.05, 0.004}, true);
+  EXPECT_GT(raw.overshoot_pct, 3.0);             // the noise peaks (0.15 of 4)
+  EXPECT_TRUE(std::isnan(raw.settling_time_s));  // never within +-0.08 for good
+  // 32 samples average the noise down to a standard deviation of 0.015.
+  EXPECT_LT(smooth.overshoot_pct, 2.0);
+  EXPECT_NEAR(smooth.settling_time_s, tau * std::log(50.0), 0.01);
 }
 
 TEST(StepMetrics, SecondOrderOvershootAndOscillationFrequency) {
@@ -38,7 +55,7 @@ TEST(StepMetrics, SecondOrderOvershootAndOscillationFrequency) {
     return 1.0 - std::exp(-zeta * wn * t) *
                      (std::cos(wd * t) + zeta / std::sqrt(1.0 - zeta * zeta) * std::sin(wd * t));
   });
-  const auto m = step_metrics(y, y, kFs, {0.0, 0.0, 1.0, 0.02, 0.0}, true);
+  const auto m = step_metrics(y, y, kFs, {0.0, 0.0, 1.0, 0.02, 0.0, 0.0}, true);
   const double expected = 100.0 * std::exp(-std::numbers::pi * zeta / std::sqrt(1 - zeta * zeta));
   EXPECT_NEAR(m.overshoot_pct, expected, 0.05);
   EXPECT_NEAR(m.oscillation.frequency_rad_s, wd, 0.02 * wd);

@@ -1,0 +1,136 @@
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <boost/json.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status;
+  std::string out;
+};
+
+Result run_cli(const std::string& args) {
+  const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " " + args + " 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
+  const int rc = pclose(p);
+  return {WEXITSTATUS(rc), out};
+}
+
+std::string source(const std::string& rel) {
+  return std::string(std::getenv("JOINTRIG_SOURCE_DIR")) + "/" + rel;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::path(testing::TempDir()) / ("jointrig_run_" + name);
+  fs::remove_all(d);
+  return d;
+}
+
+fs::path write_plan(const std::string& name, const std::string& text) {
+  const fs::path p = fs::path(testing::TempDir()) / ("jointrig_plan_" + name + ".json");
+  std::ofstream(p) << text;
+  return p;
+}
+
+TEST(CliRun, RunsAPlanAndWritesSamplesAndMetrics) {
+  const fs::path out = fresh_dir("step");
+  const Result r =
+      run_cli("run " + source("rigs/plans/step.json") + " --out " + out.string() + " --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto doc = boost::json::parse(r.out).as_object();
+  EXPECT_EQ(doc.at("type").as_string(), "step");
+  EXPECT_EQ(doc.at("controller").as_string(), "ttc_mnc");
+  EXPECT_TRUE(doc.at("metrics").at("stable").as_bool());
+  EXPECT_EQ(boost::json::parse(slurp(out / "metrics.json")), boost::json::value(doc));
+  std::ifstream csv(out / "samples.csv");
+  std::string header;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("t_s,ref,", 0), 0u) << header;
+  EXPECT_NE(header.find("tau_s_Nm"), std::string::npos);
+  EXPECT_NE(header.find("sim.tau_e_Nm"), std::string::npos);
+  int rows = 0;
+  for (std::string line; std::getline(csv, line);) ++rows;
+  EXPECT_EQ(rows, 2800);  // 0.35 s at 8 kHz
+}
+
+TEST(CliRun, TheSamePlanGivesByteIdenticalSamples) {
+  const fs::path a = fresh_dir("same_a");
+  const fs::path b = fresh_dir("same_b");
+  const std::string plan = source("rigs/plans/contact.json");
+  ASSERT_EQ(run_cli("run " + plan + " --out " + a.string()).status, 0);
+  ASSERT_EQ(run_cli("run " + plan + " --out " + b.string()).status, 0);
+  const std::string sa = slurp(a / "samples.csv");
+  EXPECT_GT(sa.size(), 100000u);
+  EXPECT_EQ(sa, slurp(b / "samples.csv"));
+}
+
+TEST(CliRun, BadPlansExitTwoNamingTheFieldAndWriteNothing) {
+  const std::string good = slurp(source("rigs/plans/step.json"));
+  struct Case {
+    std::string name;
+    std::string from;
+    std::string to;
+    std::string field;
+  };
+  const Case cases[] = {
+      {"type", R"("type": "step")", R"("type": "spin")", "type"},
+      {"controller", R"("type": "ttc_mnc")", R"("type": "pid")", "controller.type"},
+      {"field", R"("duration_s": 0.35)", R"("duration_s": 0.35, "durashun": 1)", "durashun"},
+      {"negative", R"("duration_s": 0.35)", R"("duration_s": -0.35)", "duration_s"},
+      {"nonfinite", R"("amplitude": 4.0)", R"("amplitude": 1e999)", "reference.amplitude"},
+      {"limit", R"("amplitude": 4.0)", R"("amplitude": 31.0)", "reference.amplitude"},
+      {"option", R"({"type": "ttc_mnc"})", R"({"type": "ttc_mnc", "options": {"gdm": 1}})",
+       "controller.options.gdm"},
+  };
+  for (const auto& c : cases) {
+    std::string text = good;
+    const auto at = text.find(c.from);
+    ASSERT_NE(at, std::string::npos) << c.name;
+    text.replace(at, c.from.size(), c.to);
+    const fs::path out = fresh_dir("bad_" + c.name);
+    const Result r =
+        run_cli("run " + write_plan(c.name, text).string() + " --out " + out.string() + " --json");
+    EXPECT_EQ(r.status, 2) << c.name << ": " << r.out;
+    const auto err = boost::json::parse(r.out).at("error").as_object();
+    EXPECT_EQ(err.at("field").as_string(), c.field) << c.name << ": " << r.out;
+    EXPECT_EQ(std::string(err.at("message").as_string()).rfind(c.field + ": ", 0), 0u) << r.out;
+    EXPECT_FALSE(fs::exists(out)) << c.name;
+  }
+  EXPECT_EQ(run_cli("run /nonexistent/plan.json --json").status, 2);
+  EXPECT_EQ(
+      run_cli("run " + source("rigs/plans/step.json") + " --profile /nonexistent.toml").status, 2);
+}
+
+TEST(CliRun, AnExperimentStoppedByALimitExitsOne) {
+  // The TTC is designed for the free joint: against a stiff wall it oscillates until the
+  // torsion torque limit stops it (the linear analysis agrees: see the claims tests).
+  std::string text = slurp(source("rigs/plans/step.json"));
+  text.replace(text.find(R"({"mode": "none"})"), 16, R"({"mode": "bilateral"})");
+  const Result r = run_cli("run " + write_plan("unstable", text).string() + " --json");
+  EXPECT_EQ(r.status, 1) << r.out;
+  const auto doc = boost::json::parse(r.out).as_object();
+  EXPECT_TRUE(doc.at("failed").as_bool());
+  EXPECT_EQ(doc.at("metrics").at("end").as_string(), "limit: torsion torque limit");
+  EXPECT_FALSE(doc.at("metrics").at("stable").as_bool());
+}
+
+}  // namespace
