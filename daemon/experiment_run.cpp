@@ -221,6 +221,9 @@ void single_run_metrics(const ExperimentPlan& plan, const RunRecord& run,
       m.emplace("time_to_rest_s", number(c.time_to_rest_s));
       m.emplace("final_velocity_rad_s", number(c.final_velocity_rad_s));
       m.emplace("at_rest", c.at_rest);
+      m.emplace("rebound_velocity_rad_s", number(c.rebound_velocity_rad_s));
+      m.emplace("restitution", number(c.restitution));
+      m.emplace("final_distance_rad", number(c.final_distance_rad));
       break;
     }
     case ExperimentType::ke_sweep:

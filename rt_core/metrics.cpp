@@ -380,6 +380,7 @@ ContactMetrics contact_metrics(std::span<const double> theta_l, std::span<const 
     }
   }
   m.bounces = std::max(0, m.contacts - 1);
+  m.final_distance_rad = spec.theta_c_rad - theta_l.back();
   const std::size_t tail = std::max<std::size_t>(1, v.size() / 20);
   m.final_velocity_rad_s = mean(std::span<const double>(v).subspan(v.size() - tail));
   if (first == theta_l.size()) {
@@ -388,6 +389,8 @@ ContactMetrics contact_metrics(std::span<const double> theta_l, std::span<const 
     m.impact_torque_Nm = kNaN;
     m.impact_external_torque_Nm = kNaN;
     m.time_to_rest_s = kNaN;
+    m.rebound_velocity_rad_s = kNaN;
+    m.restitution = kNaN;
     m.at_rest = std::abs(m.final_velocity_rad_s) < spec.rest_velocity_rad_s;
     return m;
   }
@@ -399,7 +402,10 @@ ContactMetrics contact_metrics(std::span<const double> theta_l, std::span<const 
     m.impact_external_torque_Nm =
         std::max(m.impact_external_torque_Nm, std::abs(tau_s[k] - spec.Jl_nominal_kgm2 * a_l[k]));
     if (std::abs(v[k]) > spec.rest_velocity_rad_s) last_moving = k;
+    m.rebound_velocity_rad_s = std::max(m.rebound_velocity_rad_s, -v[k]);
   }
+  m.restitution =
+      m.approach_velocity_rad_s > 0.0 ? m.rebound_velocity_rad_s / m.approach_velocity_rad_s : kNaN;
   if (last_moving == v.size()) {
     m.time_to_rest_s = 0.0;
     m.at_rest = true;

@@ -154,6 +154,11 @@ struct ContactMetrics {
   double time_to_rest_s = 0.0;        ///< from the first contact until |omega_l| stays below rest
   double final_velocity_rad_s = 0.0;  ///< mean omega_l over the last 5 %
   bool at_rest = false;
+  /// The fastest motion away from the environment after the first contact, and its ratio to the
+  /// approach velocity (a coefficient of restitution: 0 for a dead stop, near 1 for a bounce).
+  double rebound_velocity_rad_s = 0.0;
+  double restitution = 0.0;
+  double final_distance_rad = 0.0;  ///< theta_c - theta_l at the end (> 0: off the environment)
 };
 /// The load velocity is taken from theta_l over 10 ms windows (it averages the quantisation).
 ContactMetrics contact_metrics(std::span<const double> theta_l, std::span<const double> tau_s,

@@ -23,6 +23,14 @@ target_compile_definitions(daemon_tests PRIVATE
                            JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>")
 add_dependencies(daemon_tests jointrig)
 
+# The dissertation's claims on the simulated rig, end to end: slow, labelled (ctest -L slow).
+file(GLOB CLAIMS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/claims/*_test.cpp)
+add_executable(claims_tests ${CLAIMS_SOURCES})
+target_link_libraries(claims_tests PRIVATE daemon rigs test_support GTest::gtest_main
+                                           jointrig_warnings)
+gtest_discover_tests(claims_tests DISCOVERY_TIMEOUT 60
+                     PROPERTIES LABELS slow ENVIRONMENT "JOINTRIG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
 if(JOINTRIG_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)

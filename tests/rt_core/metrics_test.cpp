@@ -158,6 +158,11 @@ TEST(ContactMetrics, CountsContactsAndBouncesAndTimeToRest) {
   EXPECT_NEAR(m.approach_velocity_rad_s, 0.1, 1e-6);
   EXPECT_NEAR(m.impact_torque_Nm, 3.0, 1e-3);
   EXPECT_TRUE(m.at_rest);
+  EXPECT_NEAR(m.final_distance_rad, -0.0002, 1e-12);
+  // The bounce leaves at 0.001 pi / 0.1 rad/s, seen through the 10 ms window: a little less.
+  EXPECT_GT(m.rebound_velocity_rad_s, 0.025);
+  EXPECT_LT(m.rebound_velocity_rad_s, 0.001 * std::numbers::pi / 0.1);
+  EXPECT_NEAR(m.restitution, m.rebound_velocity_rad_s / m.approach_velocity_rad_s, 1e-12);
   EXPECT_NEAR(m.final_velocity_rad_s, 0.0, 1e-12);
   // The bounce moves faster than 0.01 rad/s until it ends at 0.6 s, seen through the 10 ms
   // velocity window; the creep afterwards (1 mrad/s) counts as rest.
