@@ -1,10 +1,12 @@
 # daemon: plans and their validation, the scheduler, the recorder, configuration, the wiring,
-# and the two executables.
-set(DAEMON_LIB_SOURCES cli.cpp cli_design.cpp config.cpp recorder.cpp run_records.cpp
-                       scheduler.cpp)
+# and the two executables (every *_main.cpp is an executable, the rest is the library).
+file(GLOB DAEMON_LIB_SOURCES CONFIGURE_DEPENDS *.cpp)
+list(FILTER DAEMON_LIB_SOURCES EXCLUDE REGEX "_main\\.cpp$")
 add_library(daemon ${DAEMON_LIB_SOURCES})
 target_include_directories(daemon PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(daemon PUBLIC rigs rt_core db CLI11::CLI11 Boost::json spdlog::spdlog
+jointrig_embed_text(daemon ${CMAKE_CURRENT_SOURCE_DIR}/plan_schema.json
+                    daemon/plan_schema_embedded.hpp kPlanSchemaJson)
+target_link_libraries(daemon PUBLIC rigs rt_core db web CLI11::CLI11 Boost::json spdlog::spdlog
                       PRIVATE jointrig_warnings)
 
 add_executable(jointrig jointrig_main.cpp)
