@@ -14,3 +14,5 @@ target_link_libraries(jointrig PRIVATE daemon jointrig_warnings)
 
 add_executable(jointrigd jointrigd_main.cpp)
 target_link_libraries(jointrigd PRIVATE daemon jointrig_warnings)
+target_compile_definitions(jointrigd PRIVATE JOINTRIG_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
+                                             JOINTRIG_VERSION="${PROJECT_VERSION}+${JOINTRIG_GIT_REVISION}")

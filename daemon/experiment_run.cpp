@@ -32,7 +32,7 @@ std::string end_text(const RunOutcome& o) {
 }
 
 RunRecord run_one(const ExperimentPlan& plan, const RigProfile& profile, const SimConfig& sim,
-                  const PlantParams& nominal) {
+                  const PlantParams& nominal, const TickRunner& runner) {
   SimRig rig(sim, profile.period_s);
   rig.configure();
   rig.activate();
@@ -41,7 +41,7 @@ RunRecord run_one(const ExperimentPlan& plan, const RigProfile& profile, const S
   ExperimentTick tick(controller, signals);
   const auto ticks = static_cast<std::uint64_t>(std::llround(plan.duration_s / profile.period_s));
   RunRecord r{{}, Recording(recording_channels(&rig), ticks, profile.period_s), {}};
-  r.outcome = run_ticks(rig, tick, r.recording, ticks, &rig, &profile.limits);
+  r.outcome = runner(rig, tick, r.recording, ticks);
   return r;
 }
 
@@ -123,6 +123,16 @@ void single_run_metrics(const ExperimentPlan& plan, const RunRecord& run,
 }  // namespace
 
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile) {
+  const Limits limits = profile.limits;
+  return run_experiment(
+      plan, profile,
+      [limits](SimRig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks) {
+        return run_ticks(rig, tick, rec, ticks, &rig, &limits);
+      });
+}
+
+ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile,
+                                const TickRunner& runner) {
   ExperimentResult result;
   const SimConfig sim = sim_config_for(plan, profile);
   const PlantParams& nominal = profile.plant;
@@ -135,7 +145,7 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
       SimConfig c = sim;
       c.environment.Ke_Nm_rad = p.Ke_Nm_rad;
       const PlantParams n = nominal_for_point(nominal, p);
-      RunRecord run = run_one(plan, profile, c, n);
+      RunRecord run = run_one(plan, profile, c, n, runner);
       run.point = p;
       json::object o = step_metrics_json(plan, run, n, design);
       o.emplace("Ke_Nm_rad", p.Ke_Nm_rad);
@@ -150,7 +160,7 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
     m.emplace("all_stable", all_stable);
     return result;
   }
-  RunRecord run = run_one(plan, profile, sim, nominal);
+  RunRecord run = run_one(plan, profile, sim, nominal, runner);
   result.failed = run.outcome.end != RunOutcome::End::completed;
   m.emplace("end", end_text(run.outcome));
   try {

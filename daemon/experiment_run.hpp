@@ -5,9 +5,11 @@
 
 #include <boost/json.hpp>
 #include <filesystem>
+#include <functional>
 #include <vector>
 
 #include "daemon/plan.hpp"
+#include "rigs/sim_rig.hpp"
 #include "rt_core/experiment.hpp"
 #include "rt_core/recording.hpp"
 
@@ -27,8 +29,17 @@ struct ExperimentResult {
   bool failed = false;
 };
 
-/// Runs `plan` (check_plan() must have accepted it for `profile`).
+/// Runs the ticks of one run: the rig, the tick and the recording are prepared; it returns how
+/// the run ended. The offline default is run_ticks() with the profile's limits; the daemon runs
+/// the same ticks on its real-time thread under the safety supervisor.
+using TickRunner = std::function<RunOutcome(SimRig& rig, ExperimentTick& tick, Recording& rec,
+                                            std::uint64_t ticks)>;
+
+/// Runs `plan` (check_plan() must have accepted it for `profile`) offline, as fast as possible.
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile);
+/// The same with the ticks of each run run by `runner`.
+ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile,
+                                const TickRunner& runner);
 
 /// The JSON document `jointrig run` prints and writes as metrics.json.
 boost::json::object result_document(const ExperimentPlan& plan, const RigProfile& profile,

@@ -38,7 +38,7 @@ struct RunContext {
   std::function<void()> alive = [] {};  ///< heartbeat; call it while waiting
 };
 
-struct RunOutcome {
+struct ExperimentOutcome {
   enum class Kind { completed, failed, tripped, cancelled };
   Kind kind = Kind::completed;
   std::string message;                     ///< why it failed, tripped or stopped
@@ -54,7 +54,7 @@ class ExperimentRunner {
   /// experiment then fails with the exception's message.
   virtual RunSetup prepare(const db::ExperimentRecord& experiment) = 0;
   /// Runs a prepared experiment to its end. Exceptions count as a failure.
-  virtual RunOutcome run(const db::ExperimentRecord& experiment, const RunContext& context) = 0;
+  virtual ExperimentOutcome run(const db::ExperimentRecord& experiment, const RunContext& context) = 0;
 };
 
 }  // namespace jointrig

@@ -1,7 +1,8 @@
-// jointrigd skeleton: reads the configuration, loads the rig profile, opens (and migrates) the
-// store, then waits for SIGINT or SIGTERM. The scheduler, the real-time loop and HTTP are wired
-// here by the daemon's assembly (to come). `--check` prints the effective configuration as JSON
-// and exits. Exit status: 0 success, 2 bad configuration, 1 any other failure.
+// jointrigd: reads the configuration, loads the rig profile, opens (and migrates) the store, and
+// wires the lab together: the supervisor's signals, the experiment runner on the real-time
+// thread, the recorder, the scheduler, the REST/WebSocket server and the dashboard. Runs until
+// SIGINT or SIGTERM. `--check` prints the effective configuration as JSON and exits.
+// Exit status: 0 success, 2 bad configuration, 1 any other failure.
 
 #include <signal.h>
 #include <spdlog/spdlog.h>
@@ -12,8 +13,21 @@
 
 #include "daemon/cli.hpp"
 #include "daemon/config.hpp"
+#include "daemon/daemon_runner.hpp"
+#include "daemon/lab_service.hpp"
+#include "daemon/recorder.hpp"
+#include "daemon/scheduler.hpp"
 #include "db/store.hpp"
 #include "rigs/profile.hpp"
+#include "web/api_routes.hpp"
+#include "web/server.hpp"
+
+#ifndef JOINTRIG_WEB_DIR
+#define JOINTRIG_WEB_DIR "web"
+#endif
+#ifndef JOINTRIG_VERSION
+#define JOINTRIG_VERSION "unknown"
+#endif
 
 namespace {
 
@@ -36,6 +50,9 @@ int main(int argc, char** argv) {
   jointrig::add_daemon_options(app, options);
   bool check = false;
   app.add_flag("--check", check, "Print the effective configuration as JSON and exit");
+  std::string web_dir = JOINTRIG_WEB_DIR;
+  app.add_option("--web-dir", web_dir, "Folder with static/ and node_modules/ of the dashboard")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -59,20 +76,61 @@ int main(int argc, char** argv) {
   }
 
   try {
-    jointrig::db::Store store(config.database_path);
+    using namespace jointrig;
+    db::Store store(config.database_path);
     spdlog::info("jointrigd: rig {} with profile {} (Ts = {} s), database {} (schema {}, {})",
                  config.rig, profile.source, profile.period_s, config.database_path,
                  store.schema_version(), store.journal_mode());
-    spdlog::info("jointrigd: HTTP will listen on {}", config.http_address());
 
+    // Block the stop signals in every thread; the main thread waits for them below.
     sigset_t signals;
     sigemptyset(&signals);
     sigaddset(&signals, SIGINT);
     sigaddset(&signals, SIGTERM);
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+    web::Broadcaster broadcaster;
+    const auto publish = [&broadcaster](const std::string& text) { broadcaster.publish(text); };
+    SafetySignals safety;
+    DaemonRunner runner(
+        {profile, loop_config(config, profile.period_s), 250.0, JOINTRIG_VERSION, publish}, safety);
+    auto telemetry = std::make_unique<TelemetryQueue>();
+    Recorder recorder(store, *telemetry);
+    recorder.start();
+    Scheduler scheduler(store, runner, &recorder, &safety.heartbeat);
+    for (const auto id : scheduler.recovered()) {
+      spdlog::warn("jointrigd: experiment {} was running at the last stop: now interrupted", id);
+    }
+    struct NoTokens : web::Authenticator {
+      [[nodiscard]] bool tokens_configured() const override { return false; }
+      [[nodiscard]] std::optional<Identity> verify(const std::string&) const override {
+        return std::nullopt;
+      }
+    } auth;
+    LabService lab(store, scheduler, runner, auth, JOINTRIG_VERSION, publish);
+    web::Router router;
+    web::add_api_routes(router, lab);
+    web::ServerOptions http;
+    http.address = config.http_host;
+    http.port = config.http_port;
+    http.static_dir = std::filesystem::path(web_dir) / "static";
+    http.static_mounts = {
+        {"/vendor/uplot/", std::filesystem::path(web_dir) / "node_modules" / "uplot" / "dist"}};
+    web::HttpServer server(http, router, auth, broadcaster);
+    server.start();
+    scheduler.start();
+    spdlog::info("jointrigd: listening on http://{}:{}/ (dashboard at /)", config.http_host,
+                 server.port());
+
     int received = 0;
     sigwait(&signals, &received);
     spdlog::info("jointrigd: signal {}, stopping", received);
+    server.stop();
+    scheduler.stop();
+    recorder.stop();
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("jointrigd: {}", e.what());
+    return jointrig::cli::kExitBadInput;
   } catch (const std::exception& e) {
     spdlog::error("jointrigd: {}", e.what());
     return jointrig::cli::kExitFailed;

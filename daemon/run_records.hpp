@@ -1,5 +1,5 @@
 #pragma once
-// The real-time side's figures as store records: what a runner returns in its RunOutcome.
+// The real-time side's figures as store records: what a runner returns in its ExperimentOutcome.
 
 #include "db/records.hpp"
 #include "rt_core/supervisor.hpp"

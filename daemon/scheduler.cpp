@@ -18,23 +18,23 @@ std::string name(std::int64_t id) {
   return "experiment " + std::to_string(id);
 }
 
-ExperimentStatus final_status(RunOutcome::Kind kind) {
+ExperimentStatus final_status(ExperimentOutcome::Kind kind) {
   switch (kind) {
-    case RunOutcome::Kind::completed:
+    case ExperimentOutcome::Kind::completed:
       return ExperimentStatus::completed;
-    case RunOutcome::Kind::failed:
+    case ExperimentOutcome::Kind::failed:
       return ExperimentStatus::failed;
-    case RunOutcome::Kind::tripped:
+    case ExperimentOutcome::Kind::tripped:
       return ExperimentStatus::tripped;
-    case RunOutcome::Kind::cancelled:
+    case ExperimentOutcome::Kind::cancelled:
       return ExperimentStatus::cancelled;
   }
   return ExperimentStatus::failed;
 }
 
-RunOutcome failure(const std::string& message) {
-  RunOutcome o;
-  o.kind = RunOutcome::Kind::failed;
+ExperimentOutcome failure(const std::string& message) {
+  ExperimentOutcome o;
+  o.kind = ExperimentOutcome::Kind::failed;
   o.message = message;
   return o;
 }
@@ -163,7 +163,7 @@ bool Scheduler::run_next() {
   }
   beat();
 
-  RunOutcome outcome;
+  ExperimentOutcome outcome;
   std::optional<RunSetup> setup;
   try {
     setup = runner_.prepare(experiment);
@@ -207,7 +207,7 @@ bool Scheduler::run_next() {
 }
 
 void Scheduler::finish(const db::ExperimentRecord& experiment, std::int64_t run_id,
-                       const RunOutcome& outcome) {
+                       const ExperimentOutcome& outcome) {
   if (!outcome.metrics_json.empty()) store_.set_metrics(run_id, outcome.metrics_json);
   if (outcome.timing) store_.set_timing(run_id, *outcome.timing);
   if (outcome.trip) {
@@ -216,12 +216,12 @@ void Scheduler::finish(const db::ExperimentRecord& experiment, std::int64_t run_
     store_.add_trip(trip);
   }
   std::string message = outcome.message;
-  if (outcome.kind == RunOutcome::Kind::tripped && message.empty() && outcome.trip) {
+  if (outcome.kind == ExperimentOutcome::Kind::tripped && message.empty() && outcome.trip) {
     message = outcome.trip->reason;
   }
   const bool written = store_.transition(experiment.id, ExperimentStatus::running,
                                          final_status(outcome.kind), message);
-  if (written && outcome.kind == RunOutcome::Kind::tripped) {
+  if (written && outcome.kind == ExperimentOutcome::Kind::tripped) {
     pause(name(experiment.id) + " tripped (" + message + ")");
   }
 }

@@ -76,7 +76,7 @@ class Scheduler {
 
  private:
   void finish(const db::ExperimentRecord& experiment, std::int64_t run_id,
-              const RunOutcome& outcome);
+              const ExperimentOutcome& outcome);
   void beat();
 
   db::Store& store_;

@@ -12,7 +12,7 @@
 
 namespace jointrig {
 
-inline constexpr std::size_t kMaxTelemetryChannels = 16;
+inline constexpr std::size_t kMaxTelemetryChannels = 24;
 
 struct TelemetryFrame {
   std::uint64_t sample = 0;  ///< index of this sample within the run: 0, 1, 2, ...

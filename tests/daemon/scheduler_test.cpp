@@ -26,12 +26,12 @@ struct FakeRunner : ExperimentRunner {
         s.period_s = 125e-6;
         return s;
       };
-  std::function<RunOutcome(const db::ExperimentRecord&, const RunContext&)> on_run =
-      [](const db::ExperimentRecord&, const RunContext&) { return RunOutcome{}; };
+  std::function<ExperimentOutcome(const db::ExperimentRecord&, const RunContext&)> on_run =
+      [](const db::ExperimentRecord&, const RunContext&) { return ExperimentOutcome{}; };
   std::vector<std::int64_t> ran;
 
   RunSetup prepare(const db::ExperimentRecord& e) override { return on_prepare(e); }
-  RunOutcome run(const db::ExperimentRecord& e, const RunContext& c) override {
+  ExperimentOutcome run(const db::ExperimentRecord& e, const RunContext& c) override {
     ran.push_back(e.id);
     return on_run(e, c);
   }
@@ -92,7 +92,7 @@ TEST(Scheduler, RunningIsInTheStoreBeforeTheRunnerStarts) {
     EXPECT_EQ(run.info.software_version, "test-1.0");
     EXPECT_EQ(ctx.telemetry, nullptr);  // no recorder in this fixture
     checked = true;
-    return RunOutcome{};
+    return ExperimentOutcome{};
   };
   fx.scheduler.run_next();
   EXPECT_TRUE(checked);
@@ -103,8 +103,8 @@ TEST(Scheduler, OutcomesBecomeFinalStatesWithMetricsAndTiming) {
   Fixture fx;
   const auto a = fx.scheduler.submit("step", "{}", "");
   fx.runner.on_run = [](const db::ExperimentRecord&, const RunContext&) {
-    RunOutcome o;
-    o.kind = RunOutcome::Kind::failed;
+    ExperimentOutcome o;
+    o.kind = ExperimentOutcome::Kind::failed;
     o.message = "plan rejected by the rig";
     o.metrics_json = R"({"overshoot": 0.1})";
     o.timing = db::TimingRecord{100, 1, 2000, 3000, 4000, 5000, 600, 700, 800, 900};
@@ -128,7 +128,7 @@ TEST(Scheduler, ARunnerOrPrepareExceptionFailsTheExperiment) {
     if (e.id % 2 == 1) throw std::invalid_argument("plan.amplitude_Nm must be positive");
     return {};
   };
-  fx.runner.on_run = [](const db::ExperimentRecord&, const RunContext&) -> RunOutcome {
+  fx.runner.on_run = [](const db::ExperimentRecord&, const RunContext&) -> ExperimentOutcome {
     throw std::runtime_error("rig lost");
   };
   fx.scheduler.run_next();
@@ -147,8 +147,8 @@ TEST(Scheduler, ATripIsRecordedAndPausesTheQueue) {
   const auto a = fx.scheduler.submit("step", "{}", "");
   const auto b = fx.scheduler.submit("step", "{}", "");
   fx.runner.on_run = [](const db::ExperimentRecord&, const RunContext&) {
-    RunOutcome o;
-    o.kind = RunOutcome::Kind::tripped;
+    ExperimentOutcome o;
+    o.kind = ExperimentOutcome::Kind::tripped;
     o.trip = db::TripRecord{0, "torsion_torque_limit", 4711, 31.5, {}};
     return o;
   };
@@ -193,7 +193,7 @@ TEST(Scheduler, CancelOfAFinishedRunningOrUnknownExperimentIsRefused) {
   const auto b = fx.scheduler.submit("step", "{}", "");
   fx.runner.on_run = [&](const db::ExperimentRecord& e, const RunContext&) {
     expect_refused<Conflict>(fx.store, e.id, [&] { fx.scheduler.cancel(e.id); });
-    return RunOutcome{};
+    return ExperimentOutcome{};
   };
   fx.scheduler.run_next();
   EXPECT_EQ(fx.store.experiment(b).status, S::completed);
@@ -209,7 +209,7 @@ TEST(Scheduler, AbortTheRunningExperiment) {
     fx.scheduler.abort(e.id);  // as if from an HTTP thread
     EXPECT_TRUE(ctx.stop.stop_requested());
     EXPECT_EQ(fx.store.experiment(e.id).status, S::cancelled);
-    return RunOutcome{};  // "completed", too late
+    return ExperimentOutcome{};  // "completed", too late
   };
   fx.scheduler.run_next();
   EXPECT_EQ(fx.store.experiment(a).status, S::cancelled);
@@ -339,7 +339,7 @@ TEST(Scheduler, TelemetryPushedByTheRunIsRecorded) {
       f.values[1] = -static_cast<double>(k);
       ctx.telemetry->push(f);
     }
-    return RunOutcome{};
+    return ExperimentOutcome{};
   };
   Scheduler s(store, runner, &recorder);
   const auto a = s.submit("step", "{}", "");
@@ -361,7 +361,7 @@ TEST(Scheduler, AliveBumpsTheWatchdogHeartbeat) {
     const auto before = fx.heartbeat.load();
     for (int i = 0; i < 5; ++i) ctx.alive();
     during = fx.heartbeat.load() - before;
-    return RunOutcome{};
+    return ExperimentOutcome{};
   };
   fx.scheduler.run_next();
   EXPECT_EQ(during, 5u);
@@ -383,14 +383,14 @@ TEST(Scheduler, WorkerThreadRunsTheQueueAndStopInterruptsTheRunningOne) {
       cv.notify_all();
       std::stop_callback wake(ctx.stop, [&] { cv.notify_all(); });
       cv.wait(lock, [&] { return ctx.stop.stop_requested(); });
-      RunOutcome o;
-      o.kind = RunOutcome::Kind::cancelled;
+      ExperimentOutcome o;
+      o.kind = ExperimentOutcome::Kind::cancelled;
       return o;
     }
     const std::lock_guard lock(m);
     ++finished;
     cv.notify_all();
-    return RunOutcome{};
+    return ExperimentOutcome{};
   };
   Scheduler s(store, runner);
   s.start();

@@ -1,0 +1,387 @@
+#include "daemon/lab_service.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "daemon/plan.hpp"
+#include "db/errors.hpp"
+#include "rt_core/frf.hpp"
+#include "web/api_error.hpp"
+
+namespace jointrig {
+
+namespace json = boost::json;
+using web::ApiError;
+
+namespace {
+
+// Runs `f`, translating the daemon's typed errors into API errors.
+template <class F>
+auto api(F&& f) -> decltype(f()) {
+  try {
+    return f();
+  } catch (const PlanError& e) {
+    throw ApiError::bad_request(e.what(), e.field());
+  } catch (const db::NotFound& e) {
+    throw ApiError::not_found(e.what());
+  } catch (const db::Conflict& e) {
+    throw ApiError::conflict(e.what());
+  }
+}
+
+json::value parse_or_null(const std::string& text) {
+  if (text.empty()) return nullptr;
+  boost::system::error_code ec;
+  json::value v = json::parse(text, ec);
+  return ec ? json::value(nullptr) : v;
+}
+
+json::value text_or_null(const std::string& s) {
+  return s.empty() ? json::value(nullptr) : json::value(s);
+}
+
+}  // namespace
+
+LabService::LabService(db::Store& store, Scheduler& scheduler, DaemonRunner& runner,
+                       const web::Authenticator& auth, std::string version,
+                       std::function<void(const std::string&)> publish)
+    : store_(store),
+      scheduler_(scheduler),
+      runner_(runner),
+      auth_(auth),
+      version_(std::move(version)),
+      publish_(std::move(publish)) {}
+
+void LabService::event(const std::string& name, std::optional<std::int64_t> id) {
+  if (!publish_) return;
+  json::object o{{"type", "queue"}, {"event", name}, {"queue", queue()}};
+  o["id"] = id ? json::value(*id) : json::value(nullptr);
+  publish_(json::serialize(o));
+}
+
+std::optional<db::RunRecord> LabService::last_run(std::int64_t id) {
+  const auto runs = store_.runs(id);
+  if (runs.empty()) return std::nullopt;
+  return runs.back();
+}
+
+json::object LabService::experiment_json(const db::ExperimentRecord& e) {
+  json::object o{{"id", e.id},
+                 {"type", e.type},
+                 {"status", std::string(db::to_string(e.status))},
+                 {"plan", parse_or_null(e.plan_json)},
+                 {"submitted_by", e.submitted_by},
+                 {"created_at", text_or_null(e.created_at)},
+                 {"started_at", text_or_null(e.started_at)},
+                 {"finished_at", text_or_null(e.finished_at)},
+                 {"message", text_or_null(e.message)},
+                 {"error", e.status == db::ExperimentStatus::failed ? text_or_null(e.message)
+                                                                    : json::value(nullptr)}};
+  o["queue_position"] = e.queue_position ? json::value(*e.queue_position) : json::value(nullptr);
+  o["rerun_of"] = e.rerun_of ? json::value(*e.rerun_of) : json::value(nullptr);
+  o["run"] = nullptr;
+  o["metrics"] = nullptr;
+  o["trip"] = nullptr;
+  if (const auto run = last_run(e.id)) {
+    json::array channels;
+    for (const auto& c : store_.channels(run->id)) channels.emplace_back(c);
+    json::value doc = parse_or_null(store_.metrics(run->id).value_or(""));
+    o["run"] = {{"id", run->id},
+                {"seed", run->info.seed},
+                {"software_version", run->info.software_version},
+                {"gains", parse_or_null(run->info.gains_json)},
+                {"channels", std::move(channels)},
+                {"period_s", runner_.profile().period_s},
+                {"profile", runner_.profile().name}};
+    if (doc.is_object() && doc.as_object().contains("metrics")) {
+      json::object m = doc.as_object().at("metrics").as_object();
+      m["type"] = e.type;
+      o["metrics"] = std::move(m);
+    }
+    const auto trips = store_.trips(run->id);
+    if (!trips.empty()) {
+      o["trip"] = {{"state", "tripped"},
+                   {"reason", trips.back().reason},
+                   {"tick", trips.back().tick},
+                   {"value", trips.back().value},
+                   {"detail", nullptr}};
+    }
+  }
+  return o;
+}
+
+json::value LabService::health() {
+  return {{"status", "ok"},
+          {"version", version_},
+          {"auth", auth_.tokens_configured()},
+          {"rig", "sim"},
+          {"profile", runner_.profile().name},
+          {"supervisor", runner_.supervisor_json()},
+          {"queue", queue()}};
+}
+
+json::value LabService::rig() {
+  return runner_.rig_json();
+}
+
+json::value LabService::submit(const json::value& plan_value, const std::string& who) {
+  return api([&] {
+    const auto plan = plan_from_json(plan_value);
+    check_plan(*plan, runner_.profile());
+    const std::int64_t id =
+        scheduler_.submit(std::string(to_string(plan->type)), json::serialize(plan_value), who);
+    event("submitted", id);
+    return json::value(experiment_json(store_.experiment(id)));
+  });
+}
+
+json::value LabService::list(const web::ListQuery& q) {
+  return api([&] {
+    if (q.status) (void)db::parse_status(*q.status);
+    json::array items;
+    std::size_t total = 0;
+    for (const auto& e : store_.experiments(1000000)) {
+      if (q.status && std::string(db::to_string(e.status)) != *q.status) continue;
+      if (q.type && e.type != *q.type) continue;
+      if (total >= q.offset && items.size() < q.limit) items.push_back(experiment_json(e));
+      ++total;
+    }
+    return json::value{
+        {"items", std::move(items)}, {"total", total}, {"limit", q.limit}, {"offset", q.offset}};
+  });
+}
+
+json::value LabService::get(std::int64_t id) {
+  return api([&] { return json::value(experiment_json(store_.experiment(id))); });
+}
+
+json::value LabService::cancel(std::int64_t id, const std::string& /*who*/) {
+  return api([&] {
+    scheduler_.cancel(id);
+    event("cancelled", id);
+    return get(id);
+  });
+}
+
+json::value LabService::abort(std::int64_t id, const std::string& /*who*/) {
+  return api([&] {
+    scheduler_.abort(id);
+    event("cancelled", id);
+    return get(id);
+  });
+}
+
+json::value LabService::rerun(std::int64_t id, const std::string& who) {
+  return api([&] {
+    const std::int64_t copy = scheduler_.rerun(id, who);
+    event("submitted", copy);
+    return get(copy);
+  });
+}
+
+json::value LabService::queue() {
+  json::array order;
+  for (const auto& e : store_.queue()) order.emplace_back(e.id);
+  const auto running = scheduler_.current();
+  return {{"paused", scheduler_.paused()},
+          {"running", running ? json::value(*running) : json::value(nullptr)},
+          {"order", std::move(order)}};
+}
+
+json::value LabService::pause(const std::string& who) {
+  scheduler_.pause("paused by " + who);
+  event("paused", std::nullopt);
+  return queue();
+}
+
+json::value LabService::resume(const std::string& /*who*/) {
+  if (runner_.tripped()) {
+    throw ApiError::conflict("the rig is tripped: an admin must reset it before the queue resumes");
+  }
+  scheduler_.resume();
+  event("resumed", std::nullopt);
+  return queue();
+}
+
+json::value LabService::move(std::int64_t id, std::size_t position, const std::string& /*who*/) {
+  return api([&] {
+    try {
+      scheduler_.move(id, position);
+    } catch (const std::invalid_argument& e) {
+      throw ApiError::bad_request(e.what(), "position");
+    }
+    event("moved", id);
+    return queue();
+  });
+}
+
+web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
+  return api([&] {
+    (void)store_.experiment(id);
+    const auto run = last_run(id);
+    if (!run) throw ApiError::conflict("experiment " + std::to_string(id) + " has not run yet");
+    const auto available = store_.channels(run->id);
+    std::vector<std::string> names = q.channels.empty() ? available : q.channels;
+    for (const auto& n : names) {
+      if (std::find(available.begin(), available.end(), n) == available.end()) {
+        throw ApiError::bad_request("no channel '" + n + "' in this run", "channels");
+      }
+    }
+    web::SampleSet s;
+    s.period_s = runner_.profile().period_s;
+    s.decimate = q.decimate;
+    s.channels = names;
+    std::size_t first = 0;
+    std::size_t last = SIZE_MAX;
+    if (q.t0_s) first = static_cast<std::size_t>(std::ceil(*q.t0_s / s.period_s - 1e-9));
+    if (q.t1_s) last = static_cast<std::size_t>(std::floor(*q.t1_s / s.period_s + 1e-9));
+    s.first_index = first;
+    for (const auto& n : names) {
+      std::vector<double> all;
+      for (const auto& c : store_.chunks(run->id, n)) {
+        const auto start = static_cast<std::size_t>(c.first_sample);
+        if (all.size() < start) all.resize(start, std::nan(""));
+        all.insert(all.end(), c.data.begin(), c.data.end());
+      }
+      std::vector<double> col;
+      for (std::size_t i = first; i < all.size() && i <= last; i += q.decimate)
+        col.push_back(all[i]);
+      s.columns.push_back(std::move(col));
+    }
+    return s;
+  });
+}
+
+json::value LabService::metrics(std::int64_t id) {
+  return api([&] {
+    const json::object e = experiment_json(store_.experiment(id));
+    if (e.at("metrics").is_null()) {
+      throw ApiError::conflict("experiment " + std::to_string(id) + " has no metrics yet");
+    }
+    return e.at("metrics");
+  });
+}
+
+json::value LabService::frf(std::int64_t id) {
+  return api([&] {
+    const db::ExperimentRecord e = store_.experiment(id);
+    if (e.type != "backdrive" && e.type != "frf") {
+      throw ApiError::conflict("a " + e.type + " experiment has no frequency response");
+    }
+    if (e.status != db::ExperimentStatus::completed) {
+      throw ApiError::conflict("experiment " + std::to_string(id) + " is " +
+                               std::string(db::to_string(e.status)));
+    }
+    web::SampleQuery q;
+    q.channels = {"tau_d_Nm", "a_l_rad_s2"};
+    const web::SampleSet s = samples(id, q);
+    const std::vector<double>& x = s.columns[0];
+    const std::vector<double>& y = s.columns[1];
+    std::size_t segment = 1;
+    while (segment * 2 <= x.size() / 4) segment *= 2;
+    segment = std::clamp<std::size_t>(segment, 256, 16384);
+    if (x.size() < segment) throw ApiError::conflict("the run is too short for a response");
+    const FrequencyResponse h = h1_estimate(x, y, 1.0 / s.period_s, segment, SpectralWindow::hann);
+    // G_bf = a_l / tau_l^ext with tau_l^ext = -tau_d (rt_core/types.hpp).
+    const PlantParams& p = runner_.profile().plant;
+    json::array w, mag, phase, coh;
+    for (std::size_t i = 1; i < h.h.size(); ++i) {
+      const double f = h.frequency_hz[i];
+      if (f < 1.0 || f > 300.0) continue;
+      const std::complex<double> g = -h.h[i];
+      w.emplace_back(2.0 * std::numbers::pi * f);
+      mag.emplace_back(20.0 * std::log10(std::abs(g)));
+      phase.emplace_back(std::arg(g) * 180.0 / std::numbers::pi);
+      coh.emplace_back(h.coherence[i]);
+    }
+    return json::value{{"input", "tau_l^ext = -tau_d [N m]"},
+                       {"output", "a_l [rad/s^2]"},
+                       {"w_rad_s", std::move(w)},
+                       {"measured", {{"mag_db", mag}, {"phase_deg", phase}, {"coherence", coh}}},
+                       {"analytic", nullptr},
+                       {"ideal_mag_db", 20.0 * std::log10(1.0 / p.Jl_kgm2)}};
+  });
+}
+
+json::value LabService::analysis(const std::string& kind, const json::object& params) {
+  if (kind != "design") throw ApiError::not_found("analysis '" + kind + "' is not available");
+  const auto* controller = params.if_contains("controller");
+  if (controller == nullptr || !controller->is_string()) {
+    throw ApiError::bad_request("controller must be a controller name", "controller");
+  }
+  ControllerSpec spec;
+  spec.type = std::string(controller->as_string());
+  if (const auto* o = params.if_contains("options"); o != nullptr && o->is_object()) {
+    for (const auto& [k, v] : o->as_object()) {
+      if (!v.is_number())
+        throw ApiError::bad_request("options." + std::string(k) + " must be a number",
+                                    "options." + std::string(k));
+      spec.options[std::string(k)] = v.to_number<double>();
+    }
+  }
+  if (const auto* ps = params.if_contains("poles_rad_s"); ps != nullptr && ps->is_array()) {
+    for (const auto& v : ps->as_array()) {
+      if (!v.is_number()) throw ApiError::bad_request("poles_rad_s must be numbers", "poles_rad_s");
+      spec.poles_rad_s.push_back(v.to_number<double>());
+    }
+  }
+  RigProfile profile = runner_.profile();
+  if (const auto* pr = params.if_contains("profile"); pr != nullptr && pr->is_string()) {
+    try {
+      profile = load_profile(std::string(pr->as_string()));
+    } catch (const std::exception& e) {
+      throw ApiError::bad_request(e.what(), "profile");
+    }
+  }
+  Design d;
+  try {
+    d = design_controller(spec, profile.plant);
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();
+    throw ApiError::bad_request(m, m.rfind("controller.", 0) == 0 ? m.substr(0, m.find(':')) : "");
+  }
+  json::object gains, freq;
+  for (const auto& [k, v] : d.gains) gains[k] = v;
+  for (const auto& [k, v] : d.frequencies) freq[k] = v;
+  return {{"controller", d.controller},
+          {"profile", profile.name},
+          {"reference", d.reference},
+          {"gains", gains},
+          {"frequencies", freq}};
+}
+
+json::value LabService::plan_schema() {
+  return jointrig::plan_schema();
+}
+
+json::value LabService::estop(const std::string& who) {
+  runner_.estop();
+  scheduler_.pause("e-stop by " + who);
+  event("paused", std::nullopt);
+  return health();
+}
+
+json::value LabService::reset(const std::string& /*who*/) {
+  return api([&] {
+    runner_.reset();
+    return health();
+  });
+}
+
+json::value LabService::tokens() {
+  if (!token_ops_.list) throw ApiError::not_found("token management is not available");
+  return api([&] { return token_ops_.list(); });
+}
+
+json::value LabService::create_token(const std::string& name, const std::string& role) {
+  if (!token_ops_.create) throw ApiError::not_found("token management is not available");
+  return api([&] { return token_ops_.create(name, role); });
+}
+
+json::value LabService::revoke_token(const std::string& name) {
+  if (!token_ops_.revoke) throw ApiError::not_found("token management is not available");
+  return api([&] { return token_ops_.revoke(name); });
+}
+
+}  // namespace jointrig

@@ -1,0 +1,68 @@
+#pragma once
+// The daemon's implementation of web::LabApi: the REST API's view of the scheduler, the store,
+// the runner (rig, supervisor) and the analysis. Translates the daemon's errors into API errors:
+// a bad plan is 400 naming its field, db::NotFound 404, db::Conflict 409.
+
+#include <functional>
+#include <string>
+
+#include "daemon/daemon_runner.hpp"
+#include "daemon/scheduler.hpp"
+#include "db/store.hpp"
+#include "web/lab_api.hpp"
+#include "web/server.hpp"
+
+namespace jointrig {
+
+class LabService : public web::LabApi {
+ public:
+  LabService(db::Store& store, Scheduler& scheduler, DaemonRunner& runner,
+             const web::Authenticator& auth, std::string version,
+             std::function<void(const std::string&)> publish);
+
+  boost::json::value health() override;
+  boost::json::value rig() override;
+  boost::json::value submit(const boost::json::value& plan, const std::string& who) override;
+  boost::json::value list(const web::ListQuery& query) override;
+  boost::json::value get(std::int64_t id) override;
+  boost::json::value cancel(std::int64_t id, const std::string& who) override;
+  boost::json::value abort(std::int64_t id, const std::string& who) override;
+  boost::json::value rerun(std::int64_t id, const std::string& who) override;
+  boost::json::value queue() override;
+  boost::json::value pause(const std::string& who) override;
+  boost::json::value resume(const std::string& who) override;
+  boost::json::value move(std::int64_t id, std::size_t position, const std::string& who) override;
+  web::SampleSet samples(std::int64_t id, const web::SampleQuery& query) override;
+  boost::json::value metrics(std::int64_t id) override;
+  boost::json::value frf(std::int64_t id) override;
+  boost::json::value analysis(const std::string& kind, const boost::json::object& params) override;
+  boost::json::value plan_schema() override;
+  boost::json::value estop(const std::string& who) override;
+  boost::json::value reset(const std::string& who) override;
+  boost::json::value tokens() override;
+  boost::json::value create_token(const std::string& name, const std::string& role) override;
+  boost::json::value revoke_token(const std::string& name) override;
+
+  /// Token management, provided by the token store once wired (null: not available).
+  struct TokenOps {
+    std::function<boost::json::value()> list;
+    std::function<boost::json::value(const std::string&, const std::string&)> create;
+    std::function<boost::json::value(const std::string&)> revoke;
+  };
+  void set_token_ops(TokenOps ops) { token_ops_ = std::move(ops); }
+
+ private:
+  boost::json::object experiment_json(const db::ExperimentRecord& e);
+  std::optional<db::RunRecord> last_run(std::int64_t id);
+  void event(const std::string& name, std::optional<std::int64_t> id);
+
+  db::Store& store_;
+  Scheduler& scheduler_;
+  DaemonRunner& runner_;
+  const web::Authenticator& auth_;
+  std::string version_;
+  std::function<void(const std::string&)> publish_;
+  TokenOps token_ops_;
+};
+
+}  // namespace jointrig
