@@ -62,7 +62,7 @@ void parse_http_address(const std::string& text, const std::string& field, std::
   const std::string p = text.substr(colon + 1);
   if (p.find_first_not_of("0123456789") != std::string::npos || p.size() > 5) bad("bad port");
   const int n = std::stoi(p);
-  if (n < 1 || n > 65535) bad("port must be 1..65535");
+  if (n < 0 || n > 65535) bad("port must be 0..65535 (0: any free port)");
   host = h;
   port = static_cast<std::uint16_t>(n);
 }

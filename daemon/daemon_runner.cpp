@@ -84,6 +84,7 @@ struct DaemonRunner::Session {
   std::uint64_t first_sample;  // index of this run's first sample within the experiment
   std::int64_t experiment;
   const std::atomic<bool>& abort;
+  bool wait_for_recorder;  // fast mode: no deadline to keep, so wait rather than drop frames
   std::uint64_t k = 0;
   std::uint32_t ramp_left = 0;
   bool aborted = false;
@@ -107,6 +108,7 @@ struct DaemonRunner::Session {
       frame.sample = first_sample + k;
       frame.count = static_cast<std::uint32_t>(std::min(row.size(), frame.values.size()));
       std::copy_n(row.begin(), frame.count, frame.values.begin());
+      while (wait_for_recorder && telemetry->write_available() == 0) std::this_thread::yield();
       (void)telemetry->push(frame);
     }
     if (k % live_every == 0) {
@@ -276,8 +278,8 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
     RunOutcome out;
     if (supervisor_.tripped() || abort.load()) return out;  // later ke_sweep points: skip
     Session session{rig,   tick,        rec,         ticks, supervisor_, ctx.telemetry,
-                    live_, live_every_, next_sample, e.id,  abort,       0,
-                    0,     false,       {},          {},    {}};
+                    live_, live_every_, next_sample, e.id,  abort,       !options_.loop.paced,
+                    0,     0,           false,       {},    {},          {}};
     for (const auto& w : thread_.start(session)) {
       if (std::find(warned_.begin(), warned_.end(), w) == warned_.end()) {
         spdlog::warn("real-time setup: {}", w);

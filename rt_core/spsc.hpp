@@ -41,6 +41,8 @@ class SpscQueue {
   /// Consumer side: elements ready to pop.
   [[nodiscard]] std::size_t read_available() const noexcept { return queue_.read_available(); }
 
+  /// Producer side: free slots (push() succeeds while this is positive).
+  [[nodiscard]] std::size_t write_available() const noexcept { return queue_.write_available(); }
   /// Elements dropped by push() because the queue was full, since construction.
   [[nodiscard]] std::uint64_t dropped() const noexcept {
     return dropped_.load(std::memory_order_relaxed);

@@ -46,6 +46,12 @@ SupervisorParams SupervisorParams::for_limits(const Limits& limits, double perio
   p.period_s = period_s;
   p.instability.period_s = period_s;
   p.instability.hysteresis = 0.02 * limits.torsion_torque_Nm;
+  // A rig's defaults catch slow growth too: the conventional RRC LTC at K_e = 5.5 K_en (Table
+  // 2.1, GM -5.5 dB) grows by only about 6.6 % per cycle near 63 Hz, and must trip before its
+  // torsion torque reaches the limit. Eight half-cycles in a row that each grew keep a decaying
+  // or merely sustained oscillation from tripping.
+  p.instability.growth_ratio = 1.03;
+  p.instability.growing_half_cycles = 8;
   return p;
 }
 

@@ -22,7 +22,9 @@ jointrig_test_suite(daemon_tests daemon daemon)
 jointrig_test_suite(web_tests web web)
 target_compile_definitions(daemon_tests PRIVATE
                            JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>")
-add_dependencies(daemon_tests jointrig)
+add_dependencies(daemon_tests jointrig jointrigd)
+target_compile_definitions(daemon_tests PRIVATE JOINTRIGD_PATH="$<TARGET_FILE:jointrigd>"
+                                                JOINTRIG_SOURCE_DIR_PATH="${PROJECT_SOURCE_DIR}")
 
 # The dissertation's claims on the simulated rig, end to end: slow, labelled (ctest -L slow).
 file(GLOB CLAIMS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/claims/*_test.cpp)

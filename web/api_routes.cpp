@@ -1,5 +1,6 @@
 #include "web/api_routes.hpp"
 
+#include <algorithm>
 #include <boost/json.hpp>
 #include <charconv>
 #include <cmath>
@@ -91,13 +92,18 @@ const std::string& openapi_document() {
 std::string samples_csv(const SampleSet& s) {
   std::ostringstream out;
   out.precision(17);
-  out << "t_s";
-  for (const auto& c : s.channels) out << "," << c;
+  // The time column, unless the run recorded its own "t_s".
+  const bool own_time = std::find(s.channels.begin(), s.channels.end(), "t_s") != s.channels.end();
+  std::string sep = own_time ? "" : ",";
+  if (!own_time) out << "t_s";
+  for (std::size_t c = 0; c < s.channels.size(); ++c) out << (c == 0 ? sep : ",") << s.channels[c];
   out << "\n";
   const std::size_t rows = s.columns.empty() ? 0 : s.columns.front().size();
   for (std::size_t i = 0; i < rows; ++i) {
-    out << static_cast<double>(s.first_index + i * s.decimate) * s.period_s;
-    for (const auto& col : s.columns) out << "," << col[i];
+    if (!own_time) out << static_cast<double>(s.first_index + i * s.decimate) * s.period_s;
+    for (std::size_t c = 0; c < s.columns.size(); ++c) {
+      out << (c == 0 ? sep : ",") << s.columns[c][i];
+    }
     out << "\n";
   }
   return out.str();

@@ -1,0 +1,265 @@
+// jointrigd end to end: a real daemon on a free loopback port with a temporary database,
+// driven over HTTP (tests/support/http_client.hpp). Slow-ish: paced experiments run in real time.
+
+#include <gtest/gtest.h>
+
+#include <boost/json.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "db/store.hpp"
+#include "tests/support/daemon_process.hpp"
+#include "tests/support/http_client.hpp"
+
+namespace jointrig {
+namespace {
+
+namespace json = boost::json;
+namespace fs = std::filesystem;
+using test::DaemonProcess;
+using test::http_request;
+
+fs::path source_dir() {
+  return fs::path(JOINTRIG_SOURCE_DIR_PATH);
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+class JointrigdTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("jointrigd-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    daemon_.reset();
+    fs::remove_all(dir_);
+  }
+  void start(const std::vector<std::string>& args) {
+    daemon_ = std::make_unique<DaemonProcess>(JOINTRIGD_PATH, dir_ / "lab.db", args);
+  }
+  json::value call(const std::string& method, const std::string& target,
+                   const std::string& body = {}, unsigned expect = 0) {
+    test::HttpResult r;
+    try {
+      r = http_request(daemon_->port(), method, target, body);
+    } catch (const std::exception& e) {
+      const std::string log = daemon_->log();
+      ADD_FAILURE() << method << " " << target << ": " << e.what() << "; jointrigd exit status "
+                    << daemon_->stop() << "\n"
+                    << log;
+      return nullptr;
+    }
+    if (expect != 0) {
+      EXPECT_EQ(r.status, expect) << method << " " << target << ": " << r.body;
+    }
+    return r.body.empty() || r.body[0] != '{' ? json::value(r.body) : json::parse(r.body);
+  }
+  std::int64_t submit(const std::string& plan) {
+    return call("POST", "/api/v1/experiments", plan, 201).at("id").as_int64();
+  }
+  std::string status(std::int64_t id) {
+    return std::string(
+        call("GET", "/api/v1/experiments/" + std::to_string(id)).at("status").as_string());
+  }
+  std::string wait_final(std::int64_t id, double timeout_s = 60.0) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end) {
+      const std::string s = status(id);
+      if (s != "queued" && s != "running") return s;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    return "timeout";
+  }
+  void wait_status(std::int64_t id, const std::string& want, double timeout_s = 30.0) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end && status(id) != want) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_EQ(status(id), want);
+  }
+  // Samples as CSV, parsed into named columns.
+  std::map<std::string, std::vector<double>> csv(const std::string& text) {
+    std::istringstream in(text);
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> names;
+    std::stringstream hs(line);
+    for (std::string n; std::getline(hs, n, ',');) names.push_back(n);
+    std::map<std::string, std::vector<double>> cols;
+    while (std::getline(in, line)) {
+      std::stringstream ls(line);
+      std::size_t i = 0;
+      for (std::string v; std::getline(ls, v, ','); ++i)
+        cols[names.at(i)].push_back(std::strtod(v.c_str(), nullptr));
+    }
+    return cols;
+  }
+  std::map<std::string, std::vector<double>> samples(std::int64_t id,
+                                                     const std::string& query = "") {
+    const auto r =
+        http_request(daemon_->port(), "GET",
+                     "/api/v1/experiments/" + std::to_string(id) + "/samples?format=csv" + query);
+    EXPECT_EQ(r.status, 200u) << r.body;
+    return csv(r.body);
+  }
+
+  fs::path dir_;
+  std::unique_ptr<DaemonProcess> daemon_;
+};
+
+// The same plan gives bit-identical samples whether the daemon runs it (real-time thread,
+// supervisor, recorder, store, HTTP) or `jointrig run` does offline.
+TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
+  start({"--pace", "fast"});
+  for (const std::string type : {"step", "backdrive", "contact"}) {
+    SCOPED_TRACE(type);
+    const fs::path plan = source_dir() / "rigs" / "plans" / (type + ".json");
+    const std::int64_t id = submit(read_file(plan));
+    ASSERT_EQ(wait_final(id), "completed") << daemon_->log();
+    const auto online = samples(id);
+
+    const fs::path out = dir_ / ("offline-" + type);
+    const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " run " + plan.string() + " --out " +
+                            out.string() + " --json > /dev/null";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    const auto offline = csv(read_file(out / "samples.csv"));
+    ASSERT_FALSE(offline.empty());
+    for (const auto& [name, values] : offline) {
+      ASSERT_TRUE(online.count(name)) << name;
+      const auto& got = online.at(name);
+      ASSERT_EQ(got.size(), values.size()) << name;
+      for (std::size_t i = 0; i < values.size(); ++i) {
+        ASSERT_EQ(got[i], values[i]) << name << " sample " << i;
+      }
+    }
+    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+    EXPECT_FALSE(e.at("metrics").is_null());
+  }
+}
+
+TEST_F(JointrigdTest, BadRequestsChangeNothing) {
+  start({"--pace", "fast"});
+  const auto r = http_request(daemon_->port(), "POST", "/api/v1/experiments",
+                              R"({"type":"step","controller":{"type":"ttc_mnc"},"duration_s":-1})");
+  EXPECT_EQ(r.status, 400u) << r.body;
+  const auto err = json::parse(r.body).at("error");
+  EXPECT_FALSE(err.at("field").is_null()) << r.body;
+  EXPECT_EQ(http_request(daemon_->port(), "POST", "/api/v1/experiments",
+                         R"({"type":"warp","duration_s":1})")
+                .status,
+            400u);
+  EXPECT_EQ(call("GET", "/api/v1/experiments").at("total").as_int64(), 0);
+  call("GET", "/api/v1/experiments/42", {}, 404);
+  const std::int64_t id = submit(read_file(source_dir() / "rigs/plans/step.json"));
+  ASSERT_EQ(wait_final(id), "completed");
+  call("POST", "/api/v1/experiments/" + std::to_string(id) + "/cancel", {}, 409);
+  EXPECT_EQ(status(id), "completed");
+}
+
+// SIGKILL during an experiment: the database stays sound, the run becomes interrupted with its
+// partial samples, the queue keeps its order, the completed run is intact.
+TEST_F(JointrigdTest, CrashDuringAnExperimentLosesNothing) {
+  start({"--pace", "realtime"});
+  const std::string quick = read_file(source_dir() / "rigs/plans/step.json");
+  const std::int64_t done = submit(quick);
+  ASSERT_EQ(wait_final(done), "completed");
+  const auto done_samples = samples(done);
+  // A long back-drive test (the torsion torque held at zero, one push): a 4 N m step would
+  // spin the free load up to its velocity limit within half a second.
+  json::value longer = json::parse(read_file(source_dir() / "rigs/plans/backdrive.json"));
+  longer.as_object()["duration_s"] = 20.0;
+  const std::int64_t running = submit(json::serialize(longer));
+  wait_status(running, "running");
+  const std::int64_t q1 = submit(quick);
+  const std::int64_t q2 = submit(quick);
+  call("POST", "/api/v1/queue/pause", {}, 200);
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // > 2 chunks of 0.5 s recorded
+  daemon_->kill();
+
+  {
+    db::Store store((dir_ / "lab.db").string());
+    EXPECT_EQ(store.integrity_check(), "ok");
+  }
+  start({"--pace", "realtime"});
+  EXPECT_EQ(status(running), "interrupted");
+  const auto partial = samples(running);
+  ASSERT_TRUE(partial.count("tau_s_Nm"));
+  EXPECT_GT(partial.at("tau_s_Nm").size(), 4096u);
+  EXPECT_LT(partial.at("tau_s_Nm").size(), 20u * 8000u);
+  const auto q = call("GET", "/api/v1/queue");
+  ASSERT_EQ(q.at("order").as_array().size(), 2u);
+  EXPECT_EQ(q.at("order").as_array()[0].as_int64(), q1);
+  EXPECT_EQ(q.at("order").as_array()[1].as_int64(), q2);
+  EXPECT_EQ(status(done), "completed");
+  EXPECT_EQ(samples(done), done_samples);
+}
+
+// An e-stop over HTTP trips the running experiment: from the trip tick on, both commands are
+// zero; the trip is latched, the queue will not resume until an admin resets it.
+TEST_F(JointrigdTest, EstopZeroesCommandsAndLatchesUntilReset) {
+  start({"--pace", "realtime"});
+  json::value plan = json::parse(read_file(source_dir() / "rigs/plans/step.json"));
+  plan.as_object()["duration_s"] = 10.0;
+  const std::int64_t id = submit(json::serialize(plan));
+  wait_status(id, "running");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto h = call("POST", "/api/v1/estop", {}, 200);
+  EXPECT_EQ(h.at("supervisor").at("state").as_string(), "tripped");
+  ASSERT_EQ(wait_final(id), "tripped");
+  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+  ASSERT_FALSE(e.at("trip").is_null()) << e;
+  EXPECT_EQ(e.at("trip").at("reason").as_string(), "estop");
+  const auto trip_tick = static_cast<std::size_t>(e.at("trip").at("tick").as_int64());
+  const auto s = samples(id, "&channels=iq_ref_A,tau_d_cmd_Nm");
+  const auto& iq = s.at("iq_ref_A");
+  ASSERT_GT(iq.size(), trip_tick);
+  EXPECT_NE(iq[trip_tick - 1], 0.0);
+  for (std::size_t k = trip_tick; k < iq.size(); ++k) {
+    ASSERT_EQ(iq[k], 0.0) << k;
+    ASSERT_EQ(s.at("tau_d_cmd_Nm")[k], 0.0) << k;
+  }
+  // Latched: the next experiment waits, resume is refused until reset.
+  const std::int64_t next = submit(read_file(source_dir() / "rigs/plans/step.json"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  EXPECT_EQ(status(next), "queued");
+  call("POST", "/api/v1/queue/resume", {}, 409);
+  EXPECT_EQ(status(next), "queued");
+  call("POST", "/api/v1/reset", {}, 200);
+  call("POST", "/api/v1/reset", {}, 409);
+  call("POST", "/api/v1/queue/resume", {}, 200);
+  EXPECT_EQ(wait_final(next), "completed");
+}
+
+// Conventional RRC load-side torque control at K_e = 5.5 K_en is unstable (Table 2.1): the
+// supervisor trips on the growing oscillation before the torsion torque reaches its limit.
+TEST_F(JointrigdTest, UnstableRrcTripsOnInstabilityBeforeTheLimit) {
+  start({"--pace", "fast"});
+  const std::string plan = R"({"type":"step","controller":{"type":"rrc_ltc"},
+    "rig":{"ideal":true,"plant":{"Ds_Nms_rad":0},
+           "environment":{"mode":"bilateral","Ke_Nm_rad":14256.0,"De_Nms_rad":0}},
+    "duration_s":4.0,"reference":{"type":"step","amplitude":4.0,"start_s":0.1}})";
+  const std::int64_t id = submit(plan);
+  ASSERT_EQ(wait_final(id), "tripped") << daemon_->log();
+  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+  EXPECT_EQ(e.at("trip").at("reason").as_string(), "instability") << e;
+  const auto s = samples(id, "&channels=tau_s_Nm");
+  double peak = 0.0;
+  for (const double v : s.at("tau_s_Nm")) peak = std::max(peak, std::abs(v));
+  EXPECT_LT(peak, 30.0);
+  EXPECT_GT(peak, 4.0);  // it did oscillate beyond the command
+}
+
+}  // namespace
+}  // namespace jointrig
