@@ -1,0 +1,24 @@
+#include "rt_core/analysis/joint_loop.hpp"
+
+#include "rt_core/analysis/loop_cut.hpp"
+#include "rt_core/check.hpp"
+#include "rt_core/closed_loop.hpp"
+
+namespace jointrig::analysis {
+
+double nominal_ke(const ControllerSpec& spec, const PlantParams& plant) {
+  const auto it = spec.options.find("Ken_Nm_rad");
+  return it != spec.options.end() ? it->second : plant.Ke_Nm_rad;
+}
+
+Diagram joint_loop(const ControllerSpec& spec, const PlantParams& plant, double period_s,
+                   const JointLoopOptions& options) {
+  require_non_negative("ke_ratio", options.ke_ratio);
+  const Controller controller = make_controller(spec, plant, period_s);
+  PlantModelOptions model = options.model;
+  model.Ke_Nm_rad = options.ke_ratio * nominal_ke(spec, plant);
+  const Diagram loop = close_loop(controller.diagram(), two_inertia_model(plant, model), {});
+  return add_input(loop, "iq_ref_A", "tau_m_Nm", 1.0 / plant.Kt_Nm_A);
+}
+
+}  // namespace jointrig::analysis
