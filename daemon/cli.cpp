@@ -56,6 +56,7 @@ int run(int argc, char** argv) {
     verbs[app.get_subcommands({})[before]] = std::move(v);
   };
   add(add_design);
+  add(add_analyze);
 
   try {
     app.parse(argc, argv);

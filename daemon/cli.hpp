@@ -27,6 +27,7 @@ struct Common {
 using Verb = std::function<int()>;
 
 Verb add_design(CLI::App& app, const Common& common);
+Verb add_analyze(CLI::App& app, const Common& common);
 
 /// Prints a JSON value, pretty-printed, to stdout.
 void print_json(const boost::json::value& v);

@@ -4,43 +4,13 @@
 #include <iostream>
 
 #include "daemon/cli.hpp"
+#include "daemon/cli_spec.hpp"
 #include "rigs/profile.hpp"
 #include "rt_core/controller.hpp"
 
 namespace jointrig::cli {
 
 namespace {
-
-struct DesignArgs {
-  std::string profile = "default";
-  std::string controller;
-  std::vector<double> poles;
-  double ken = 0.0;
-  std::vector<std::string> options;
-};
-
-ControllerSpec spec_from(const DesignArgs& a) {
-  ControllerSpec spec;
-  spec.type = a.controller;
-  spec.poles_rad_s = a.poles;
-  if (a.ken != 0.0) spec.options["Ken_Nm_rad"] = a.ken;
-  for (const auto& kv : a.options) {
-    const auto eq = kv.find('=');
-    if (eq == std::string::npos || eq == 0) {
-      throw BadInput("--option: expected key=value, got '" + kv + "'");
-    }
-    const std::string key = kv.substr(0, eq);
-    try {
-      std::size_t used = 0;
-      const double v = std::stod(kv.substr(eq + 1), &used);
-      if (used != kv.size() - eq - 1) throw std::invalid_argument("trailing characters");
-      spec.options[key] = v;
-    } catch (const std::exception&) {
-      throw BadInput("--option " + key + ": '" + kv.substr(eq + 1) + "' is not a number");
-    }
-  }
-  return spec;
-}
 
 boost::json::object to_json(const std::vector<std::pair<std::string, double>>& values) {
   boost::json::object o;
@@ -51,15 +21,9 @@ boost::json::object to_json(const std::vector<std::pair<std::string, double>>& v
 }  // namespace
 
 Verb add_design(CLI::App& app, const Common& common) {
-  auto args = std::make_shared<DesignArgs>();
+  auto args = std::make_shared<SpecArgs>();
   auto* cmd = app.add_subcommand("design", "Design a controller's gains for a rig profile");
-  cmd->add_option("--profile", args->profile, "Builtin profile name or TOML path")
-      ->capture_default_str();
-  cmd->add_option("--controller", args->controller, "Controller type")->required();
-  cmd->add_option("--poles", args->poles, "Closed-loop poles [rad/s], comma separated")
-      ->delimiter(',');
-  cmd->add_option("--ken", args->ken, "Nominal environmental stiffness K_en [N m/rad]");
-  cmd->add_option("--option", args->options, "Design option key=value (SI units)");
+  add_spec_options(*cmd, *args);
   return [args, &common]() {
     const RigProfile profile = load_profile(args->profile);
     const Design d = design_controller(spec_from(*args), profile.plant);

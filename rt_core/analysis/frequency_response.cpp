@@ -1,10 +1,24 @@
 #include "rt_core/analysis/frequency_response.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
 namespace jointrig::analysis {
+
+namespace {
+
+// a / b with one real division (the library's complex division is a slow out-of-line call
+// that guards against overflow; the entries here are far from that range).
+inline std::complex<double> divide(std::complex<double> a, std::complex<double> b) {
+  const double d = std::norm(b);
+  return {(a.real() * b.real() + a.imag() * b.imag()) / d,
+          (a.imag() * b.real() - a.real() * b.imag()) / d};
+}
+
+}  // namespace
 
 FrequencyResponse::FrequencyResponse(const StateSpace& sys) : period_s_(sys.period_s) {
   sys.validate("frequency response");
@@ -29,26 +43,32 @@ std::complex<double> FrequencyResponse::point(double omega) const {
 
 void FrequencyResponse::solve(std::complex<double> p, Eigen::MatrixXcd& m,
                               Eigen::VectorXcd& x) const {
+  using cplx = std::complex<double>;
   const Eigen::Index n = H_.rows();
-  m = -H_.cast<std::complex<double>>();
-  m.diagonal().array() += p;
+  // m is column-major; only entries (i, j) with j >= i - 1 are used. Row k of the work matrix
+  // below the diagonal band is never read, so only the band and above are filled.
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Index last = std::min(j + 1, n - 1);
+    for (Eigen::Index i = 0; i <= last; ++i) m(i, j) = -H_(i, j);
+    m(j, j) += p;
+  }
   // Forward elimination of the single sub-diagonal; rows k and k+1 both start at column k.
   for (Eigen::Index k = 0; k + 1 < n; ++k) {
-    if (std::abs(m(k + 1, k)) > std::abs(m(k, k))) {
-      m.row(k).tail(n - k).swap(m.row(k + 1).tail(n - k));
+    if (std::norm(m(k + 1, k)) > std::norm(m(k, k))) {
+      for (Eigen::Index j = k; j < n; ++j) std::swap(m(k, j), m(k + 1, j));
       std::swap(x(k), x(k + 1));
     }
-    if (m(k + 1, k) == 0.0) continue;
-    const std::complex<double> l = m(k + 1, k) / m(k, k);
-    m.row(k + 1).tail(n - k - 1) -= l * m.row(k).tail(n - k - 1);
-    m(k + 1, k) = 0.0;
+    const cplx below = m(k + 1, k);
+    if (below == 0.0) continue;
+    const cplx l = divide(below, m(k, k));
+    for (Eigen::Index j = k + 1; j < n; ++j) m(k + 1, j) -= l * m(k, j);
     x(k + 1) -= l * x(k);
   }
   // Back substitution on the upper triangle.
   for (Eigen::Index k = n - 1; k >= 0; --k) {
-    std::complex<double> s = x(k);
+    cplx s = x(k);
     for (Eigen::Index j = k + 1; j < n; ++j) s -= m(k, j) * x(j);
-    x(k) = s / m(k, k);
+    x(k) = divide(s, m(k, k));
   }
 }
 
@@ -75,7 +95,7 @@ std::complex<double> FrequencyResponse::siso_at(double omega, int out, int in) c
   Eigen::MatrixXcd work(H_.rows(), H_.cols());
   Eigen::VectorXcd x = B_.col(in).cast<std::complex<double>>();
   solve(point(omega), work, x);
-  return C_.row(out).cast<std::complex<double>>().dot(x) + d;
+  return C_.row(out).transpose().cast<std::complex<double>>().cwiseProduct(x).sum() + d;
 }
 
 std::vector<std::complex<double>> FrequencyResponse::siso(std::span<const double> omegas, int out,
@@ -99,7 +119,7 @@ std::vector<std::complex<double>> FrequencyResponse::siso(std::span<const double
   for (const double w : omegas) {
     x = b;
     solve(point(w), work, x);
-    h.push_back((c * x)(0) + d);
+    h.push_back(c.transpose().cwiseProduct(x).sum() + d);
   }
   return h;
 }
@@ -120,6 +140,24 @@ std::vector<double> logspace(double w_min, double w_max, int points) {
   }
   w.back() = w_max;
   return w;
+}
+
+std::vector<double> magnitude_db(std::span<const std::complex<double>> h) {
+  std::vector<double> m;
+  m.reserve(h.size());
+  for (const auto& x : h) m.push_back(20.0 * std::log10(std::abs(x)));
+  return m;
+}
+
+std::vector<double> unwrapped_phase_deg(std::span<const std::complex<double>> h) {
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  std::vector<double> p;
+  p.reserve(h.size());
+  for (const auto& x : h) {
+    const double a = std::arg(x) * kDeg;
+    p.push_back(p.empty() ? a : a + 360.0 * std::round((p.back() - a) / 360.0));
+  }
+  return p;
 }
 
 }  // namespace jointrig::analysis

@@ -46,4 +46,9 @@ class FrequencyResponse {
 /// std::invalid_argument naming w_min, w_max or points.
 std::vector<double> logspace(double w_min, double w_max, int points);
 
+/// 20 log10 |h| [dB] of each point.
+std::vector<double> magnitude_db(std::span<const std::complex<double>> h);
+/// arg h [deg] of each point, unwrapped along the sequence (no jump of more than 180 deg).
+std::vector<double> unwrapped_phase_deg(std::span<const std::complex<double>> h);
+
 }  // namespace jointrig::analysis

@@ -56,10 +56,7 @@ LoopMargins margins(const StateSpace& loop, std::span<const double> w) {
   if (w.size() < 2) throw std::invalid_argument("margins: points must be at least 2");
   const FrequencyResponse fr(loop);
   const auto h = fr.siso(w);
-  // Unwrapped phase along the grid.
-  std::vector<double> ph(h.size());
-  ph[0] = std::arg(h[0]) * kDeg;
-  for (std::size_t i = 1; i < h.size(); ++i) ph[i] = phase_near(h[i], ph[i - 1]);
+  const std::vector<double> ph = unwrapped_phase_deg(h);
 
   LoopMargins m;
   for (std::size_t i = 0; i + 1 < h.size(); ++i) {

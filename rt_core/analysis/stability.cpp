@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace jointrig::analysis {
@@ -16,9 +17,16 @@ PoleReport pole_report(const StateSpace& sys) {
     const double kb = discrete ? std::abs(std::arg(b)) : std::abs(b);
     return ka != kb ? ka < kb : a.imag() < b.imag();
   });
-  r.worst = discrete ? 0.0 : -INFINITY;
-  for (const auto& z : r.poles) r.worst = std::max(r.worst, discrete ? std::abs(z) : z.real());
-  r.stable = discrete ? r.worst < 1.0 : r.worst < 0.0;
+  double scale = 1.0;
+  r.worst = discrete ? 0.0 : -std::numeric_limits<double>::infinity();
+  for (const auto& z : r.poles) {
+    r.worst = std::max(r.worst, discrete ? std::abs(z) : z.real());
+    scale = std::max(scale, std::abs(z));
+  }
+  const double tol = discrete ? 1e-9 : 1e-9 * scale;
+  const double margin = discrete ? 1.0 - r.worst : -r.worst;  // > 0: inside
+  r.stable = margin > tol;
+  r.marginal = !r.stable && margin >= -tol;
   return r;
 }
 

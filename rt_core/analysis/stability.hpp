@@ -12,12 +12,20 @@ namespace jointrig::analysis {
 
 struct PoleReport {
   std::vector<std::complex<double>> poles;  ///< s-plane [rad/s], or z-plane if discrete
-  bool stable = false;  ///< all in the open left half plane / inside the unit circle
+  /// Asymptotically stable: every pole in the open left half plane (inside the unit circle) by
+  /// more than the tolerance below.
+  bool stable = false;
+  /// Not stable, but no pole beyond the tolerance on the wrong side: a pole on the boundary
+  /// (e.g. a disturbance observer's estimate, which is a pure integrator in closed loop).
+  bool marginal = false;
   /// Continuous: the largest real part [rad/s]; discrete: the largest |z|.
   double worst = 0.0;
 };
 
 /// Poles of `closed_loop` (continuous or discrete), sorted by increasing |s| (or angle of z).
+/// A pole counts as on the stability boundary when its real part is within
+/// 1e-9 * max(1, max |s|) of zero (continuous) or |z| within 1e-9 of one (discrete), since the
+/// eigenvalues of a structurally marginal loop come out as rounding noise on either side.
 PoleReport pole_report(const StateSpace& closed_loop);
 
 struct KeBoundary {

@@ -1,28 +1,13 @@
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <boost/json.hpp>
-#include <cstdio>
-#include <string>
+
+#include "tests/daemon/run_cli.hpp"
 
 namespace {
 
-struct Result {
-  int status;
-  std::string out;
-};
-
-// Runs the jointrig executable with arguments; stdout captured, stderr discarded.
-Result run_cli(const std::string& args) {
-  const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " " + args + " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int rc = pclose(p);
-  return {WEXITSTATUS(rc), out};
-}
+using jointrig::test::run_cli;
+using Result = jointrig::test::CliResult;
 
 TEST(CliDesign, PrintsJsonWithGainsAndFrequencies) {
   const Result r =

@@ -1,0 +1,74 @@
+#include <gtest/gtest.h>
+
+#include <boost/json.hpp>
+#include <sstream>
+
+#include "tests/daemon/run_cli.hpp"
+
+namespace {
+
+using jointrig::test::run_cli;
+
+void expect_bad_input(const std::string& args, const std::string& option) {
+  const auto r = run_cli("--json analyze --controller dob " + args);
+  EXPECT_EQ(r.status, 2) << args << "\n" << r.out;
+  EXPECT_NE(r.out.find(option), std::string::npos) << args << "\n" << r.out;
+}
+
+TEST(CliAnalyze, BadInputExitsTwoNamingTheOption) {
+  expect_bad_input("--what nyquist", "--what");
+  expect_bad_input("--what bode --w-min 100 --w-max 10", "--w-max");  // inverted
+  expect_bad_input("--what bode --w-min 10 --w-max 10", "--w-max");   // empty
+  expect_bad_input("--what bode --w-min 0", "--w-min");
+  expect_bad_input("--what bode --w-min -5", "--w-min");
+  expect_bad_input("--what bode --points 1", "--points");
+  expect_bad_input("--what margins --ke-ratio 0", "--ke-ratio");
+  expect_bad_input("--what margins --ke-ratio 1 --ke-ratio -2", "--ke-ratio");
+  expect_bad_input("--what bode --discrete --w-max 1e6", "--w-max");  // above Nyquist at 8 kHz
+  expect_bad_input("--what poles --csv", "--csv");
+  expect_bad_input("--what bode --cut nowhere", "--cut");
+  expect_bad_input("--what bode --option g_dm_rad_s=-1", "g_dm_rad_s");
+  EXPECT_EQ(run_cli("analyze --controller dob").status, 2);  // --what is required
+}
+
+TEST(CliAnalyze, DrivabilityJsonHasTheFourFunctionsAndTheIdeal) {
+  const auto r = run_cli("--json analyze --controller dob --what drivability --points 50");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto v = boost::json::parse(r.out).as_object();
+  // (2.8) on the default profile: |G_bf| = 1/J_ln with J_ln = 0.1552, negative by convention.
+  EXPECT_NEAR(v.at("ideal").at("G_bf").at("value").to_number<double>(), -1.0 / 0.1552, 1e-9);
+  EXPECT_NEAR(v.at("ideal").at("G_fb").at("value").to_number<double>(), 1.0 / 1.44e-4, 1e-6);
+  const auto& f = v.at("results").at(0).at("functions").as_object();
+  for (const char* name : {"G_bf", "G_b", "G_f", "G_fb"}) {
+    ASSERT_TRUE(f.contains(name)) << name;
+    EXPECT_EQ(f.at(name).at("magnitude_dB").as_array().size(), 50u);
+  }
+}
+
+TEST(CliAnalyze, BodeCsvHasOneRowPerPointAndRatio) {
+  const auto r =
+      run_cli("analyze --controller dob --what bode --csv --points 7 --ke-ratio 1 --ke-ratio 2");
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::istringstream in(r.out);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "ke_ratio,omega_rad_s,magnitude_dB,phase_deg");
+  int rows = 0;
+  while (std::getline(in, line)) ++rows;
+  EXPECT_EQ(rows, 14);
+}
+
+TEST(CliAnalyze, MarginsAndPolesPrintJson) {
+  auto r = run_cli("--json analyze --controller dob --what margins --ke-ratio 1");
+  ASSERT_EQ(r.status, 0) << r.out;
+  auto v = boost::json::parse(r.out).as_object();
+  EXPECT_EQ(v.at("cut").as_string(), "iq_ref_A");  // dob has no outer loop
+  EXPECT_TRUE(v.at("results").at(0).as_object().contains("gain_crossovers"));
+  r = run_cli("--json analyze --controller dob --what poles --discrete");
+  ASSERT_EQ(r.status, 0) << r.out;
+  v = boost::json::parse(r.out).as_object();
+  EXPECT_DOUBLE_EQ(v.at("period_s").to_number<double>(), 125e-6);
+  EXPECT_EQ(v.at("results").at(0).at("poles").as_array().size(), 5u);  // 4 plant + 1 DOB
+}
+
+}  // namespace
