@@ -204,6 +204,10 @@ class Analysis {
       o["gain_margin_omega_rad_s"] = m.gain_margin ? num(m.gain_margin->omega_rad_s) : nullptr;
       o["phase_margin_deg"] = m.phase_margin ? num(m.phase_margin->margin) : nullptr;
       o["phase_margin_omega_rad_s"] = m.phase_margin ? num(m.phase_margin->omega_rad_s) : nullptr;
+      o["smallest_gain_margin_dB"] =
+          m.smallest_gain_margin ? num(m.smallest_gain_margin->margin) : nullptr;
+      o["smallest_phase_margin_deg"] =
+          m.smallest_phase_margin ? num(m.smallest_phase_margin->margin) : nullptr;
       results.push_back(std::move(o));
       text_ += "K_e = " + std::to_string(r) + " K_en: GM = " +
                (m.gain_margin ? std::to_string(m.gain_margin->margin) + " dB at " +
@@ -213,12 +217,18 @@ class Analysis {
                (m.phase_margin ? std::to_string(m.phase_margin->margin) + " deg at " +
                                      std::to_string(m.phase_margin->omega_rad_s) + " rad/s"
                                : std::string("none")) +
-               " (" + std::to_string(m.phase_crossovers.size()) + " phase and " +
-               std::to_string(m.gain_crossovers.size()) + " gain crossovers), closed loop " +
-               (stable ? "stable" : "UNSTABLE") + "\n";
+               " (lowest-frequency crossovers; " + std::to_string(m.phase_crossovers.size()) +
+               " phase and " + std::to_string(m.gain_crossovers.size()) +
+               " gain crossovers, smallest GM " +
+               (m.smallest_gain_margin ? std::to_string(m.smallest_gain_margin->margin) : "-") +
+               " dB, smallest PM " +
+               (m.smallest_phase_margin ? std::to_string(m.smallest_phase_margin->margin) : "-") +
+               " deg), closed loop " + (stable ? "stable" : "UNSTABLE") + "\n";
     }
     out["cut"] = cut;
-    out["headline"] = "the crossover with the smallest |margin|";
+    out["headline"] =
+        "gain_margin_dB and phase_margin_deg are at the lowest-frequency crossover (the "
+        "dissertation's tables); smallest_* are the crossovers with the smallest |margin|";
     out["results"] = std::move(results);
   }
 

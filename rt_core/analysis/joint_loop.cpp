@@ -15,9 +15,15 @@ Diagram joint_loop(const ControllerSpec& spec, const PlantParams& plant, double 
                    const JointLoopOptions& options) {
   require_non_negative("ke_ratio", options.ke_ratio);
   const Controller controller = make_controller(spec, plant, period_s);
-  PlantModelOptions model = options.model;
-  model.Ke_Nm_rad = options.ke_ratio * nominal_ke(spec, plant);
-  const Diagram loop = close_loop(controller.diagram(), two_inertia_model(plant, model), {});
+  return joint_loop(controller.diagram(), plant, options.ke_ratio * nominal_ke(spec, plant),
+                    options.model);
+}
+
+Diagram joint_loop(const Diagram& controller, const PlantParams& plant, double Ke_Nm_rad,
+                   const PlantModelOptions& model) {
+  PlantModelOptions m = model;
+  m.Ke_Nm_rad = Ke_Nm_rad;
+  const Diagram loop = close_loop(controller, two_inertia_model(plant, m), {});
   return add_input(loop, "iq_ref_A", "tau_m_Nm", 1.0 / plant.Kt_Nm_A);
 }
 

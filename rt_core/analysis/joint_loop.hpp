@@ -40,4 +40,9 @@ double nominal_ke(const ControllerSpec& spec, const PlantParams& plant);
 Diagram joint_loop(const ControllerSpec& spec, const PlantParams& plant, double period_s,
                    const JointLoopOptions& options);
 
+/// The same for a controller diagram built elsewhere, around the plant with K_e = Ke_Nm_rad
+/// (model.Ke_Nm_rad is ignored).
+Diagram joint_loop(const Diagram& controller, const PlantParams& plant, double Ke_Nm_rad,
+                   const PlantModelOptions& model = {});
+
 }  // namespace jointrig::analysis

@@ -1,5 +1,6 @@
 #include "rt_core/analysis/margins.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -49,11 +50,58 @@ std::optional<Crossover> smallest(const std::vector<Crossover>& c) {
 
 }  // namespace
 
-LoopMargins margins(const StateSpace& loop, std::span<const double> w) {
+std::vector<std::complex<double>> siso_zeros(const StateSpace& sys) {
+  const Eigen::Index n = sys.states();
+  if (sys.inputs() != 1 || sys.outputs() != 1) {
+    throw std::invalid_argument("zeros: the system must be SISO");
+  }
+  if (n == 0) return {};
+  Eigen::MatrixXd m(n + 1, n + 1), e = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  m << sys.A, sys.B, sys.C, sys.D;
+  e.topLeftCorner(n, n).setIdentity();
+  Eigen::GeneralizedEigenSolver<Eigen::MatrixXd> ges(m, e, false);
+  std::vector<std::complex<double>> z;
+  const double scale = std::max(1.0, m.cwiseAbs().maxCoeff());
+  for (Eigen::Index i = 0; i < n + 1; ++i) {
+    const std::complex<double> alpha = ges.alphas()(i);
+    const double beta = ges.betas()(i);
+    if (std::abs(beta) * 1e12 * scale > std::abs(alpha) && beta != 0.0) z.push_back(alpha / beta);
+  }
+  return z;
+}
+
+std::vector<double> refined_grid(const StateSpace& sys, std::span<const double> grid) {
+  std::vector<double> w(grid.begin(), grid.end());
+  if (grid.empty()) return w;
+  const double lo = grid.front();
+  const double hi = grid.back();
+  std::vector<std::complex<double>> features = siso_zeros(sys);
+  const Eigen::VectorXcd p = sys.poles();
+  for (Eigen::Index i = 0; i < p.size(); ++i) features.push_back(p(i));
+  for (auto f : features) {
+    if (sys.is_discrete()) f = std::log(f) / sys.period_s;  // z -> s
+    const double w0 = std::abs(f);
+    if (!std::isfinite(w0) || w0 < lo || w0 > hi) continue;
+    const double zeta = std::max(std::abs(f.real()) / w0, 1e-9);
+    w.push_back(w0);
+    for (const double k : {0.25, 0.5, 1.0, 2.0, 4.0, 8.0}) {
+      for (const double sign : {-1.0, 1.0}) {
+        const double x = w0 * (1.0 + sign * std::min(k * zeta, 0.5));
+        if (x > lo && x < hi) w.push_back(x);
+      }
+    }
+  }
+  std::sort(w.begin(), w.end());
+  w.erase(std::unique(w.begin(), w.end()), w.end());
+  return w;
+}
+
+LoopMargins margins(const StateSpace& loop, std::span<const double> grid) {
   if (loop.inputs() != 1 || loop.outputs() != 1) {
     throw std::invalid_argument("margins: the loop transfer function must be SISO");
   }
-  if (w.size() < 2) throw std::invalid_argument("margins: points must be at least 2");
+  if (grid.size() < 2) throw std::invalid_argument("margins: points must be at least 2");
+  const std::vector<double> w = refined_grid(loop, grid);
   const FrequencyResponse fr(loop);
   const auto h = fr.siso(w);
   const std::vector<double> ph = unwrapped_phase_deg(h);
@@ -85,11 +133,17 @@ LoopMargins margins(const StateSpace& loop, std::span<const double> w) {
         return phase_near(fr.siso_at(x), near) - target;
       };
       const double wp = bisect(a, b, pa - target, f);
-      m.phase_crossovers.push_back({wp, -db(fr.siso_at(wp))});
+      const std::complex<double> hp = fr.siso_at(wp);
+      // A continuous crossing ends on the target phase; a jump (|L| = 0 or inf) does not.
+      if (std::abs(phase_near(hp, target) - target) < 1.0) {
+        m.phase_crossovers.push_back({wp, -db(hp)});
+      }
     }
   }
-  m.gain_margin = smallest(m.phase_crossovers);
-  m.phase_margin = smallest(m.gain_crossovers);
+  if (!m.phase_crossovers.empty()) m.gain_margin = m.phase_crossovers.front();
+  if (!m.gain_crossovers.empty()) m.phase_margin = m.gain_crossovers.front();
+  m.smallest_gain_margin = smallest(m.phase_crossovers);
+  m.smallest_phase_margin = smallest(m.gain_crossovers);
   return m;
 }
 

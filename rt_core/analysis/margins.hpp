@@ -6,9 +6,18 @@
 //    reason, e.g. Table 2.1 at K_e = 5.5 K_en);
 //  - a gain crossover is a frequency where |L| = 1; its phase margin is PM = 180 + arg L [deg],
 //    wrapped into (-180, 180].
-// Where there is more than one crossover, every one is reported, and the headline figure is the
-// one with the smallest |margin| (the crossover nearest to instability, as MATLAB's margin()).
-// Crossovers are found on a log-spaced grid and refined by bisection on the exact response.
+// Where there is more than one crossover, every one is reported. The headline figure is the
+// crossover of lowest frequency: the convention of the dissertation's tables (Table 2.1 at
+// 5.0-5.5 K_en, where a resonance lifts |L| above 0 dB again, lists the phase margin at the
+// first gain crossover; Table 4.2 lists the gain margin at the first phase crossover, just
+// below omega_ae, though a higher one has less). The crossover with the smallest |margin| is
+// reported beside it.
+//
+// Crossovers are searched on the given grid, augmented near the loop's lightly damped poles and
+// zeros (so that a narrow resonance or anti-resonance between two grid points is not missed),
+// and refined by bisection on the exact response. A phase "crossover" at a discontinuity of the
+// phase (an undamped zero or pole on the imaginary axis, where |L| is 0 or infinite) is not one,
+// and is dropped.
 
 #include <optional>
 #include <span>
@@ -24,11 +33,21 @@ struct Crossover {
 };
 
 struct LoopMargins {
-  std::vector<Crossover> phase_crossovers;  ///< GM [dB] at each arg L = -180 (mod 360)
-  std::vector<Crossover> gain_crossovers;   ///< PM [deg] at each |L| = 1
-  std::optional<Crossover> gain_margin;     ///< headline: smallest |GM| of phase_crossovers
-  std::optional<Crossover> phase_margin;    ///< headline: smallest |PM| of gain_crossovers
+  std::vector<Crossover> phase_crossovers;         ///< GM [dB] at each arg L = -180 (mod 360)
+  std::vector<Crossover> gain_crossovers;          ///< PM [deg] at each |L| = 1
+  std::optional<Crossover> gain_margin;            ///< headline: lowest-frequency phase crossover
+  std::optional<Crossover> phase_margin;           ///< headline: lowest-frequency gain crossover
+  std::optional<Crossover> smallest_gain_margin;   ///< phase crossover with the smallest |GM|
+  std::optional<Crossover> smallest_phase_margin;  ///< gain crossover with the smallest |PM|
 };
+
+/// Transmission zeros of a SISO system (finite generalized eigenvalues of the Rosenbrock pencil
+/// [[A, B], [C, D]] - lambda [[I, 0], [0, 0]]).
+std::vector<std::complex<double>> siso_zeros(const StateSpace& sys);
+
+/// `grid` plus, for each pole and zero p of `sys` with |p| inside the grid's range, points at
+/// |p| (1 + k zeta) for a ladder of k, zeta = |Re p| / |p| (at least 1e-9): sorted, unique.
+std::vector<double> refined_grid(const StateSpace& sys, std::span<const double> grid);
 
 /// Margins of `loop` (SISO, continuous or discrete) over the grid `omegas_rad_s` (increasing).
 LoopMargins margins(const StateSpace& loop, std::span<const double> omegas_rad_s);

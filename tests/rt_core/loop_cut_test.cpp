@@ -114,7 +114,7 @@ TEST(Margins, ThirdOrderLoopGainMarginSignedAndPhaseMargin) {
 // L = (s + 1)^2 / s^3 * 1e4 / (s^2 + 100 s + 1e4): the phase rises from -270 deg through
 // -180 deg at w = 1 (where |L| is about 2: GM = -6 dB, conditionally stable) and falls back
 // through -180 deg near the fast pole pair (large positive GM). Both crossovers are reported; the
-// headline is the one with the smallest |margin|.
+// headline is the lowest-frequency one, here also the one with the smallest |margin|.
 TEST(Margins, ReportsEveryCrossoverAndHeadlinesTheSmallest) {
   Diagram d;
   d.input("u");
@@ -145,6 +145,36 @@ TEST(Margins, ReportsEveryCrossoverAndHeadlinesTheSmallest) {
   ASSERT_TRUE(m.gain_margin);
   EXPECT_DOUBLE_EQ(m.gain_margin->margin, low.margin);
   EXPECT_DOUBLE_EQ(m.gain_margin->omega_rad_s, low.omega_rad_s);
+  ASSERT_TRUE(m.smallest_gain_margin);
+  EXPECT_DOUBLE_EQ(m.smallest_gain_margin->margin, low.margin);
+}
+
+// An undamped zero pair on the imaginary axis makes the phase jump by 180 deg where |L| = 0:
+// that is no phase crossover, however the grid falls. L = 100 (s^2 + 50^2) / (s (s + 10)^3).
+TEST(Margins, PhaseJumpAtUndampedZeroIsNoCrossover) {
+  Diagram d;
+  d.input("u");
+  Eigen::MatrixXd a(4, 4), b(4, 1), c(1, 4), dd(1, 1);
+  // Controllable canonical form of 1 / (s^4 + 30 s^3 + 300 s^2 + 1000 s).
+  a << 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, -1000, -300, -30;
+  b << 0, 0, 0, 1;
+  c << 100 * 2500.0, 0, 100.0, 0;  // 100 (s^2 + 2500)
+  dd << 0;
+  const StateSpace l(a, b, c, dd);
+  for (const int points : {50, 333, 1000, 4000}) {
+    // The phase -90 - 3 atan(w/10) passes -180 deg once, at w = 10 tan(30 deg); at 50 rad/s
+    // it jumps from -326 to -146 deg (|L| = 0), which is no crossover; above, it tends to -180
+    // from above without reaching it.
+    const auto m = margins(l, logspace(0.1, 1e4, points));
+    ASSERT_EQ(m.phase_crossovers.size(), 1u) << points;
+    EXPECT_NEAR(m.phase_crossovers[0].omega_rad_s, 10.0 * std::tan(std::numbers::pi / 6.0), 1e-9);
+  }
+  const auto z = siso_zeros(l);
+  ASSERT_EQ(z.size(), 2u);
+  for (const auto& x : z) {
+    EXPECT_NEAR(x.real(), 0.0, 1e-6);
+    EXPECT_NEAR(std::abs(x.imag()), 50.0, 1e-6);
+  }
 }
 
 }  // namespace
