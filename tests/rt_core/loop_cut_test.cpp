@@ -53,8 +53,16 @@ TEST(LoopCut, DiscreteCutUsesZohBlocks) {
   const double ts = 1e-3;
   const StateSpace l = open_loop(d, "loop_feedback", ts);
   EXPECT_TRUE(l.is_discrete());
-  // Closing the discrete open loop gives the discrete closed loop.
+  // Each block is ZOH-discretised on its own, as the tick runs them:
+  // L(z) = ki Ts / (z - 1) * k (1 - e^(-a Ts)) / (a (z - e^(-a Ts))).
   const FrequencyResponse fl(l);
+  for (const double w : logspace(0.1, 3000.0, 20)) {
+    const std::complex<double> z = std::exp(std::complex<double>(0.0, w * ts));
+    const double e = std::exp(-20.0 * ts);
+    const auto expected = 30.0 * ts / (z - 1.0) * 4.0 * (1.0 - e) / (20.0 * (z - e));
+    EXPECT_LT(std::abs(fl.siso_at(w) - expected), 1e-9 * std::abs(expected)) << w;
+  }
+  // Closing the discrete open loop gives the discrete closed loop.
   const FrequencyResponse fcl(d.linear_model(ts));
   for (const double w : logspace(0.1, 3000.0, 20)) {
     const auto got = fl.siso_at(w);
