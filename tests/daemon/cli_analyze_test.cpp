@@ -71,4 +71,32 @@ TEST(CliAnalyze, MarginsAndPolesPrintJson) {
   EXPECT_EQ(v.at("results").at(0).at("poles").as_array().size(), 5u);  // 4 plant + 1 DOB
 }
 
+// Table 2.1 through the command line: the negative gain margin at 5.5 K_en comes out negative.
+TEST(CliAnalyze, RrcLtcMarginsAndKeBoundary) {
+  auto r =
+      run_cli("--json analyze --controller rrc_ltc --what margins --ke-ratio 1 --ke-ratio 5.5");
+  ASSERT_EQ(r.status, 0) << r.out;
+  auto v = boost::json::parse(r.out).as_object();
+  EXPECT_EQ(v.at("cut").as_string(), "ctrl.loop_feedback");
+  const auto& res = v.at("results").as_array();
+  EXPECT_NEAR(res.at(0).at("gain_margin_dB").to_number<double>(), 11.789, 0.3);
+  EXPECT_NEAR(res.at(1).at("gain_margin_dB").to_number<double>(), -5.508, 0.3);
+  EXPECT_FALSE(res.at(1).at("closed_loop_stable").as_bool());
+  r = run_cli("--json analyze --controller rrc_ltc --what ke-boundary");
+  ASSERT_EQ(r.status, 0) << r.out;
+  v = boost::json::parse(r.out).as_object();
+  const double upper = v.at("upper_ke_ratio").to_number<double>();
+  EXPECT_GT(upper, 5.0);
+  EXPECT_LT(upper, 5.5);
+}
+
+TEST(CliAnalyze, ErrcLtcRobustnessHoldsOverTheDefaultSweep) {
+  const auto r = run_cli("--json analyze --controller errc_ltc --what robustness --points 300");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto v = boost::json::parse(r.out).as_object();
+  const auto& res = v.at("results").as_array();
+  EXPECT_EQ(res.size(), 7u);  // 0.5 ... 5.5 K_en
+  for (const auto& x : res) EXPECT_TRUE(x.at("holds").as_bool()) << x;
+}
+
 }  // namespace

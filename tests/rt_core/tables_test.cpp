@@ -1,0 +1,159 @@
+// The linear analysis of the controllers that the tick runs, against the dissertation's tables:
+// margins (Tables 2.1, 4.2), small-gain robustness (Figs. 2.18, 4.17) and the K_e range over
+// which the ERRC stays stable (Section 4.5).
+
+#include <gtest/gtest.h>
+
+#include "rigs/profile.hpp"
+#include "rt_core/analysis/frequency_response.hpp"
+#include "rt_core/analysis/joint_loop.hpp"
+#include "rt_core/analysis/loop_cut.hpp"
+#include "rt_core/analysis/margins.hpp"
+#include "rt_core/analysis/robustness.hpp"
+#include "rt_core/analysis/stability.hpp"
+
+namespace jointrig::analysis {
+namespace {
+
+const RigProfile& profile() {
+  static const RigProfile p = load_profile("default");
+  return p;
+}
+
+Diagram loop(const ControllerSpec& spec, double ke_ratio) {
+  JointLoopOptions o;
+  o.ke_ratio = ke_ratio;
+  return joint_loop(spec, profile().plant, profile().period_s, o);
+}
+
+StateSpace open(const ControllerSpec& spec, double ke_ratio) {
+  return open_loop(loop(spec, ke_ratio), kLoopFeedback);
+}
+
+bool stable(const ControllerSpec& spec, double ke_ratio) {
+  return pole_report(loop(spec, ke_ratio).linear_model()).stable;
+}
+
+struct Row {
+  double ke_ratio, gm_dB, pm_deg;
+};
+
+// Table 2.1 and Table 4.2 as printed.
+constexpr Row kTable2_1[] = {{0.5, 12.249, 52.796}, {1.0, 11.789, 66.937}, {2.0, 10.647, 76.301},
+                             {3.0, 9.032, 79.585},  {4.0, 6.469, 81.227},  {5.0, 1.217, 82.209},
+                             {5.5, -5.508, 82.565}};
+constexpr Row kTable4_2[] = {{0.5, 52.339, 61.594}, {1.0, 46.700, 72.670}, {2.0, 41.465, 79.369},
+                             {3.0, 38.748, 81.708}, {4.0, 37.063, 82.888}, {5.0, 35.937, 83.597},
+                             {5.5, 35.511, 83.856}};
+
+void expect_table(const ControllerSpec& spec, std::span<const Row> table) {
+  const auto grid = logspace(1.0, 1e5, 1000);
+  for (const Row& row : table) {
+    const LoopMargins m = margins(open(spec, row.ke_ratio), grid);
+    ASSERT_TRUE(m.gain_margin && m.phase_margin) << row.ke_ratio;
+    EXPECT_NEAR(m.gain_margin->margin, row.gm_dB, 0.3) << "K_e = " << row.ke_ratio << " K_en";
+    EXPECT_NEAR(m.phase_margin->margin, row.pm_deg, 1.0) << "K_e = " << row.ke_ratio << " K_en";
+    // The sign of the gain margin is the closed loop's stability (one phase crossover here).
+    EXPECT_EQ(stable(spec, row.ke_ratio), m.gain_margin->margin > 0.0) << row.ke_ratio;
+  }
+}
+
+// Table 2.1: rrc_ltc with its designed gains (binomial, Table 2.2) on the default profile, cut at
+// "loop_feedback" (the open loop (2.52)). At 5.5 K_en the gain margin is negative and the loop
+// unstable.
+TEST(Table2_1, RrcLtcMarginsUnderKeVariation) {
+  const ControllerSpec spec{"rrc_ltc", {}, {}};
+  expect_table(spec, kTable2_1);
+  EXPECT_EQ(open(spec, 1.0).states(), 5 + 1);  // (2.52) is 5th order; the MNC adds its state
+  // At 5.0 and 5.5 K_en a resonance lifts |L| above 0 dB again: three gain crossovers, and the
+  // table's phase margin is the first one's.
+  const LoopMargins m = margins(open(spec, 5.0), logspace(1.0, 1e5, 1000));
+  EXPECT_EQ(m.gain_crossovers.size(), 3u);
+  EXPECT_LT(m.smallest_phase_margin->margin, 0.0);
+}
+
+// Table 4.2: errc_ltc with its full 10th-order loop (FPIDO, PI velocity control, LVOB, I-P),
+// with the bandwidths of Table 4.3. The table's gain margin is that of the lowest phase
+// crossover, just below omega_ae; a higher one (near 1150 rad/s) has about 35 dB.
+TEST(Table4_2, ErrcLtcMarginsUnderKeVariation) {
+  const ControllerSpec spec{"errc_ltc", {}, {}};
+  const Design d = design_controller(spec, profile().plant);
+  EXPECT_DOUBLE_EQ(d.gain("g_wl_rad_s"), 628.0);
+  EXPECT_DOUBLE_EQ(d.gain("g_dm_rad_s"), 628.0);
+  EXPECT_DOUBLE_EQ(d.gain("omega_n_rad_s"), 1000.0);
+  EXPECT_NEAR(d.gain("beta"), 0.824, 0.001);
+  EXPECT_NEAR(d.gain("Kp"), 2.493, 0.001);
+  EXPECT_NEAR(d.gain("Ki"), 80.541, 0.01);
+  EXPECT_EQ(open(spec, 1.0).states(), 10);  // (4.25)
+  const auto grid = logspace(1.0, 1e5, 1000);
+  for (const Row& row : kTable4_2) {
+    const LoopMargins m = margins(open(spec, row.ke_ratio), grid);
+    ASSERT_TRUE(m.gain_margin && m.phase_margin) << row.ke_ratio;
+    EXPECT_NEAR(m.gain_margin->margin, row.gm_dB, 0.3) << "K_e = " << row.ke_ratio << " K_en";
+    EXPECT_NEAR(m.phase_margin->margin, row.pm_deg, 1.0) << "K_e = " << row.ke_ratio << " K_en";
+    EXPECT_LT(m.gain_margin->omega_rad_s, std::sqrt(row.ke_ratio) * profile().plant.omega_ae());
+    EXPECT_GT(m.smallest_gain_margin->margin, 30.0);
+    EXPECT_TRUE(stable(spec, row.ke_ratio));
+  }
+}
+
+// Section 4.5: stable from 0.014 to 394.8 K_en, both with the profile's K_en and with the
+// nominal stiffnesses of the experiments (K_en = 13000, 200, 20 N m/rad against the sponge,
+// 186, and the aluminium block, 7896). The gain margins stay large (> 20 dB at every
+// crossover); the phase margin falls to about 12 deg at 0.014 K_en.
+TEST(ErrcLtcKeRange, StableWithLargeGainMarginsFrom0_014To394_8Ken) {
+  const auto grid = logspace(0.1, 1e6, 1500);
+  const struct {
+    double ken, ratio;
+  } cases[] = {{2592.0, 0.014}, {2592.0, 0.5},    {2592.0, 5.5},  {2592.0, 39.48},
+               {2592.0, 394.8}, {13000.0, 0.014}, {200.0, 39.48}, {20.0, 394.8}};
+  for (const auto& c : cases) {
+    const ControllerSpec spec{"errc_ltc", {{"Ken_Nm_rad", c.ken}}, {}};
+    EXPECT_TRUE(stable(spec, c.ratio)) << c.ken << " x " << c.ratio;
+    const LoopMargins m = margins(open(spec, c.ratio), grid);
+    ASSERT_TRUE(m.smallest_gain_margin && m.phase_margin);
+    EXPECT_GT(m.smallest_gain_margin->margin, 20.0) << c.ken << " x " << c.ratio;
+    EXPECT_GT(m.phase_margin->margin, 10.0) << c.ken << " x " << c.ratio;
+  }
+}
+
+// K_e boundary by bisection: rrc_ltc loses stability between 5.0 and 5.5 K_en (Table 2.1,
+// Fig. 2.20); errc_ltc has none in 1e-4 ... 1e4 K_en.
+TEST(KeBoundary, RrcLtcBetween5And5_5ErrcNone) {
+  const KeBoundary rrc = ke_boundary(
+      [](double r) {
+        return stable({"rrc_ltc", {}, {}}, r);
+      },
+      1e-4, 1e4, 1e-6);
+  ASSERT_TRUE(rrc.upper);
+  EXPECT_GT(*rrc.upper, 5.0);
+  EXPECT_LT(*rrc.upper, 5.5);
+  const KeBoundary errc = ke_boundary(
+      [](double r) {
+        return stable({"errc_ltc", {}, {}}, r);
+      },
+      1e-4, 1e4, 1e-6);
+  EXPECT_FALSE(errc.upper);
+  EXPECT_FALSE(errc.lower);
+}
+
+// Small gain (2.58)-(2.64), (4.47)-(4.49): |T| < |Delta^-1| fails for rrc_ltc at 5.5 K_en
+// (Fig. 2.18) and holds for errc_ltc over the sweep of Table 4.2 (Fig. 4.17).
+TEST(SmallGainTheorem, FailsForRrcAt5_5HoldsForErrcOverTheSweep) {
+  const auto grid = logspace(1.0, 1e5, 1000);
+  const ControllerSpec rrc{"rrc_ltc", {}, {}};
+  const SmallGain r = small_gain(open(rrc, 1.0), open(rrc, 5.5), grid);
+  EXPECT_FALSE(r.holds);
+  EXPECT_GT(r.worst_ratio, 1.0);
+  EXPECT_TRUE(small_gain(open(rrc, 1.0), open(rrc, 2.0), grid).holds);
+  const ControllerSpec errc{"errc_ltc", {}, {}};
+  const StateSpace nominal = open(errc, 1.0);
+  for (const Row& row : kTable4_2) {
+    const SmallGain e = small_gain(nominal, open(errc, row.ke_ratio), grid);
+    EXPECT_TRUE(e.holds) << row.ke_ratio;
+    EXPECT_LT(e.worst_ratio, 0.5) << row.ke_ratio;
+  }
+}
+
+}  // namespace
+}  // namespace jointrig::analysis
