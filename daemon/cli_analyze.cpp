@@ -1,6 +1,6 @@
 // jointrig analyze --profile P --controller C --what bode|margins|poles|drivability|robustness|
 //                  ke-boundary [--ke-ratio R ...] [--w-min W --w-max W --points N] [--discrete]
-//                  [--cut SIGNAL] [--sensor-lags] [--ke-min R --ke-max R] [--csv]
+//                  [--free-load] [--cut SIGNAL] [--sensor-lags] [--ke-min R --ke-max R] [--csv]
 //                  [--poles ..] [--ken K] [--option key=value]...
 // Linear analysis of one controller, designed for the profile's nominal parameters, closed
 // around the linear plant with K_e = ratio * K_en (rt_core/analysis). Curves go out as JSON
@@ -42,6 +42,7 @@ struct AnalyzeArgs {
   bool discrete = false;
   bool csv = false;
   bool sensor_lags = false;
+  bool free_load = false;
   std::string cut;
   double ke_min = 1e-4;
   double ke_max = 1e4;
@@ -71,6 +72,12 @@ class Analysis {
       if (!std::isfinite(r) || r <= 0.0) {
         throw BadInput("--ke-ratio: must be positive and finite (got " + std::to_string(r) + ")");
       }
+    }
+    if (a.free_load && !a.ke_ratios.empty()) {
+      throw BadInput("--free-load: conflicts with --ke-ratio");
+    }
+    if (a.free_load && a.what == "ke-boundary") {
+      throw BadInput("--free-load: ke-boundary searches K_e itself");
     }
     if (!std::isfinite(a.w_min) || a.w_min <= 0.0) {
       throw BadInput("--w-min: must be positive and finite");
@@ -121,7 +128,12 @@ class Analysis {
 
  private:
   std::vector<double> ratios(std::vector<double> fallback) const {
+    if (args_.free_load) return {0.0};
     return args_.ke_ratios.empty() ? fallback : args_.ke_ratios;
+  }
+
+  static const char* verdict(const PoleReport& p) {
+    return p.stable ? "stable" : p.marginal ? "marginal" : "unstable";
   }
 
   Diagram loop_at(double ke_ratio) const {
@@ -188,7 +200,8 @@ class Analysis {
     for (const double r : ratios({1.0})) {
       const StateSpace l = open_loop_at(r, cut);
       const LoopMargins m = margins(l, grid_);
-      const bool stable = pole_report(loop_at(r).linear_model(period_s_)).stable;
+      const PoleReport poles = pole_report(loop_at(r).linear_model(period_s_));
+      const bool stable = poles.stable;
       boost::json::array pc, gc;
       for (const auto& c : m.phase_crossovers) {
         pc.push_back({{"omega_rad_s", c.omega_rad_s}, {"gain_margin_dB", num(c.margin)}});
@@ -198,6 +211,7 @@ class Analysis {
       }
       boost::json::object o{{"ke_ratio", r},
                             {"closed_loop_stable", stable},
+                            {"closed_loop", verdict(poles)},
                             {"phase_crossovers", std::move(pc)},
                             {"gain_crossovers", std::move(gc)}};
       o["gain_margin_dB"] = m.gain_margin ? num(m.gain_margin->margin) : nullptr;
@@ -223,7 +237,7 @@ class Analysis {
                (m.smallest_gain_margin ? std::to_string(m.smallest_gain_margin->margin) : "-") +
                " dB, smallest PM " +
                (m.smallest_phase_margin ? std::to_string(m.smallest_phase_margin->margin) : "-") +
-               " deg), closed loop " + (stable ? "stable" : "UNSTABLE") + "\n";
+               " deg), closed loop " + verdict(poles) + "\n";
     }
     out["cut"] = cut;
     out["headline"] =
@@ -241,14 +255,12 @@ class Analysis {
       results.push_back({{"ke_ratio", r},
                          {"stable", p.stable},
                          {"marginal", p.marginal},
+                         {"closed_loop", verdict(p)},
                          {args_.discrete ? "max_abs_z" : "max_real_rad_s", p.worst},
                          {"poles", std::move(list)}});
-      text_ +=
-          "K_e = " + std::to_string(r) + " K_en: " + std::to_string(p.poles.size()) + " poles, " +
-          (p.stable     ? "stable"
-           : p.marginal ? "MARGINAL"
-                        : "UNSTABLE") +
-          ", " + (args_.discrete ? "max |z| = " : "max Re s = ") + std::to_string(p.worst) + "\n";
+      text_ += "K_e = " + std::to_string(r) + " K_en: " + std::to_string(p.poles.size()) +
+               " poles, " + verdict(p) + ", " + (args_.discrete ? "max |z| = " : "max Re s = ") +
+               std::to_string(p.worst) + "\n";
       for (const auto& z : p.poles) {
         text_ += "  " + std::to_string(z.real()) + (z.imag() < 0 ? " - " : " + ") +
                  std::to_string(std::abs(z.imag())) + "j\n";
@@ -378,6 +390,7 @@ Verb add_analyze(CLI::App& app, const Common& common) {
   cmd->add_flag("--csv", args->csv, "Print the curves as CSV");
   cmd->add_flag("--sensor-lags", args->sensor_lags,
                 "Include the torque-sensor and accelerometer first-order lags");
+  cmd->add_flag("--free-load", args->free_load, "No environment (K_e = 0) instead of --ke-ratio");
   cmd->add_option("--cut", args->cut,
                   "Signal to open the loop at (default ctrl.loop_feedback, else iq_ref_A)");
   cmd->add_option("--ke-min", args->ke_min, "ke-boundary: lowest K_e / K_en searched")

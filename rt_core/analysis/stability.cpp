@@ -23,7 +23,7 @@ PoleReport pole_report(const StateSpace& sys) {
     r.worst = std::max(r.worst, discrete ? std::abs(z) : z.real());
     scale = std::max(scale, std::abs(z));
   }
-  const double tol = discrete ? 1e-9 : 1e-9 * scale;
+  const double tol = discrete ? 1e-7 : 1e-7 * scale;
   const double margin = discrete ? 1.0 - r.worst : -r.worst;  // > 0: inside
   r.stable = margin > tol;
   r.marginal = !r.stable && margin >= -tol;

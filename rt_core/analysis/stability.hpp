@@ -24,8 +24,9 @@ struct PoleReport {
 
 /// Poles of `closed_loop` (continuous or discrete), sorted by increasing |s| (or angle of z).
 /// A pole counts as on the stability boundary when its real part is within
-/// 1e-9 * max(1, max |s|) of zero (continuous) or |z| within 1e-9 of one (discrete), since the
-/// eigenvalues of a structurally marginal loop come out as rounding noise on either side.
+/// 1e-7 * max(1, max |s|) of zero (continuous) or |z| within 1e-7 of one (discrete): the
+/// eigenvalues of a structurally marginal loop come out as rounding noise on either side, of the
+/// order of sqrt(machine epsilon) for a repeated pole (a free load's rigid-body mode).
 PoleReport pole_report(const StateSpace& closed_loop);
 
 struct KeBoundary {

@@ -28,7 +28,9 @@ TEST(CliAnalyze, BadInputExitsTwoNamingTheOption) {
   expect_bad_input("--what poles --csv", "--csv");
   expect_bad_input("--what bode --cut nowhere", "--cut");
   expect_bad_input("--what bode --option g_dm_rad_s=-1", "g_dm_rad_s");
-  EXPECT_EQ(run_cli("analyze --controller dob").status, 2);  // --what is required
+  expect_bad_input("--what poles --free-load --ke-ratio 2", "--free-load");
+  expect_bad_input("--what ke-boundary", "unstable at K_e = K_en");  // dob is only marginal
+  EXPECT_EQ(run_cli("analyze --controller dob").status, 2);          // --what is required
 }
 
 TEST(CliAnalyze, DrivabilityJsonHasTheFourFunctionsAndTheIdeal) {
@@ -69,6 +71,20 @@ TEST(CliAnalyze, MarginsAndPolesPrintJson) {
   v = boost::json::parse(r.out).as_object();
   EXPECT_DOUBLE_EQ(v.at("period_s").to_number<double>(), 125e-6);
   EXPECT_EQ(v.at("results").at(0).at("poles").as_array().size(), 5u);  // 4 plant + 1 DOB
+  // The DOB's estimate is a pure integrator in closed loop: a pole at 0, marginal.
+  EXPECT_EQ(v.at("results").at(0).at("closed_loop").as_string(), "marginal");
+}
+
+// Chapter 3's controllers are designed for the free load; --free-load analyses them there.
+TEST(CliAnalyze, FreeLoadMarginsOfTtcMnc) {
+  const auto r = run_cli("--json analyze --controller ttc_mnc --what margins --free-load");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto v = boost::json::parse(r.out).as_object();
+  const auto& res = v.at("results").at(0);
+  EXPECT_DOUBLE_EQ(res.at("ke_ratio").to_number<double>(), 0.0);
+  EXPECT_EQ(v.at("cut").as_string(), "ctrl.loop_feedback");
+  EXPECT_GT(res.at("gain_margin_dB").to_number<double>(), 10.0);
+  EXPECT_GT(res.at("phase_margin_deg").to_number<double>(), 45.0);
 }
 
 // Table 2.1 through the command line: the negative gain margin at 5.5 K_en comes out negative.

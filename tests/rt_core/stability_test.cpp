@@ -27,6 +27,18 @@ TEST(PoleReport, ClassifiesContinuousAndDiscrete) {
   EXPECT_TRUE(m.marginal);
   EXPECT_TRUE(pole_report(diagonal({0.5, -0.9}, 1e-3)).stable);
   EXPECT_FALSE(pole_report(diagonal({1.01, 0.2}, 1e-3)).stable);
+  // A repeated pole at 0 (a free load's rigid-body mode) splits by about sqrt(eps |A|) once
+  // the Jordan block is hidden by a rotation.
+  Eigen::MatrixXd jordan(3, 3);
+  jordan << 0, 1, 0, 0, 0, 1e4, 0, 0, -3e3;
+  const Eigen::MatrixXd q = Eigen::HouseholderQR<Eigen::MatrixXd>(
+                                (Eigen::MatrixXd(3, 3) << 1, 2, 3, -4, 5, 6, 7, -8, 9).finished())
+                                .householderQ();
+  const auto free =
+      pole_report(StateSpace(q * jordan * q.transpose(), Eigen::MatrixXd::Ones(3, 1),
+                             Eigen::MatrixXd::Ones(1, 3), Eigen::MatrixXd::Zero(1, 1)));
+  EXPECT_GT(std::abs(free.poles[0]), 0.0);  // not exactly zero: rounding noise
+  EXPECT_TRUE(free.marginal);
   const auto r = pole_report(diagonal({-300.0, -1.0}));
   ASSERT_EQ(r.poles.size(), 2u);
   EXPECT_DOUBLE_EQ(r.poles[0].real(), -1.0);  // sorted by |s|
