@@ -58,6 +58,7 @@ add_subdirectory(rt_core)
 add_subdirectory(rigs)
 add_subdirectory(web)
 add_subdirectory(daemon)
+add_subdirectory(db)
 
 if(JOINTRIG_BUILD_TESTS)
   enable_testing()
