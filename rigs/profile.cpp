@@ -25,7 +25,7 @@ void read_sim(TomlReader& r, RigProfile& p) {
         case SimField::Kind::boolean:
           set_sim_bool(p.sim, f.key, r.boolean_or(key, false), "sim.");
           break;
-        case SimField::Kind::mode:
+        case SimField::Kind::name:
           set_sim_string(p.sim, f.key, r.string(key), "sim.");
           break;
         default:

@@ -94,7 +94,7 @@ const std::vector<CountField>& count_fields() {
        [](SimConfig& c, std::int64_t v) { c.seed = static_cast<std::uint64_t>(v); },
        0,
        kMaxSeed},
-      {{"substeps", Kind::count, "RK4 integration steps per control period"},
+      {{"substeps", Kind::count, "integration steps per control period"},
        [](SimConfig& c, std::int64_t v) { c.substeps = static_cast<int>(v); },
        1,
        1024},
@@ -140,6 +140,10 @@ std::string_view to_string(EnvironmentMode m) {
   return "none";
 }
 
+std::string_view to_string(SimIntegrator i) {
+  return i == SimIntegrator::rk4 ? "rk4" : "exponential";
+}
+
 EnvironmentMode environment_mode(const std::string& name, const std::string& field) {
   for (const auto m :
        {EnvironmentMode::none, EnvironmentMode::unilateral, EnvironmentMode::bilateral}) {
@@ -151,7 +155,8 @@ EnvironmentMode environment_mode(const std::string& name, const std::string& fie
 const std::vector<SimField>& sim_fields() {
   static const std::vector<SimField> fields = [] {
     std::vector<SimField> f = {{"ideal", Kind::boolean, "the linear, ideal rig of the analysis"},
-                               {"environment.mode", Kind::mode, "none, unilateral or bilateral"}};
+                               {"integrator", Kind::name, "exponential or rk4"},
+                               {"environment.mode", Kind::name, "none, unilateral or bilateral"}};
     for (const auto& c : count_fields()) f.push_back(c.field);
     for (const auto& n : number_fields()) f.push_back(n.field);
     return f;
@@ -197,6 +202,17 @@ void set_sim_string(SimConfig& c, std::string_view key, const std::string& value
                     const std::string& prefix) {
   if (key == "environment.mode") {
     c.environment.mode = environment_mode(value, prefix + std::string(key));
+    return;
+  }
+  if (key == "integrator") {
+    if (value == "exponential") {
+      c.integrator = SimIntegrator::exponential;
+    } else if (value == "rk4") {
+      c.integrator = SimIntegrator::rk4;
+    } else {
+      fail(prefix + std::string(key),
+           "unknown integrator '" + value + "' (known: exponential, rk4)");
+    }
     return;
   }
   for (const auto& f : sim_fields()) {

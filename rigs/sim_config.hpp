@@ -21,7 +21,14 @@ enum class EnvironmentMode : std::uint8_t {
   bilateral,   ///< a spring-damper to theta_c that is always engaged (the linear analysis' K_e)
 };
 
+/// How SimRig integrates the plant over a substep (rigs/sim_rig.hpp).
+enum class SimIntegrator : std::uint8_t {
+  exponential,  ///< exact ZOH of the linear dynamics, nonlinear forces held over the substep
+  rk4,          ///< classical fourth-order Runge-Kutta
+};
+
 std::string_view to_string(EnvironmentMode m);
+std::string_view to_string(SimIntegrator i);
 /// Throws std::invalid_argument naming `field` for an unknown mode.
 EnvironmentMode environment_mode(const std::string& name, const std::string& field);
 
@@ -32,7 +39,8 @@ struct SimConfig {
   /// none). Linear parameters (inertias, K_s, D_s, K_e, D_e, theta_c) are kept.
   bool ideal = false;
   std::uint64_t seed = 1;  ///< of the sensor noise
-  int substeps = 4;        ///< RK4 steps per control period
+  int substeps = 4;        ///< integration steps per control period
+  SimIntegrator integrator = SimIntegrator::exponential;
 
   /// The true plant (Kt, Jm, Dm, Jl, Ks, Rg are used; Ke, g_trq, g_acc are not). J_l is the load
   /// alone; the disturbance actuator's rotor adds disturbance.rotor_inertia_kgm2 to it.
@@ -85,7 +93,7 @@ struct SimConfig {
 
 /// The keys of a [sim] table (relative to it, e.g. "sensors.torque_noise_Nm"), with their kind.
 struct SimField {
-  enum class Kind : std::uint8_t { positive, non_negative, finite, boolean, count, mode };
+  enum class Kind : std::uint8_t { positive, non_negative, finite, boolean, count, name };
   std::string_view key;
   Kind kind;
   std::string_view doc;

@@ -4,6 +4,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "rt_core/state_space.hpp"
+
 namespace jointrig {
 
 namespace {
@@ -17,8 +19,35 @@ double saturate(double v, double limit) noexcept {
   return v > limit ? limit : (v < -limit ? -limit : v);
 }
 
-double quantise(double v, double q) noexcept {
-  return q > 0.0 ? std::floor(v / q) * q : v;
+// floor(v / q) q, with 1/q precomputed (the tick avoids divisions).
+double quantise(double v, double q, double inv_q) noexcept {
+  return q > 0.0 ? std::floor(v * inv_q) * q : v;
+}
+
+// Osborne's balancing of M = [[A, B], [0, 0]]: powers of two d such that row and column norms
+// of diag(d) M diag(d)^-1 are alike (the similarity is exact in floating point).
+Eigen::VectorXd balancing(const Eigen::MatrixXd& ab) {
+  const auto n = ab.rows();
+  const auto m = ab.cols();
+  Eigen::MatrixXd aug = Eigen::MatrixXd::Zero(m, m);
+  aug.topRows(n) = ab;
+  Eigen::VectorXd d = Eigen::VectorXd::Ones(m);
+  for (int sweep = 0; sweep < 32; ++sweep) {
+    bool changed = false;
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const double r = aug.row(i).cwiseAbs().sum() - std::abs(aug(i, i));
+      const double c = aug.col(i).cwiseAbs().sum() - std::abs(aug(i, i));
+      if (r == 0.0 || c == 0.0) continue;
+      const double f = std::exp2(std::round(0.5 * std::log2(c / r)));
+      if (f == 1.0) continue;
+      aug.row(i) *= f;
+      aug.col(i) /= f;
+      d(i) *= f;
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  return d;
 }
 
 }  // namespace
@@ -31,22 +60,29 @@ SimRig::SimRig(const SimConfig& config, double period_s, std::string name)
   }
   inv_jm_ = 1.0 / c_.plant.Jm_kgm2;
   inv_jl_ = 1.0 / c_.load_inertia_kgm2();
+  inv_rg_ = 1.0 / c_.plant.Rg;
+  eps2_ = c_.coulomb_velocity_rad_s * c_.coulomb_velocity_rad_s;
   const double turn = 2.0 * std::numbers::pi;
   q_motor_ =
       c_.sensors.encoder_counts > 0 ? turn / static_cast<double>(c_.sensors.encoder_counts) : 0.0;
   q_load_ = c_.sensors.load_encoder_counts > 0
                 ? turn / static_cast<double>(c_.sensors.load_encoder_counts)
                 : 0.0;
+  inv_q_motor_ = q_motor_ > 0.0 ? 1.0 / q_motor_ : 0.0;
+  inv_q_load_ = q_load_ > 0.0 ? 1.0 / q_load_ : 0.0;
+  inv_period_ = 1.0 / period_s_;
   const double g = c_.sensors.velocity_filter_rad_s;
   velocity_alpha_ = g > 0.0 ? 1.0 - std::exp(-g * period_s_) : 1.0;
   estimate_velocity_ = q_motor_ > 0.0 || g > 0.0;
   estimate_load_velocity_ = q_load_ > 0.0 || g > 0.0;
+  build_exponential(period_s_ / c_.substeps);
   activate();
   active_ = false;
 }
 
 void SimRig::activate() {
   x_.fill(0.0);
+  omega_m_prev_ = 0.0;
   iq_cmd_ = 0.0;
   td_cmd_ = 0.0;
   theta_m_meas_prev_ = 0.0;
@@ -88,16 +124,13 @@ void SimRig::derivative(const State& x, State& dx) const noexcept {
   const double iq = c_.current_bandwidth_rad_s > 0.0 ? x[kIq] : iq_cmd_;
   const double td = c_.disturbance.bandwidth_rad_s > 0.0 ? x[kTd] : td_cmd_;
   const double tau_s =
-      p.Ks_Nm_rad * (x[kThm] / p.Rg - x[kThl]) + c_.Ds_Nms_rad * (x[kWm] / p.Rg - x[kWl]);
-  double friction = p.Dm_Nms_rad * x[kWm];
-  if (c_.coulomb_Nm > 0.0) {
-    const double w = x[kWm];
-    friction += c_.coulomb_Nm * w /
-                std::sqrt(w * w + c_.coulomb_velocity_rad_s * c_.coulomb_velocity_rad_s);
-  }
-  const double a_m = (p.Kt_Nm_A * iq - friction - tau_s / p.Rg) * inv_jm_;          // (2.9)
+      p.Ks_Nm_rad * (x[kThm] * inv_rg_ - x[kThl]) + c_.Ds_Nms_rad * (x[kWm] * inv_rg_ - x[kWl]);
+  const double w = x[kWm];
+  double friction = p.Dm_Nms_rad * w;
+  if (c_.coulomb_Nm > 0.0) friction += c_.coulomb_Nm * w / std::sqrt(w * w + eps2_);
+  const double a_m = (p.Kt_Nm_A * iq - friction - tau_s * inv_rg_) * inv_jm_;       // (2.9)
   const double a_l = (tau_s - environment_torque(x[kThl], x[kWl]) + td) * inv_jl_;  // (2.65)
-  dx[kThm] = x[kWm];
+  dx[kThm] = w;
   dx[kWm] = a_m;
   dx[kThl] = x[kWl];
   dx[kWl] = a_l;
@@ -105,6 +138,81 @@ void SimRig::derivative(const State& x, State& dx) const noexcept {
   dx[kTd] = c_.disturbance.bandwidth_rad_s * (td_cmd_ - x[kTd]);
   dx[kTrq] = c_.sensors.torque_bandwidth_rad_s * (tau_s - x[kTrq]);
   dx[kAcc] = c_.sensors.accelerometer_bandwidth_rad_s * (a_l - x[kAcc]);
+}
+
+// The linear dynamics of SimRig's equations (see the header), free and in contact, as
+// x' = A x + B u with u = [i_q^ref, tau_d^cmd, -tau_c, 1], discretised exactly by ZOH over h.
+void SimRig::build_exponential(double h) {
+  const auto& p = c_.plant;
+  const auto& e = c_.environment;
+  const int nu = 4;
+  for (int contact = 0; contact < 2; ++contact) {
+    using Row = Eigen::Matrix<double, 1, kStates + 4>;
+    auto unit = [](int i) {
+      Row r = Row::Zero();
+      r(i) = 1.0;
+      return r;
+    };
+    const int u_iq = kStates;
+    const int u_td = kStates + 1;
+    const int u_fric = kStates + 2;
+    const int u_one = kStates + 3;
+    const Row iq = c_.current_bandwidth_rad_s > 0.0 ? unit(kIq) : unit(u_iq);
+    const Row td = c_.disturbance.bandwidth_rad_s > 0.0 ? unit(kTd) : unit(u_td);
+    const Row tau_s = p.Ks_Nm_rad * (unit(kThm) / p.Rg - unit(kThl)) +
+                      c_.Ds_Nms_rad * (unit(kWm) / p.Rg - unit(kWl));
+    Row tau_e = Row::Zero();
+    if (contact == 1) {
+      tau_e = e.Ke_Nm_rad * unit(kThl) + e.De_Nms_rad * unit(kWl) -
+              e.Ke_Nm_rad * e.theta_c_rad * unit(u_one);
+    }
+    const Row a_m =
+        (p.Kt_Nm_A * iq - p.Dm_Nms_rad * unit(kWm) - tau_s / p.Rg + unit(u_fric)) * inv_jm_;
+    const Row a_l = (tau_s - tau_e + td) * inv_jl_;
+    Eigen::Matrix<double, kStates, kStates + 4> ab =
+        Eigen::Matrix<double, kStates, kStates + 4>::Zero();
+    ab.row(kThm) = unit(kWm);
+    ab.row(kWm) = a_m;
+    ab.row(kThl) = unit(kWl);
+    ab.row(kWl) = a_l;
+    ab.row(kIq) = c_.current_bandwidth_rad_s * (unit(u_iq) - unit(kIq));
+    ab.row(kTd) = c_.disturbance.bandwidth_rad_s * (unit(u_td) - unit(kTd));
+    ab.row(kTrq) = c_.sensors.torque_bandwidth_rad_s * (tau_s - unit(kTrq));
+    ab.row(kAcc) = c_.sensors.accelerometer_bandwidth_rad_s * (a_l - unit(kAcc));
+    // The sensor rows make [A B] badly scaled (g_acc K_s / J_l ~ 5e8 against 1): balanced by a
+    // diagonal similarity first, else the matrix exponential's scaling and squaring loses
+    // digits in every entry.
+    const Eigen::VectorXd d = balancing(ab);
+    const Eigen::MatrixXd dx = d.head(kStates).asDiagonal();
+    const Eigen::MatrixXd dx_inv = d.head(kStates).cwiseInverse().asDiagonal();
+    const Eigen::MatrixXd du_inv = d.tail(nu).cwiseInverse().asDiagonal();
+    const StateSpace cont(dx * ab.leftCols(kStates) * dx_inv, dx * ab.rightCols(nu) * du_inv,
+                          Eigen::MatrixXd::Zero(0, kStates), Eigen::MatrixXd::Zero(0, nu));
+    const StateSpace z = discretize_zoh(cont, h);
+    const Eigen::MatrixXd du = d.tail(nu).asDiagonal();
+    abd_[contact] << dx_inv * z.A * dx, dx_inv * z.B * du;
+  }
+}
+
+void SimRig::exponential_step() noexcept {
+  const auto& e = c_.environment;
+  bool contact = e.mode == EnvironmentMode::bilateral;
+  if (e.mode == EnvironmentMode::unilateral) {
+    const double d = x_[kThl] - e.theta_c_rad;
+    contact = d > 0.0 && e.Ke_Nm_rad * d + e.De_Nms_rad * x_[kWl] > 0.0;
+  }
+  double coulomb = 0.0;
+  if (c_.coulomb_Nm > 0.0) {
+    // Held at the velocity extrapolated to mid-step from the last two (second order where the
+    // friction is smooth, like Adams-Bashforth 2).
+    const double w = 1.5 * x_[kWm] - 0.5 * omega_m_prev_;
+    coulomb = c_.coulomb_Nm * w / std::sqrt(w * w + eps2_);
+  }
+  omega_m_prev_ = x_[kWm];
+  Eigen::Matrix<double, kStates + 4, 1> xu;
+  xu << Eigen::Map<const Eigen::Matrix<double, kStates, 1>>(x_.data()), iq_cmd_, td_cmd_, -coulomb,
+      1.0;
+  Eigen::Map<Eigen::Matrix<double, kStates, 1>>(x_.data()).noalias() = abd_[contact ? 1 : 0] * xu;
 }
 
 void SimRig::rk4(double h) noexcept {
@@ -131,8 +239,12 @@ RigStatus SimRig::write(const Actuation& command) noexcept {
   }
   iq_cmd_ = saturate(command.iq_ref_A, c_.max_current_A);
   td_cmd_ = saturate(command.tau_d_cmd_Nm, c_.disturbance.max_torque_Nm);
-  const double h = period_s_ / c_.substeps;
-  for (int i = 0; i < c_.substeps; ++i) rk4(h);
+  if (c_.integrator == SimIntegrator::exponential) {
+    for (int i = 0; i < c_.substeps; ++i) exponential_step();
+  } else {
+    const double h = period_s_ / c_.substeps;
+    for (int i = 0; i < c_.substeps; ++i) rk4(h);
+  }
   for (const double v : x_) {
     if (!std::isfinite(v)) fault_ = true;
   }
@@ -147,8 +259,6 @@ RigStatus SimRig::read(Sensors& out) noexcept {
 }
 
 void SimRig::take_sample() noexcept {
-  State dx;
-  derivative(x_, dx);
   const auto& p = c_.plant;
   Truth& t = truth_;
   t.theta_m_rad = x_[kThm];
@@ -158,26 +268,26 @@ void SimRig::take_sample() noexcept {
   t.iq_A = c_.current_bandwidth_rad_s > 0.0 ? x_[kIq] : iq_cmd_;
   t.tau_d_Nm = c_.disturbance.bandwidth_rad_s > 0.0 ? x_[kTd] : td_cmd_;
   t.tau_s_Nm =
-      p.Ks_Nm_rad * (x_[kThm] / p.Rg - x_[kThl]) + c_.Ds_Nms_rad * (x_[kWm] / p.Rg - x_[kWl]);
+      p.Ks_Nm_rad * (x_[kThm] * inv_rg_ - x_[kThl]) + c_.Ds_Nms_rad * (x_[kWm] * inv_rg_ - x_[kWl]);
   t.tau_e_Nm = environment_torque(x_[kThl], x_[kWl]);
-  t.a_l_rad_s2 = dx[kWl];
+  t.a_l_rad_s2 = (t.tau_s_Nm - t.tau_e_Nm + t.tau_d_Nm) * inv_jl_;  // (2.65)
   t.in_contact =
       c_.environment.mode == EnvironmentMode::bilateral ||
       (c_.environment.mode == EnvironmentMode::unilateral && x_[kThl] > c_.environment.theta_c_rad);
 
   const auto& s = c_.sensors;
   Sensors& m = sample_;
-  m.theta_m_rad = quantise(t.theta_m_rad, q_motor_);
-  m.theta_l_rad = quantise(t.theta_l_rad, q_load_);
+  m.theta_m_rad = quantise(t.theta_m_rad, q_motor_, inv_q_motor_);
+  m.theta_l_rad = quantise(t.theta_l_rad, q_load_, inv_q_load_);
   if (estimate_velocity_) {
-    const double v = sequence_ == 0 ? 0.0 : (m.theta_m_rad - theta_m_meas_prev_) / period_s_;
+    const double v = sequence_ == 0 ? 0.0 : (m.theta_m_rad - theta_m_meas_prev_) * inv_period_;
     omega_m_est_ += velocity_alpha_ * (v - omega_m_est_);
     m.omega_m_rad_s = omega_m_est_;
   } else {
     m.omega_m_rad_s = t.omega_m_rad_s;
   }
   if (estimate_load_velocity_) {
-    const double v = sequence_ == 0 ? 0.0 : (m.theta_l_rad - theta_l_meas_prev_) / period_s_;
+    const double v = sequence_ == 0 ? 0.0 : (m.theta_l_rad - theta_l_meas_prev_) * inv_period_;
     omega_l_est_ += velocity_alpha_ * (v - omega_l_est_);
     m.omega_l_rad_s = omega_l_est_;
   } else {

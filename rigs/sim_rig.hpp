@@ -22,12 +22,22 @@
 //   torsion torque and load acceleration through first-order lags g / (s + g), integrated with
 //     the plant, plus Gaussian noise; current and disturbance torque plus Gaussian noise.
 //
-// Integration: classical fourth-order Runge-Kutta, `substeps` equal steps per control period,
-// the commands held constant over the period (zero-order hold). Everything is deterministic: the
+// Integration, `substeps` equal steps h per control period, the commands held over the period
+// (zero-order hold):
+//  - exponential (default): the plant is linear but for the Coulomb friction and the contact's
+//    switching, so each step is x <- Ad x + Bd u with Ad, Bd the exact ZOH (matrix exponential)
+//    of the linear dynamics of the present mode (free or in contact), the friction torque
+//    evaluated at the velocity extrapolated to mid-step (1.5 w_k - 0.5 w_k-1) and held. Exact
+//    for the linear rig whatever h; second order where the friction is smooth, first order
+//    where it turns over or the contact switches.
+//  - rk4: classical fourth-order Runge-Kutta on the full nonlinear equations (fourth order
+//    where they are smooth; the same first order at friction reversals and contact switches).
+// Everything is deterministic: the
 // noise comes from the rig's own xoshiro256** (rigs/rng.hpp) seeded by config.seed at activate().
 // write() advances the plant by one period; read() returns the sample taken at the end of the
 // last write(); both are noexcept and allocation-free.
 
+#include <Eigen/Dense>
 #include <array>
 #include <string>
 
@@ -78,17 +88,28 @@ class SimRig final : public Rig, public ChannelSource {
   using State = std::array<double, kStates>;
   enum : int { kThm, kWm, kThl, kWl, kIq, kTd, kTrq, kAcc };
 
+  // [Ad Bd] over [x; u], u = [i_q, tau_d, -tau_c, 1].
+  using StepMatrix = Eigen::Matrix<double, kStates, kStates + 4>;
+
   void derivative(const State& x, State& dx) const noexcept;
   void rk4(double h) noexcept;
+  void exponential_step() noexcept;
+  void build_exponential(double h);
   void take_sample() noexcept;
   [[nodiscard]] double environment_torque(double theta_l, double omega_l) const noexcept;
 
   SimConfig c_;
   double period_s_;
   std::string name_;
-  // Derived constants.
+  // Derived constants (the derivative is evaluated 4 x substeps times a tick: no divisions).
   double inv_jm_ = 0.0;
   double inv_jl_ = 0.0;
+  double inv_rg_ = 0.0;
+  double eps2_ = 0.0;  // coulomb_velocity^2
+  StepMatrix abd_[2];  // exact ZOH over one substep, [0] free, [1] in contact
+  double inv_q_motor_ = 0.0;
+  double inv_q_load_ = 0.0;
+  double inv_period_ = 0.0;
   double q_motor_ = 0.0;  // encoder quantum [rad]; 0: exact
   double q_load_ = 0.0;
   double velocity_alpha_ = 1.0;
@@ -99,7 +120,8 @@ class SimRig final : public Rig, public ChannelSource {
   bool active_ = false;
   bool fault_ = false;
   State x_{};
-  double iq_cmd_ = 0.0;  // saturated commands held over the period
+  double omega_m_prev_ = 0.0;  // motor velocity one substep ago (friction extrapolation)
+  double iq_cmd_ = 0.0;        // saturated commands held over the period
   double td_cmd_ = 0.0;
   double theta_m_meas_prev_ = 0.0;
   double theta_l_meas_prev_ = 0.0;

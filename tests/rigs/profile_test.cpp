@@ -175,8 +175,10 @@ TEST(ProfileSim, EveryListedFieldIsSettable) {
       case SimField::Kind::boolean:
         EXPECT_NO_THROW(set_sim_bool(c, f.key, true, "sim.")) << f.key;
         break;
-      case SimField::Kind::mode:
-        EXPECT_NO_THROW(set_sim_string(c, f.key, "unilateral", "sim.")) << f.key;
+      case SimField::Kind::name:
+        EXPECT_NO_THROW(
+            set_sim_string(c, f.key, f.key == "integrator" ? "rk4" : "unilateral", "sim."))
+            << f.key;
         break;
       default:
         EXPECT_NO_THROW(set_sim_number(c, f.key, 3.0, "sim.")) << f.key;

@@ -46,10 +46,13 @@ int out(std::string_view name) {
                           kPlantOutputs.begin());
 }
 
-// The honesty check: in the ideal linear configuration the nonlinear simulator, integrated by
-// RK4, is the linear two-inertia model of the analysis discretised exactly by ZOH.
-TEST(SimRig, IdealConfigurationMatchesZohLinearModel) {
-  const SimConfig c = ideal_bilateral();
+// The honesty check: in the ideal linear configuration the nonlinear simulator is the linear
+// two-inertia model of the analysis discretised exactly by ZOH, with either integrator.
+class SimRigIdeal : public ::testing::TestWithParam<SimIntegrator> {};
+
+TEST_P(SimRigIdeal, MatchesTheZohLinearModel) {
+  SimConfig c = ideal_bilateral();
+  c.integrator = GetParam();
   SimRig rig(c, kTs);
   rig.activate();
 
@@ -89,11 +92,15 @@ TEST(SimRig, IdealConfigurationMatchesZohLinearModel) {
     x = m.A * x + m.B * u;
     u_prev = u;
   }
+  // The exponential integrator is the ZOH itself; RK4 with 4 substeps is within 1e-7.
+  const double tol = GetParam() == SimIntegrator::exponential ? 1e-10 : 1e-7;
   for (int i = 0; i < 6; ++i) {
     EXPECT_GT(max_abs[i], 0.0) << names[i];
-    EXPECT_LT(max_err[i], 1e-7 * max_abs[i]) << names[i] << " range " << max_abs[i];
+    EXPECT_LT(max_err[i], tol * max_abs[i]) << names[i] << " range " << max_abs[i];
   }
 }
+INSTANTIATE_TEST_SUITE_P(BothIntegrators, SimRigIdeal,
+                         ::testing::Values(SimIntegrator::exponential, SimIntegrator::rk4));
 
 // State after 20 ms of a smooth excitation with the current loop, the disturbance torque loop and
 // the sensor lags on, against a 512-substep reference: halving the step divides the error by
@@ -103,6 +110,7 @@ TEST(SimRig, IdealConfigurationMatchesZohLinearModel) {
 // the error still falls with the step, at a lower order.
 std::array<double, 4> final_state(SimConfig c, int substeps) {
   c.substeps = substeps;
+  if (substeps == 512) c.integrator = SimIntegrator::rk4;  // the reference
   SimRig rig(c, kTs);
   rig.activate();
   for (int k = 0; k < 160; ++k) {
@@ -123,6 +131,7 @@ double integration_error(const SimConfig& c, int substeps) {
 
 TEST(SimRig, Rk4ConvergesWithFourthOrder) {
   SimConfig c = realistic();
+  c.integrator = SimIntegrator::rk4;
   c.environment.mode = EnvironmentMode::bilateral;
   c.coulomb_Nm = 0.0;
   const double e4 = integration_error(c, 4);
@@ -141,6 +150,26 @@ TEST(SimRig, Rk4ConvergesWithFourthOrder) {
   EXPECT_GT(f4 / f16, 4.0) << f4 << " " << f16;
   EXPECT_GT(f16 / f64, 4.0) << f16 << " " << f64;
   EXPECT_LT(f4, 1e-3);
+}
+
+// The exponential integrator is exact on the linear part (the realistic rig without Coulomb
+// friction: current loop, disturbance loop, sensor lags, bilateral environment) whatever the
+// step; with the friction it converges to the fine RK4 solution, at second order for small steps.
+TEST(SimRig, ExponentialIntegratorIsExactOnTheLinearPartAndConvergesWithFriction) {
+  SimConfig c = realistic();
+  c.environment.mode = EnvironmentMode::bilateral;
+  c.coulomb_Nm = 0.0;
+  EXPECT_LT(integration_error(c, 1), 1e-11);
+  EXPECT_LT(integration_error(c, 4), 1e-11);
+  c.coulomb_Nm = realistic().coulomb_Nm;
+  const double e4 = integration_error(c, 4);
+  const double e16 = integration_error(c, 16);
+  const double e64 = integration_error(c, 64);
+  const double e256 = integration_error(c, 256);
+  EXPECT_LT(e4, 1e-5);
+  EXPECT_GT(e4 / e16, 4.0) << e4 << " " << e16;
+  EXPECT_GT(e16 / e64, 4.0) << e16 << " " << e64;
+  EXPECT_GT(e64 / e256, 12.0) << e64 << " " << e256;  // 16 for second order
 }
 
 std::vector<Sensors> run_samples(const SimConfig& c, int n) {
@@ -343,7 +372,7 @@ TEST(SimRigRealistic, DriveSaturatesTheCurrent) {
     (void)rig.write({100.0, 0.0});
     max_iq = std::max(max_iq, rig.truth().iq_A);
   }
-  EXPECT_LE(max_iq, c.max_current_A);
+  EXPECT_LE(max_iq, c.max_current_A * (1.0 + 1e-12));
   EXPECT_GT(max_iq, 0.99 * c.max_current_A);
 }
 

@@ -1,0 +1,57 @@
+// The offline experiment loop on the simulated rig: 10 s at 8 kHz (80 000 ticks) of read ->
+// controller -> write -> record, RK4 with the profile's substeps, realistic sensors and noise.
+// Real-time factor = 10 s / (time per iteration); the goal is >= 500 (under 20 ms).
+
+#include <benchmark/benchmark.h>
+
+#include "rigs/profile.hpp"
+#include "rigs/sim_rig.hpp"
+#include "rt_core/experiment.hpp"
+
+namespace {
+
+using namespace jointrig;
+
+void BM_SimClosedLoop10s(benchmark::State& state, const char* controller) {
+  const RigProfile p = load_profile("default");
+  SimConfig sim = p.sim;
+  sim.environment.mode = EnvironmentMode::bilateral;
+  const auto ticks = static_cast<std::uint64_t>(10.0 / p.period_s);
+  const ExperimentSignals signals{Signal::square(4.0, 0.5, 1.0, 0.5, 0.1), Signal::constant(0.0),
+                                  Signal::constant(0.0)};
+  SimRig rig(sim, p.period_s);
+  Recording rec(recording_channels(&rig), ticks, p.period_s);
+  for (auto _ : state) {
+    state.PauseTiming();
+    rig.activate();
+    Controller c = make_controller({controller, {}, {}}, p.plant, p.period_s);
+    ExperimentTick tick(c, signals);
+    rec.clear();
+    state.ResumeTiming();
+    const RunOutcome out = run_ticks(rig, tick, rec, ticks, &rig, &p.limits);
+    benchmark::DoNotOptimize(out.ticks);
+    if (out.end != RunOutcome::End::completed) state.SkipWithError("run stopped");
+  }
+  state.counters["real_time_factor"] = benchmark::Counter(
+      10.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["substeps"] = sim.substeps;
+}
+BENCHMARK_CAPTURE(BM_SimClosedLoop10s, errc_ltc, "errc_ltc")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SimClosedLoop10s, force_impulse_ltc, "force_impulse_ltc")
+    ->Unit(benchmark::kMillisecond);
+
+void BM_SimRigWrite(benchmark::State& state) {
+  const RigProfile p = load_profile("default");
+  SimRig rig(p.sim, p.period_s);
+  rig.activate();
+  Sensors s;
+  double k = 0.0;
+  for (auto _ : state) {
+    (void)rig.read(s);
+    (void)rig.write({0.1 * std::sin(k += 1e-3), 0.0});
+    benchmark::DoNotOptimize(s);
+  }
+}
+BENCHMARK(BM_SimRigWrite);
+
+}  // namespace
