@@ -1,13 +1,16 @@
 # daemon: plans and their validation, the scheduler, the recorder, configuration, the wiring,
-# and the two executables.
-set(DAEMON_LIB_SOURCES cli.cpp cli_design.cpp)
+# and the two executables (every *_main.cpp is an executable, the rest is the library).
+file(GLOB DAEMON_LIB_SOURCES CONFIGURE_DEPENDS *.cpp)
+list(FILTER DAEMON_LIB_SOURCES EXCLUDE REGEX "_main\\.cpp$")
 add_library(daemon ${DAEMON_LIB_SOURCES})
 target_include_directories(daemon PUBLIC ${PROJECT_SOURCE_DIR})
-# Experiment plans (schema-validated) and the offline run.
-target_sources(daemon PRIVATE json_schema.cpp plan.cpp experiment_run.cpp cli_run.cpp)
-jointrig_embed_text(daemon ${CMAKE_CURRENT_SOURCE_DIR}/plan_schema.json daemon/plan_schema_embedded.hpp
-                    kPlanSchemaJson)
-target_link_libraries(daemon PUBLIC rigs rt_core CLI11::CLI11 Boost::json PRIVATE jointrig_warnings)
+jointrig_embed_text(daemon ${CMAKE_CURRENT_SOURCE_DIR}/plan_schema.json
+                    daemon/plan_schema_embedded.hpp kPlanSchemaJson)
+target_link_libraries(daemon PUBLIC rigs rt_core db web CLI11::CLI11 Boost::json spdlog::spdlog
+                      PRIVATE jointrig_warnings)
 
 add_executable(jointrig jointrig_main.cpp)
 target_link_libraries(jointrig PRIVATE daemon jointrig_warnings)
+
+add_executable(jointrigd jointrigd_main.cpp)
+target_link_libraries(jointrigd PRIVATE daemon jointrig_warnings)
