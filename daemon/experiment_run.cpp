@@ -19,14 +19,14 @@ json::value number(double v) {
   return std::isfinite(v) ? json::value(v) : json::value(nullptr);
 }
 
-std::string end_text(const RunOutcome& o) {
+std::string end_text(const LoopOutcome& o) {
   switch (o.end) {
-    case RunOutcome::End::completed:
+    case LoopOutcome::End::completed:
       return "completed";
-    case RunOutcome::End::limit:
-      return "limit: " + std::string(o.reason);
-    case RunOutcome::End::rig_fault:
-      return "rig fault: " + std::string(o.reason);
+    case LoopOutcome::End::tripped:
+      return std::string("tripped: ") + to_string(o.trip.reason);
+    case LoopOutcome::End::rig_fault:
+      return "rig fault";
   }
   return "completed";
 }
@@ -37,11 +37,17 @@ RunRecord run_one(const ExperimentPlan& plan, const RigProfile& profile, const S
   rig.configure();
   rig.activate();
   Controller controller = make_controller(plan.controller, nominal, profile.period_s);
-  const ExperimentSignals signals{plan.reference, plan.disturbance_Nm, plan.excitation_A};
-  ExperimentTick tick(controller, signals);
+  const ExperimentSignals profiles{plan.reference, plan.disturbance_Nm, plan.excitation_A};
+  ExperimentTick tick(controller, profiles);
   const auto ticks = static_cast<std::uint64_t>(std::llround(plan.duration_s / profile.period_s));
   RunRecord r{{}, Recording(recording_channels(&rig), ticks, profile.period_s), {}};
-  r.outcome = run_ticks(rig, tick, r.recording, ticks, &rig, &profile.limits);
+  // The daemon's supervisor, on the tick clock; no watchdog offline (no scheduler heartbeat).
+  SupervisorParams sp = SupervisorParams::for_limits(profile.limits, profile.period_s);
+  sp.watchdog_timeout_s = 0.0;
+  sp.instability.enabled = plan.instability_trip;
+  SafetySignals signals_out;
+  Supervisor supervisor(sp, signals_out);
+  r.outcome = run_ticks(rig, tick, r.recording, ticks, &rig, &supervisor);
   return r;
 }
 
@@ -70,7 +76,7 @@ json::object step_metrics_json(const ExperimentPlan& plan, const RunRecord& run,
   spec.band = plan.step_band;
   spec.analysis_delay_s = plan.step_analysis_delay_s;
   spec.smoothing_s = plan.step_smoothing_s;
-  const bool completed = run.outcome.end == RunOutcome::End::completed;
+  const bool completed = run.outcome.end == LoopOutcome::End::completed;
   const StepMetrics m = step_metrics(y, run.recording.channel("tau_s_Nm"), fs, spec, completed);
   json::object o = step_json(m);
   o.emplace("output", output);
@@ -151,7 +157,7 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
     return result;
   }
   RunRecord run = run_one(plan, profile, sim, nominal);
-  result.failed = run.outcome.end != RunOutcome::End::completed;
+  result.failed = run.outcome.end != LoopOutcome::End::completed;
   m.emplace("end", end_text(run.outcome));
   try {
     single_run_metrics(plan, run, nominal, design, sim, m);

@@ -14,7 +14,7 @@
 namespace jointrig {
 
 struct RunRecord {
-  RunOutcome outcome;
+  LoopOutcome outcome;
   Recording recording;
   KeSweepPoint point;  ///< for ke_sweep
 };

@@ -226,6 +226,11 @@ std::shared_ptr<const ExperimentPlan> plan_from_json(const json::value& v) {
       p.controller.poles_rad_s.push_back(x.to_number<double>());
   }
   if (const auto* rig = o.if_contains("rig")) flatten_rig(rig->as_object(), "", p.rig);
+  if (const auto* safety = o.if_contains("safety")) {
+    if (const auto* t = safety->as_object().if_contains("instability_trip")) {
+      p.instability_trip = t->as_bool();
+    }
+  }
   p.duration_s = o.at("duration_s").to_number<double>();
   if (const auto* r = o.if_contains("reference")) {
     p.reference = parse_signal(*r, "reference");

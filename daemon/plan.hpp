@@ -57,6 +57,7 @@ struct ExperimentPlan {
   std::string name;
   ControllerSpec controller;
   std::vector<RigOverride> rig;
+  bool instability_trip = true;  ///< the supervisor's growing-oscillation trip
   double duration_s = 0.0;
   Signal reference;
   Signal disturbance_Nm;

@@ -43,47 +43,38 @@ bool record_tick(Recording& rec, const TickSample& x, const ChannelSource* extra
   return rec.commit_row();
 }
 
-RunOutcome run_ticks(Rig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks,
-                     const ChannelSource* extra, const Limits* limits) noexcept {
-  RunOutcome out;
+LoopOutcome run_ticks(Rig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks,
+                      const ChannelSource* extra, Supervisor* supervisor) noexcept {
+  LoopOutcome out;
   Sensors s;
   TickSample sample;
+  const double ts = tick.period_s();
   for (std::uint64_t k = 0; k < ticks; ++k) {
-    if (rig.read(s) != RigStatus::ok) {
-      out.end = RunOutcome::End::rig_fault;
-      out.reason = "rig read failed";
-      return out;
+    const RigStatus status = rig.read(s);
+    bool run = status == RigStatus::ok;
+    if (supervisor != nullptr) {
+      const auto now_ns =
+          static_cast<std::int64_t>(std::llround(static_cast<double>(k) * ts * 1e9));
+      run = supervisor->check(s, status, now_ns, k);
     }
-    Actuation a = tick.compute(s, k, sample);
-    if (limits != nullptr) {
-      a.iq_ref_A = std::clamp(a.iq_ref_A, -limits->current_A, limits->current_A);
-      a.tau_d_cmd_Nm =
-          std::clamp(a.tau_d_cmd_Nm, -limits->disturbance_torque_Nm, limits->disturbance_torque_Nm);
-      sample.command = a;
+    Actuation a = run ? tick.compute(s, k, sample) : Actuation{};
+    if (!run) {
+      sample.tick = k;
+      sample.t_s = static_cast<double>(k) * ts;
+      sample.sensors = s;
     }
+    if (supervisor != nullptr) a = supervisor->limit(a);
+    sample.command = a;
     (void)record_tick(rec, sample, extra);
     out.ticks = k + 1;
-    if (limits != nullptr) {
-      if (!(std::abs(s.tau_s_Nm) <= limits->torsion_torque_Nm)) {
-        out.end = RunOutcome::End::limit;
-        out.reason = "torsion torque limit";
-        return out;
-      }
-      if (!(std::abs(s.omega_l_rad_s) <= limits->load_velocity_rad_s)) {
-        out.end = RunOutcome::End::limit;
-        out.reason = "load velocity limit";
-        return out;
-      }
-      if (!(s.theta_l_rad >= limits->load_angle_min_rad &&
-            s.theta_l_rad <= limits->load_angle_max_rad)) {
-        out.end = RunOutcome::End::limit;
-        out.reason = "load angle window";
-        return out;
-      }
+    const RigStatus written = rig.write(a);
+    if (supervisor != nullptr && supervisor->tripped()) {
+      out.end = LoopOutcome::End::tripped;
+      out.trip = supervisor->trip();
+      return out;
     }
-    if (rig.write(a) != RigStatus::ok) {
-      out.end = RunOutcome::End::rig_fault;
-      out.reason = "rig write failed";
+    if (status != RigStatus::ok || written != RigStatus::ok) {
+      out.end = LoopOutcome::End::rig_fault;
       return out;
     }
   }

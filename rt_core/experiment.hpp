@@ -2,8 +2,8 @@
 // The experiment tick, shared by the offline run (`jointrig run`, tests) and the daemon's
 // real-time loop:
 //
-//   rig.read() -> [supervisor.check()] -> ExperimentTick::compute(): profile(t), controller.step()
-//   -> [supervisor.limit()] -> rig.write() -> record / telemetry
+//   rig.read() -> supervisor.check() -> ExperimentTick::compute(): profile(t), controller.step()
+//   -> supervisor.limit() -> rig.write() -> record / telemetry
 //
 // compute() is noexcept and allocation-free; the signals and the controller are built outside
 // the tick and handed over whole. t = tick * Ts: results depend on the tick count, not on time.
@@ -19,6 +19,7 @@
 #include "rt_core/recording.hpp"
 #include "rt_core/rig.hpp"
 #include "rt_core/signals.hpp"
+#include "rt_core/supervisor.hpp"
 
 namespace jointrig {
 
@@ -68,18 +69,20 @@ std::vector<std::string> recording_channels(const ChannelSource* extra);
 bool record_tick(Recording& rec, const TickSample& sample, const ChannelSource* extra) noexcept;
 
 /// How an offline run ended.
-struct RunOutcome {
-  enum class End : std::uint8_t { completed, rig_fault, limit };
+struct LoopOutcome {
+  enum class End : std::uint8_t { completed, tripped, rig_fault };
   End end = End::completed;
   std::uint64_t ticks = 0;  ///< ticks run
-  std::string_view reason;  ///< for limit and rig_fault: which (static string)
+  TripRecord trip;          ///< for tripped: the supervisor's record
 };
 
-/// The offline loop: up to `ticks` ticks of read -> compute -> write -> record, as fast as
-/// possible. With `limits`, the run stops at the first sample beyond a limit of the torsion
-/// torque, the load velocity or the load angle window, and commands are clamped to the current
-/// and disturbance torque limits (a stand-in for the daemon's supervisor in offline runs).
-RunOutcome run_ticks(Rig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks,
-                     const ChannelSource* extra, const Limits* limits) noexcept;
+/// The offline loop, up to `ticks` ticks as fast as possible, each one as the real-time loop
+/// runs it: rig.read() -> supervisor.check() -> compute() -> supervisor.limit() -> rig.write()
+/// -> record. The supervisor's clock is the tick count (tick * Ts), so runs do not depend on
+/// time; give it no watchdog (there is no scheduler heartbeat offline). The run ends in the
+/// tick the supervisor trips (after writing its zero command), or at the first rig failure.
+/// Without a supervisor (null), commands go to the rig unchecked.
+LoopOutcome run_ticks(Rig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks,
+                      const ChannelSource* extra, Supervisor* supervisor) noexcept;
 
 }  // namespace jointrig

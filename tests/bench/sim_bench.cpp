@@ -27,10 +27,14 @@ void BM_SimClosedLoop10s(benchmark::State& state, const char* controller) {
     Controller c = make_controller({controller, {}, {}}, p.plant, p.period_s);
     ExperimentTick tick(c, signals);
     rec.clear();
+    SupervisorParams sp = SupervisorParams::for_limits(p.limits, p.period_s);
+    sp.watchdog_timeout_s = 0.0;
+    SafetySignals safety;
+    Supervisor supervisor(sp, safety);
     state.ResumeTiming();
-    const RunOutcome out = run_ticks(rig, tick, rec, ticks, &rig, &p.limits);
+    const LoopOutcome out = run_ticks(rig, tick, rec, ticks, &rig, &supervisor);
     benchmark::DoNotOptimize(out.ticks);
-    if (out.end != RunOutcome::End::completed) state.SkipWithError("run stopped");
+    if (out.end != LoopOutcome::End::completed) state.SkipWithError("run stopped");
   }
   state.counters["real_time_factor"] = benchmark::Counter(
       10.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);

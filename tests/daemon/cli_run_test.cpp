@@ -122,14 +122,16 @@ TEST(CliRun, BadPlansExitTwoNamingTheFieldAndWriteNothing) {
 
 TEST(CliRun, AnExperimentStoppedByALimitExitsOne) {
   // The TTC is designed for the free joint: against a stiff wall it oscillates until the
-  // torsion torque limit stops it (the linear analysis agrees: see the claims tests).
+  // supervisor stops it (the discrete linear model of the loop is unstable there too).
   std::string text = slurp(source("rigs/plans/step.json"));
   text.replace(text.find(R"({"mode": "none"})"), 16, R"({"mode": "bilateral"})");
   const Result r = run_cli("run " + write_plan("unstable", text).string() + " --json");
   EXPECT_EQ(r.status, 1) << r.out;
   const auto doc = boost::json::parse(r.out).as_object();
   EXPECT_TRUE(doc.at("failed").as_bool());
-  EXPECT_EQ(doc.at("metrics").at("end").as_string(), "limit: torsion torque limit");
+  // The supervisor trips on the growing oscillation or, at the latest, on the torque limit.
+  const std::string end(doc.at("metrics").at("end").as_string());
+  EXPECT_TRUE(end == "tripped: instability" || end == "tripped: torsion_torque_limit") << end;
   EXPECT_FALSE(doc.at("metrics").at("stable").as_bool());
 }
 

@@ -19,8 +19,8 @@ TEST(ExperimentTick, CommandsTheControllerOutputPlusExcitationAndRecordsEveryTic
   ExperimentTick tick(c, signals);
   Recording rec(recording_channels(&rig), 400, p.period_s);
   EXPECT_TRUE(rec.has("sim.tau_e_Nm"));
-  const RunOutcome out = run_ticks(rig, tick, rec, 400, &rig, nullptr);
-  EXPECT_EQ(out.end, RunOutcome::End::completed);
+  const LoopOutcome out = run_ticks(rig, tick, rec, 400, &rig, nullptr);
+  EXPECT_EQ(out.end, LoopOutcome::End::completed);
   ASSERT_EQ(rec.rows(), 400u);
   const auto t = rec.channel("t_s");
   const auto iq = rec.channel("iq_ref_A");
@@ -44,31 +44,39 @@ TEST(ExperimentTick, OfflineLoopDoesNotAllocate) {
                                   Signal::constant(0.0), Signal::constant(0.0)};
   ExperimentTick tick(c, signals);
   Recording rec(recording_channels(&rig), 800, p.period_s);
+  SafetySignals safety;
+  Supervisor supervisor(SupervisorParams::for_limits(p.limits, p.period_s), safety);
   test::AllocationGuard guard;
-  (void)run_ticks(rig, tick, rec, 800, &rig, &p.limits);
+  (void)run_ticks(rig, tick, rec, 800, &rig, &supervisor);
   EXPECT_EQ(guard.allocations(), 0u);
   EXPECT_EQ(rec.rows(), 800u);
 }
 
-TEST(ExperimentTick, StopsAtTheFirstSampleBeyondALimitAndClampsCommands) {
+TEST(ExperimentTick, TheSupervisorStopsTheRunAtTheFirstSampleBeyondALimit) {
   RigProfile p = load_profile("default");
   SimRig rig(p.sim, p.period_s);
   rig.activate();
   Controller c = make_controller({"none", {}, {}}, p.plant, p.period_s);
-  // 50 A asked into the wall: clamped to the 12 A limit, the torsion torque still passes 30 N m.
-  const ExperimentSignals signals{Signal::constant(50.0), Signal::constant(0.0),
+  // 11 A into the wall: 270 N m static, the torsion torque passes its 30 N m limit.
+  const ExperimentSignals signals{Signal::constant(11.0), Signal::constant(0.0),
                                   Signal::constant(0.0)};
   ExperimentTick tick(c, signals);
   Recording rec(recording_channels(&rig), 80000, p.period_s);
-  const RunOutcome out = run_ticks(rig, tick, rec, 80000, &rig, &p.limits);
-  EXPECT_EQ(out.end, RunOutcome::End::limit);
-  EXPECT_EQ(out.reason, "torsion torque limit");
+  SupervisorParams sp = SupervisorParams::for_limits(p.limits, p.period_s);
+  sp.watchdog_timeout_s = 0.0;
+  SafetySignals safety;
+  Supervisor supervisor(sp, safety);
+  const LoopOutcome out = run_ticks(rig, tick, rec, 80000, &rig, &supervisor);
+  EXPECT_EQ(out.end, LoopOutcome::End::tripped);
+  EXPECT_EQ(out.trip.reason, TripReason::torsion_torque_limit);
   EXPECT_LT(out.ticks, 80000u);
+  EXPECT_EQ(out.trip.tick + 1, out.ticks);
   EXPECT_EQ(rec.rows(), out.ticks);
   const auto tau = rec.channel("tau_s_Nm");
   EXPECT_GT(std::abs(tau[rec.rows() - 1]), p.limits.torsion_torque_Nm);
   EXPECT_LE(std::abs(tau[rec.rows() - 2]), p.limits.torsion_torque_Nm);
-  for (const double i : rec.channel("iq_ref_A")) EXPECT_LE(i, p.limits.current_A);
+  // limit() zeroed the trip tick's command.
+  EXPECT_EQ(rec.channel("iq_ref_A")[rec.rows() - 1], 0.0);
 }
 
 TEST(Recording, DropsAndCountsRowsBeyondItsCapacity) {
