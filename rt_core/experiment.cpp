@@ -51,7 +51,8 @@ LoopOutcome run_ticks(Rig& rig, ExperimentTick& tick, Recording& rec, std::uint6
   const double ts = tick.period_s();
   for (std::uint64_t k = 0; k < ticks; ++k) {
     const RigStatus status = rig.read(s);
-    bool run = status == RigStatus::ok;
+    // A stale frame is the supervisor's to judge (rig_lost after a few); a fault ends the run.
+    bool run = status == RigStatus::ok || status == RigStatus::stale;
     if (supervisor != nullptr) {
       const auto now_ns =
           static_cast<std::int64_t>(std::llround(static_cast<double>(k) * ts * 1e9));
@@ -73,7 +74,8 @@ LoopOutcome run_ticks(Rig& rig, ExperimentTick& tick, Recording& rec, std::uint6
       out.trip = supervisor->trip();
       return out;
     }
-    if (status != RigStatus::ok || written != RigStatus::ok) {
+    if (status == RigStatus::fault || status == RigStatus::not_active ||
+        written == RigStatus::fault || written == RigStatus::not_active) {
       out.end = LoopOutcome::End::rig_fault;
       return out;
     }

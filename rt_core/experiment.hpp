@@ -80,7 +80,8 @@ struct LoopOutcome {
 /// runs it: rig.read() -> supervisor.check() -> compute() -> supervisor.limit() -> rig.write()
 /// -> record. The supervisor's clock is the tick count (tick * Ts), so runs do not depend on
 /// time; give it no watchdog (there is no scheduler heartbeat offline). The run ends in the
-/// tick the supervisor trips (after writing its zero command), or at the first rig failure.
+/// tick the supervisor trips (after writing its zero command), or at the first rig fault (a stale
+/// frame is left to the supervisor).
 /// Without a supervisor (null), commands go to the rig unchecked.
 LoopOutcome run_ticks(Rig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks,
                       const ChannelSource* extra, Supervisor* supervisor) noexcept;

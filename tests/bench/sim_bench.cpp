@@ -15,6 +15,7 @@ using namespace jointrig;
 void BM_SimClosedLoop10s(benchmark::State& state, const char* controller) {
   const RigProfile p = load_profile("default");
   SimConfig sim = p.sim;
+  if (state.range(0) > 0) sim.substeps = static_cast<int>(state.range(0));
   sim.environment.mode = EnvironmentMode::bilateral;
   const auto ticks = static_cast<std::uint64_t>(10.0 / p.period_s);
   const ExperimentSignals signals{Signal::square(4.0, 0.5, 1.0, 0.5, 0.1), Signal::constant(0.0),
@@ -40,8 +41,13 @@ void BM_SimClosedLoop10s(benchmark::State& state, const char* controller) {
       10.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["substeps"] = sim.substeps;
 }
-BENCHMARK_CAPTURE(BM_SimClosedLoop10s, errc_ltc, "errc_ltc")->Unit(benchmark::kMillisecond);
+// Argument: substeps (0: the profile's, 4).
+BENCHMARK_CAPTURE(BM_SimClosedLoop10s, errc_ltc, "errc_ltc")
+    ->Arg(0)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_SimClosedLoop10s, force_impulse_ltc, "force_impulse_ltc")
+    ->Arg(0)
     ->Unit(benchmark::kMillisecond);
 
 void BM_SimRigWrite(benchmark::State& state) {
