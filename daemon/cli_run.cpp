@@ -2,6 +2,7 @@
 // Runs one experiment offline on the simulated rig, as fast as possible; prints its metrics and,
 // with --out, writes DIR/samples.csv and DIR/metrics.json. A bad plan exits 2 and writes nothing.
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -21,13 +22,31 @@ struct RunArgs {
   std::string profile = "default";
 };
 
+std::string text(const boost::json::value& v) {
+  if (v.is_string()) return std::string(v.as_string());
+  if (v.is_double()) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", v.get_double());
+    return buf;
+  }
+  return boost::json::serialize(v);
+}
+
 void print_text(const boost::json::object& doc) {
-  std::cout << doc.at("type").as_string() << " with " << doc.at("controller").as_string()
-            << " on profile " << doc.at("profile").as_string() << ": "
-            << (doc.at("failed").as_bool() ? "FAILED" : "ok") << "\n";
+  std::cout << text(doc.at("type")) << " with " << text(doc.at("controller")) << " on profile "
+            << text(doc.at("profile")) << ": " << (doc.at("failed").as_bool() ? "FAILED" : "ok")
+            << "\n";
   for (const auto& [k, v] : doc.at("metrics").as_object()) {
-    if (v.is_array() && v.as_array().size() > 8) continue;  // spectra: see metrics.json
-    std::cout << "  " << k << " = " << boost::json::serialize(v) << "\n";
+    if (v.is_array()) {
+      if (v.as_array().size() > 8) continue;  // spectra: see metrics.json
+      for (const auto& p : v.as_array()) {    // ke_sweep points
+        std::cout << "  -";
+        for (const auto& [pk, pv] : p.as_object()) std::cout << " " << pk << "=" << text(pv);
+        std::cout << "\n";
+      }
+      continue;
+    }
+    std::cout << "  " << k << " = " << text(v) << "\n";
   }
 }
 
