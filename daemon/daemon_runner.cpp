@@ -275,7 +275,7 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
 
   const TickRunner on_rt_thread = [&](SimRig& rig, ExperimentTick& tick, Recording& rec,
                                       std::uint64_t ticks) {
-    RunOutcome out;
+    LoopOutcome out;
     if (supervisor_.tripped() || abort.load()) return out;  // later ke_sweep points: skip
     Session session{rig,   tick,        rec,         ticks, supervisor_, ctx.telemetry,
                     live_, live_every_, next_sample, e.id,  abort,       !options_.loop.paced,
@@ -297,7 +297,7 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
     next_sample += session.k;
     out.ticks = session.k;
     if (supervisor_.tripped()) {
-      out.end = RunOutcome::End::limit;
+      out.end = LoopOutcome::End::limit;
       out.reason = to_string(supervisor_.trip().reason);
     }
     return out;

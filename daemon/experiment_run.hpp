@@ -16,7 +16,7 @@
 namespace jointrig {
 
 struct RunRecord {
-  RunOutcome outcome;
+  LoopOutcome outcome;
   Recording recording;
   KeSweepPoint point;  ///< for ke_sweep
 };
@@ -32,7 +32,7 @@ struct ExperimentResult {
 /// Runs the ticks of one run: the rig, the tick and the recording are prepared; it returns how
 /// the run ended. The offline default is run_ticks() with the profile's limits; the daemon runs
 /// the same ticks on its real-time thread under the safety supervisor.
-using TickRunner = std::function<RunOutcome(SimRig& rig, ExperimentTick& tick, Recording& rec,
+using TickRunner = std::function<LoopOutcome(SimRig& rig, ExperimentTick& tick, Recording& rec,
                                             std::uint64_t ticks)>;
 
 /// Runs `plan` (check_plan() must have accepted it for `profile`) offline, as fast as possible.
