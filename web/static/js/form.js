@@ -18,10 +18,13 @@
 // hint (aria-describedby), default -> initial value, required -> "*" and a required error.
 // Validation is schema.js's validate(); errors (client or server) land next to their field,
 // found by path ("disturbance.amplitude_Nm"), and in a summary at the top.
+// $ref (local "#/$defs/x" pointers, as in the daemon's schema) is resolved against the schema
+// given to createForm, node by node (schema.js deref), sibling keywords over the target.
+// An optional oneOf without a default starts "— not set —" and is left out of the value.
 
 import { h, newId } from './dom.js';
 import {
-  alternatives, altLabel, defaultValue, discriminatorOf, matchAlternative, normalizeField, pathString,
+  alternatives, altLabel, defaultValue, deref, discriminatorOf, matchAlternative, normalizeField, pathString,
   rangeHint, typeOfSchema, validate,
 } from './schema.js';
 import { labelOf, nameOf, unitOf } from './units.js';
@@ -36,12 +39,12 @@ function labelText(schema, key) {
   return key !== undefined ? labelOf(String(key)) : '';
 }
 
-function hintText(schema) {
+function hintText(schema, root) {
   const parts = [];
   if (schema.description) parts.push(schema.description);
   const r = rangeHint(schema);
   if (r) parts.push(`range ${r}`);
-  const items = schema.items && typeof schema.items === 'object' ? rangeHint(schema.items) : '';
+  const items = schema.items && typeof schema.items === 'object' ? rangeHint(schema.items, root) : '';
   if (items) parts.push(`each ${items}`);
   return parts.join(' · ');
 }
@@ -50,7 +53,7 @@ function hintText(schema) {
 function field(schema, path, meta, input, ctx) {
   const p = pathString(path);
   const id = input.id || (input.id = newId(ctx.idPrefix));
-  const hint = hintText(schema);
+  const hint = hintText(schema, ctx.root);
   const hintEl = hint ? h('div', { class: 'hint', id: `${id}-hint` }, hint) : null;
   const errEl = h('div', { class: 'field-error', id: `${id}-err`, 'data-error-for': p });
   input.setAttribute('aria-describedby', [hintEl ? `${id}-hint` : null, `${id}-err`].filter(Boolean).join(' '));
@@ -66,6 +69,7 @@ function field(schema, path, meta, input, ctx) {
 }
 
 function buildNode(schema, path, ctx, meta) {
+  schema = deref(schema, ctx.root);
   if (!schema || typeof schema !== 'object') return jsonNode({}, path, ctx, meta);
   if (Array.isArray(schema.oneOf)) return oneOfNode(schema, path, ctx, meta);
   if ('const' in schema || (Array.isArray(schema.enum) && schema.enum.length === 1)) return constNode(schema, path, ctx, meta);
@@ -73,12 +77,12 @@ function buildNode(schema, path, ctx, meta) {
   const type = typeOfSchema(schema);
   if (type === 'object') {
     if (schema.properties) return objectNode(schema, path, ctx, meta);
-    if (isObject(schema.additionalProperties)) return mapNode(schema, path, ctx, meta);
+    if (isObject(deref(schema.additionalProperties, ctx.root))) return mapNode(schema, path, ctx, meta);
     return jsonNode(schema, path, ctx, meta);
   }
   if (type === 'array') {
-    const it = schema.items && typeof schema.items === 'object' ? schema.items : {};
-    const itType = typeOfSchema(it);
+    const it = schema.items && typeof schema.items === 'object' ? deref(schema.items, ctx.root) : {};
+    const itType = typeOfSchema(it, ctx.root);
     if (['number', 'integer', 'string'].includes(itType) && !it.enum && !it.oneOf) return listNode(schema, path, ctx, meta, itType);
     if (itType === 'object' || it.oneOf) return arrayNode(schema, path, ctx, meta);
     return jsonNode(schema, path, ctx, meta);
@@ -170,7 +174,7 @@ function objectNode(schema, path, ctx, meta) {
   if (meta.bare) {
     el = h('div', { class: 'object' }, body);
   } else {
-    const hint = hintText(schema);
+    const hint = hintText(schema, ctx.root);
     el = h('fieldset', { class: 'object', 'data-path': p },
       h('legend', {}, meta.label ?? labelText(schema, meta.key),
         meta.required ? h('span', { class: 'req', 'aria-hidden': 'true' }, ' *') : null),
@@ -200,8 +204,8 @@ function objectNode(schema, path, ctx, meta) {
 }
 
 function mapNode(schema, path, ctx, meta) {
-  const valueSchema = schema.additionalProperties;
-  const vType = typeOfSchema(valueSchema);
+  const valueSchema = deref(schema.additionalProperties, ctx.root);
+  const vType = typeOfSchema(valueSchema, ctx.root);
   const rows = h('div', { class: 'map-rows' });
   const p = pathString(path);
   const label = meta.label ?? labelText(schema, meta.key);
@@ -220,7 +224,7 @@ function mapNode(schema, path, ctx, meta) {
     return row;
   };
   const addButton = h('button', { type: 'button', class: 'small', 'data-testid': `add-${p}`, onclick: () => { addRow().keyIn.focus(); ctx.changed(); } }, `Add entry`);
-  const hint = hintText(schema);
+  const hint = hintText(schema, ctx.root);
   const el = h('fieldset', { class: 'object map', 'data-path': p },
     h('legend', {}, label, meta.key !== undefined ? h('span', { class: 'key' }, String(meta.key)) : null),
     hint ? h('div', { class: 'hint' }, hint) : null,
@@ -298,7 +302,7 @@ function arrayNode(schema, path, ctx, meta) {
     h('legend', {}, label, meta.key !== undefined ? h('span', { class: 'key' }, String(meta.key)) : null),
     h('div', { class: 'field-error', 'data-error-for': p }),
     list,
-    h('button', { type: 'button', class: 'small', onclick: () => { render([...items.map((it) => it.get()), defaultValue(itemSchema)]); ctx.changed(); } }, `Add ${label}`));
+    h('button', { type: 'button', class: 'small', onclick: () => { render([...items.map((it) => it.get()), defaultValue(itemSchema, ctx.root)]); ctx.changed(); } }, `Add ${label}`));
   const keepEmpty = meta.required || 'default' in schema;
   return {
     el,
@@ -320,15 +324,19 @@ function jsonNode(schema, path, ctx, meta) {
 }
 
 function oneOfNode(schema, path, ctx, meta) {
-  const alts = alternatives(schema);
+  const alts = alternatives(schema, ctx.root);
+  const disc = (a) => discriminatorOf(a, ctx.root);
   const p = pathString(path);
   const id = newId(ctx.idPrefix);
-  const firstDisc = alts.map(discriminatorOf).find(Boolean);
+  const firstDisc = alts.map(disc).find(Boolean);
+  // Optional and without a default: "not set" is a choice of its own (and the initial one).
+  const optional = !meta.root && !meta.required && !('default' in schema);
   const selectLabel = meta.root ? ctx.rootLabel : firstDisc ? nameOf(firstDisc.key) : 'Kind';
   const select = h('select', {
     id, class: 'oneof-select', 'data-testid': meta.root ? 'plan-type' : `oneof-${p}`,
-    onchange: () => { switchTo(Number(select.value), true); ctx.changed(); },
-  }, alts.map((a, i) => h('option', { value: String(i), 'data-value': discriminatorOf(a)?.value ?? '' }, altLabel(a, i))));
+    onchange: () => { switchTo(select.value === '' ? -1 : Number(select.value), true); ctx.changed(); },
+  }, optional ? h('option', { value: '', 'data-value': '' }, '— not set —') : null,
+  alts.map((a, i) => h('option', { value: String(i), 'data-value': disc(a)?.value ?? '' }, altLabel(a, i, ctx.root))));
   const desc = h('p', { class: 'alt-description', id: `${id}-desc` });
   select.setAttribute('aria-describedby', `${id}-desc`);
   const body = h('div', { class: 'alt-body' });
@@ -350,15 +358,22 @@ function oneOfNode(schema, path, ctx, meta) {
     const oldAlt = alts[index];
     const old = carry && current ? current.get() : undefined;
     index = i;
+    if (i < 0) {
+      select.value = '';
+      current = null;
+      body.replaceChildren();
+      desc.textContent = '';
+      return;
+    }
     select.value = String(i);
     const alt = alts[i];
-    const d = discriminatorOf(alt);
-    current = typeOfSchema(alt) === 'object' && alt.properties
+    const d = disc(alt);
+    current = typeOfSchema(alt, ctx.root) === 'object' && alt.properties
       ? objectNode(alt, path, ctx, { ...meta, bare: true, required: true, hideKeys: d ? [d.key] : [] })
-      : buildNode(alt, path, ctx, { ...meta, label: altLabel(alt, i) });
+      : buildNode(alt, path, ctx, { ...meta, label: altLabel(alt, i, ctx.root) });
     body.replaceChildren(current.el);
     desc.textContent = alt.description || '';
-    let v = defaultValue(alt);
+    let v = defaultValue(alt, ctx.root);
     if (isObject(old) && isObject(v) && oldAlt) {
       for (const [k, s] of Object.entries(alt.properties || {})) {
         if (k === d?.key || !(k in old)) continue;
@@ -368,14 +383,14 @@ function oneOfNode(schema, path, ctx, meta) {
     }
     current.set(v);
   }
-  switchTo(0, false);
+  switchTo(optional ? -1 : 0, false);
   return {
     el,
-    get() { return current.get(); },
+    get() { return current ? current.get() : undefined; },
     set(v) {
-      const i = v === undefined ? 0 : matchAlternative(schema, v);
+      const i = v === undefined ? (optional ? -1 : 0) : matchAlternative(schema, v, ctx.root);
       if (i !== index) switchTo(i, false);
-      current.set(v === undefined ? defaultValue(alts[i]) : v);
+      if (current) current.set(v === undefined ? defaultValue(alts[i], ctx.root) : v);
     },
   };
 }
@@ -391,16 +406,17 @@ export function createForm(schema, { onChange = () => {}, idPrefix = 'f', rootLa
   const parseErrors = [];
   const warnings = [];
   const ctx = {
-    idPrefix, rootLabel,
+    idPrefix, rootLabel, root: schema,
     changed: () => { if (!quiet) onChange(); },
     parseError: (path, message) => parseErrors.push({ path, message }),
     warn: (m) => warnings.push(m),
   };
   const summary = h('div', { class: 'error-summary', role: 'alert', tabindex: '-1', 'data-testid': 'form-errors', hidden: true });
-  const type = typeOfSchema(schema);
-  const root = Array.isArray(schema.oneOf) || type !== 'object' || !schema.properties
+  const top = deref(schema, schema);
+  const type = typeOfSchema(top, schema);
+  const root = Array.isArray(top.oneOf) || type !== 'object' || !top.properties
     ? buildNode(schema, [], ctx, { root: true, required: true, label: rootLabel })
-    : objectNode(schema, [], ctx, { root: true, bare: true, required: true });
+    : objectNode(top, [], ctx, { root: true, bare: true, required: true });
   const element = h('div', { class: 'jsf', 'data-testid': testid }, summary, root.el);
   root.set(defaultValue(schema));
   quiet = false;

@@ -1,7 +1,7 @@
 // The plan schema (fetched once per page load) and what pages read out of it.
 
 import { get } from './api.js';
-import { alternatives, discriminatorOf } from './schema.js';
+import { alternatives, deref, discriminatorOf } from './schema.js';
 
 let cached = null;
 
@@ -13,15 +13,16 @@ export function loadPlanSchema() {
 
 /** The experiment types named by the schema's oneOf discriminators (falls back to DESIGN.md's). */
 export function experimentTypes(schema) {
-  const types = schema ? alternatives(schema).map((a) => discriminatorOf(a)?.value).filter((v) => typeof v === 'string') : [];
+  const types = schema ? alternatives(schema).map((a) => discriminatorOf(a, schema)?.value).filter((v) => typeof v === 'string') : [];
   return types.length ? types : ['step', 'backdrive', 'frf', 'contact', 'ke_sweep', 'acceptance'];
 }
 
-function findProperty(schema, name, depth = 0) {
+function findProperty(schema, name, root = schema, depth = 0) {
+  schema = deref(schema, root);
   if (!schema || typeof schema !== 'object' || depth > 6) return null;
-  if (schema.properties?.[name]) return schema.properties[name];
+  if (schema.properties?.[name]) return deref(schema.properties[name], root);
   for (const sub of [...Object.values(schema.properties || {}), ...(schema.oneOf || [])]) {
-    const found = findProperty(sub, name, depth + 1);
+    const found = findProperty(sub, name, root, depth + 1);
     if (found) return found;
   }
   return null;
@@ -33,7 +34,7 @@ export const DEFAULT_CONTROLLERS = ['none', 'dob', 'ltc_dob', 'rrc_ltc', 'ttc_mn
 /** Controller types from the schema: plan.controller.type's enum, or controller's own enum. */
 export function controllerTypes(schema) {
   const c = findProperty(schema, 'controller');
-  const e = c?.properties?.type?.enum || c?.enum;
+  const e = (c?.properties?.type && deref(c.properties.type, schema))?.enum || c?.enum;
   return Array.isArray(e) && e.length ? e : DEFAULT_CONTROLLERS;
 }
 

@@ -1,7 +1,15 @@
 // Pure JSON-Schema helpers (the draft 2020-12 subset of API.md: type, properties, required,
 // additionalProperties, enum, minimum, exclusiveMinimum, maximum, items, oneOf, default,
-// description, title; plus const and exclusiveMaximum, which cost nothing). No DOM here, so
-// that the form generator, the dev mock and the unit tests share one reading of a schema.
+// description, title; plus const and exclusiveMaximum, which cost nothing; plus local "$ref"
+// pointers ("#/$defs/x"), which the daemon's schema uses). No DOM here, so that the form
+// generator, the dev mock and the unit tests share one reading of a schema.
+//
+// $ref: a schema {"$ref": "#/a/b", ...siblings} reads as the schema at that JSON pointer of the
+// root document (itself resolved, so refs may chain), with the sibling keywords laid over it
+// (a "description" beside a "$ref" wins over the target's). Resolution is lazy, one node at a
+// time, so recursive definitions (a signal made of signals) are fine. Every helper that takes
+// a schema takes the root document as an optional last argument; it defaults to the schema
+// itself, which is right when the schema passed in is the whole document.
 
 /** Paths are arrays of keys/indexes; shown and matched as "a.b.0.c". */
 export const pathString = (path) => path.join('.');
@@ -10,13 +18,41 @@ function isObject(v) {
   return v !== null && typeof v === 'object' && !Array.isArray(v);
 }
 
+/** The target of a local JSON pointer "#/a/b" (with ~0 ~1 escapes) in `root`; throws when the
+ *  pointer is not local or leads nowhere. */
+export function resolvePointer(root, ref) {
+  if (typeof ref !== 'string' || !ref.startsWith('#')) throw new Error(`unsupported $ref ${JSON.stringify(ref)} (only local "#/..." pointers)`);
+  const pointer = decodeURIComponent(ref.slice(1));
+  if (pointer === '') return root;
+  if (!pointer.startsWith('/')) throw new Error(`unsupported $ref ${JSON.stringify(ref)}`);
+  let node = root;
+  for (const raw of pointer.slice(1).split('/')) {
+    const key = raw.replace(/~1/g, '/').replace(/~0/g, '~');
+    if (node === null || typeof node !== 'object' || !(key in node)) throw new Error(`$ref ${ref} does not resolve`);
+    node = node[key];
+  }
+  return node;
+}
+
+/** `schema` with its "$ref" (if any) replaced by the target, recursively, sibling keywords
+ *  merged over the target's. Schemas without a $ref are returned as they are (same object). */
+export function deref(schema, root = schema, depth = 0) {
+  if (!isObject(schema) || typeof schema.$ref !== 'string') return schema;
+  if (depth > 64) throw new Error(`$ref ${schema.$ref}: chain too long (a cycle?)`);
+  const { $ref, ...siblings } = schema;
+  const target = deref(resolvePointer(root, $ref), root, depth + 1);
+  return Object.keys(siblings).length && isObject(target) ? { ...target, ...siblings } : target;
+}
+
 /** The alternatives of a oneOf schema, each merged with the properties the parent declares
  *  beside its oneOf (a common "base" part), so that each alternative is a whole object schema. */
-export function alternatives(schema) {
-  if (!Array.isArray(schema.oneOf)) return [];
+export function alternatives(schema, root = schema) {
+  schema = deref(schema, root);
+  if (!isObject(schema) || !Array.isArray(schema.oneOf)) return [];
   const base = { ...schema };
   delete base.oneOf;
-  return schema.oneOf.map((alt) => {
+  return schema.oneOf.map((a) => {
+    const alt = deref(a, root);
     if (!base.properties && !base.required) return alt;
     return {
       ...base,
@@ -28,8 +64,11 @@ export function alternatives(schema) {
 }
 
 /** The property that tells the alternatives apart: one whose schema allows a single value. */
-export function discriminatorOf(alt) {
-  for (const [key, s] of Object.entries(alt.properties || {})) {
+export function discriminatorOf(alt, root = alt) {
+  alt = deref(alt, root);
+  for (const [key, p] of Object.entries(alt.properties || {})) {
+    const s = deref(p, root);
+    if (!isObject(s)) continue;
     if ('const' in s) return { key, value: s.const };
     if (Array.isArray(s.enum) && s.enum.length === 1) return { key, value: s.enum[0] };
   }
@@ -37,15 +76,18 @@ export function discriminatorOf(alt) {
 }
 
 /** A label for the alternative selector: its title, else its discriminator value. */
-export function altLabel(alt, index) {
+export function altLabel(alt, index, root = alt) {
+  alt = deref(alt, root);
   if (alt.title) return alt.title;
-  const d = discriminatorOf(alt);
+  const d = discriminatorOf(alt, root);
   if (d) return String(d.value);
   return `Alternative ${index + 1}`;
 }
 
 /** The schema's type as one string ("number" for ["number","null"]-style lists: the first). */
-export function typeOfSchema(schema) {
+export function typeOfSchema(schema, root = schema) {
+  schema = deref(schema, root);
+  if (!isObject(schema)) return undefined;
   if (Array.isArray(schema.type)) return schema.type.find((t) => t !== 'null') || 'null';
   if (schema.type) return schema.type;
   if (schema.properties || schema.additionalProperties) return 'object';
@@ -61,23 +103,28 @@ const clone = (v) => (v === undefined ? undefined : JSON.parse(JSON.stringify(v)
 
 /** The value a fresh form shows: defaults where given, single-valued enums filled in, objects
  *  built from their properties; undefined where the schema suggests nothing. */
-export function defaultValue(schema) {
-  if (!schema || typeof schema !== 'object') return undefined;
+export function defaultValue(schema, root = schema) {
+  schema = deref(schema, root);
+  if (!isObject(schema)) return undefined;
   if ('default' in schema) return clone(schema.default);
   if ('const' in schema) return clone(schema.const);
   if (Array.isArray(schema.oneOf)) {
-    const alts = alternatives(schema);
-    return alts.length ? defaultValue(alts[0]) : undefined;
+    const alts = alternatives(schema, root);
+    return alts.length ? defaultValue(alts[0], root) : undefined;
   }
   if (Array.isArray(schema.enum) && schema.enum.length === 1) return clone(schema.enum[0]);
   if (typeOfSchema(schema) === 'object' && schema.properties) {
     const out = {};
     const required = new Set(schema.required || []);
     for (const [key, s] of Object.entries(schema.properties)) {
-      const v = defaultValue(s);
+      // An optional choice (oneOf) without a default of its own stays unset: its first
+      // alternative would be a guess, and often an incomplete one.
+      const r = deref(s, root);
+      if (!required.has(key) && isObject(r) && Array.isArray(r.oneOf) && !('default' in r)) continue;
+      const v = defaultValue(s, root);
       if (v !== undefined) {
         out[key] = v;
-      } else if (required.has(key) && typeOfSchema(s) === 'object') {
+      } else if (required.has(key) && typeOfSchema(s, root) === 'object') {
         out[key] = {};
       }
     }
@@ -88,16 +135,16 @@ export function defaultValue(schema) {
 
 /** Index of the alternative that `value` belongs to: by discriminator, else the first that
  *  validates, else 0. */
-export function matchAlternative(schema, value) {
-  const alts = alternatives(schema);
+export function matchAlternative(schema, value, root = schema) {
+  const alts = alternatives(schema, root);
   if (isObject(value)) {
     for (let i = 0; i < alts.length; i++) {
-      const d = discriminatorOf(alts[i]);
+      const d = discriminatorOf(alts[i], root);
       if (d && value[d.key] === d.value) return i;
     }
   }
   for (let i = 0; i < alts.length; i++) {
-    if (validate(alts[i], value).length === 0) return i;
+    if (validate(alts[i], value, [], root).length === 0) return i;
   }
   return 0;
 }
@@ -116,14 +163,15 @@ function typeMatches(type, v) {
 }
 
 /** Errors of `value` against `schema`: [{path: [...], message}], empty when valid. */
-export function validate(schema, value, path = []) {
+export function validate(schema, value, path = [], root = schema) {
   const errors = [];
   const err = (message, p = path) => errors.push({ path: p, message });
-  if (!schema || typeof schema !== 'object') return errors;
+  schema = deref(schema, root);
+  if (!isObject(schema)) return errors;
 
   if (Array.isArray(schema.oneOf)) {
-    const alts = alternatives(schema);
-    const results = alts.map((a) => validate(a, value, path));
+    const alts = alternatives(schema, root);
+    const results = alts.map((a) => validate(a, value, path, root));
     const ok = results.filter((r) => r.length === 0).length;
     if (ok === 1) return errors;
     if (ok > 1) {
@@ -131,7 +179,7 @@ export function validate(schema, value, path = []) {
       return errors;
     }
     // None matches: report the errors of the alternative the value claims to be.
-    return results[matchAlternative(schema, value)] || [{ path, message: 'matches no alternative' }];
+    return results[matchAlternative(schema, value, root)] || [{ path, message: 'matches no alternative' }];
   }
 
   if (schema.type !== undefined) {
@@ -164,22 +212,24 @@ export function validate(schema, value, path = []) {
     }
     for (const [key, v] of Object.entries(value)) {
       if (props[key]) {
-        errors.push(...validate(props[key], v, [...path, key]));
+        errors.push(...validate(props[key], v, [...path, key], root));
       } else if (schema.additionalProperties === false) {
         err('is not a known field', [...path, key]);
       } else if (isObject(schema.additionalProperties)) {
-        errors.push(...validate(schema.additionalProperties, v, [...path, key]));
+        errors.push(...validate(schema.additionalProperties, v, [...path, key], root));
       }
     }
   }
   if (Array.isArray(value) && isObject(schema.items)) {
-    value.forEach((v, i) => errors.push(...validate(schema.items, v, [...path, i])));
+    value.forEach((v, i) => errors.push(...validate(schema.items, v, [...path, i], root)));
   }
   return errors;
 }
 
 /** A short hint for a number's allowed range, e.g. "> 0 … ≤ 20"; "" when unbounded. */
-export function rangeHint(schema) {
+export function rangeHint(schema, root = schema) {
+  schema = deref(schema, root);
+  if (!isObject(schema)) return '';
   const lo = typeof schema.exclusiveMinimum === 'number' ? `> ${schema.exclusiveMinimum}`
     : typeof schema.minimum === 'number' ? `≥ ${schema.minimum}` : '';
   const hi = typeof schema.exclusiveMaximum === 'number' ? `< ${schema.exclusiveMaximum}`
