@@ -168,15 +168,6 @@ async function main() {
     await page.waitForFunction(() => /signed in|no tokens/.test(document.querySelector('[data-testid="who"]')?.textContent || ''), null, { timeout: within(10000) });
   }, { needs: ['dashboard loads and reads /health'] });
 
-  await check('rig page streams live telemetry', async () => {
-    const sup = await page.getAttribute(tid('supervisor-state'), 'data-state');
-    if (sup === 'tripped') throw new Error('the supervisor was already tripped before the test; reset it first');
-    await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(15000) });
-    await page.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
-    await page.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
-    await shot(page, 'rig');
-  }, { needs: ['sign in with the token'] });
-
   let planId = null;
   await check('generated form offers backdrive and shows field errors', async () => {
     await page.goto(`${baseUrl}/#/queue`);
@@ -205,11 +196,38 @@ async function main() {
   }, { needs: ['sign in with the token'] });
 
   await check('submit a backdrive experiment from the generated form', async () => {
-    // Defaults stay as the schema gives them; a name, where the schema has one, marks the run,
-    // and a required text field without a default gets one (a real daemon's schema may have such).
-    const name = await page.$('[data-testid="field-name"]');
+    const sup = await page.getAttribute(tid('supervisor-state'), 'data-state');
+    if (sup === 'tripped') throw new Error('the supervisor was already tripped before the test; reset it first');
+    // Defaults stay as the schema gives them. What the schema leaves without a default (the
+    // daemon's schema has few defaults) is filled like the daemon's own example,
+    // rigs/plans/backdrive.json: the TTC with MNC, pushed by a 5 N m, 10 ms disturbance pulse.
+    // The run lasts 4 s so that the rig page can be watched streaming it. A name, where the
+    // schema has one, marks the run.
+    const form = tid('generated-form');
+    const fillIfEmpty = async (selector, value) => {
+      const input = await page.$(`${form} ${selector}`);
+      if (input && !(await input.inputValue())) await input.fill(String(value));
+      return input;
+    };
+    const name = await page.$(`${form} [data-testid="field-name"]`);
     if (name) await name.fill(`e2e backdrive ${new Date().toISOString()}`);
-    for (const input of await page.$$('[data-testid="generated-form"] input[type="text"][aria-required="true"]')) {
+    await fillIfEmpty('input[type="text"][data-testid="field-controller.type"]', 'ttc_mnc');
+    const duration = await page.$(`${form} input[type="number"][data-testid="field-duration_s"]`);
+    if (duration) await duration.fill('4');
+    const kind = await page.$(`${form} select[data-testid="oneof-disturbance"]`);
+    if (kind) {
+      // A disturbance kind whose required numbers have no default: the example's pulse.
+      const unset = await page.$$eval(`${form} [data-path="disturbance"] input[type="number"][aria-required="true"]`,
+        (els) => els.length === 0 || els.some((e) => e.value === ''));
+      const pulse = await kind.evaluate((s) => [...s.options].find((o) => o.dataset.value === 'pulse')?.value ?? null);
+      if (unset && pulse !== null) {
+        await kind.selectOption(pulse);
+        await fillIfEmpty('[data-testid="field-disturbance.amplitude"]', 5);
+        await fillIfEmpty('[data-testid="field-disturbance.start_s"]', 0.1);
+        await fillIfEmpty('[data-testid="field-disturbance.width_s"]', 0.01);
+      }
+    }
+    for (const input of await page.$$(`${form} input[type="text"][aria-required="true"]`)) {
       if (!(await input.inputValue())) await input.fill('e2e');
     }
     await page.click(tid('submit-plan'));
@@ -228,6 +246,19 @@ async function main() {
     if (!Number.isInteger(planId) || planId <= 0) throw new Error(`bad id in the submit result: ${planId}`);
     await shot(page, 'queue-submitted');
   }, { needs: ['generated form offers backdrive and shows field errors'] });
+
+  await check('rig page streams live telemetry of the running experiment', async () => {
+    // The daemon streams telemetry while an experiment runs (not while idle): watch this one.
+    await page.goto(`${baseUrl}/#/rig`);
+    await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(15000) });
+    await page.waitForFunction((id) => document.querySelector('[data-testid="live-experiment"]')?.textContent.includes(`#${id}`),
+      planId, { timeout: within(15000) });
+    await page.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
+    await page.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
+    const px = await colouredPixels(page, tid('live-plots'));
+    if (px < 100) throw new Error(`only ${px} coloured pixels on the live plots`);
+    await shot(page, 'rig-live');
+  }, { needs: ['submit a backdrive experiment from the generated form'] });
 
   await check('the experiment completes (results list)', async () => {
     await page.goto(`${baseUrl}/#/results`);

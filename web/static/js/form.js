@@ -6,7 +6,8 @@
 //   oneOf                       -> a <select> of the alternatives (title, else the value of the
 //                                  single-valued "discriminator" property) and the chosen
 //                                  alternative's fields below; fields common to two
-//                                  alternatives keep their values on a switch
+//                                  alternatives keep their values on a switch (optional
+//                                  ones only when valid)
 //   enum (2+ values)            -> <select>; enum of one value / const -> fixed, not shown
 //   number / integer            -> <input type=number> (step any / 1), min/max attributes, the
 //                                  range (minimum, exclusiveMinimum, maximum) in the hint
@@ -378,7 +379,10 @@ function oneOfNode(schema, path, ctx, meta) {
       for (const [k, s] of Object.entries(alt.properties || {})) {
         if (k === d?.key || !(k in old)) continue;
         const before = (oldAlt.properties || {})[k];
-        if (before && JSON.stringify(before) === JSON.stringify(s)) v[k] = old[k];
+        if (!before || JSON.stringify(before) !== JSON.stringify(s)) continue;
+        // An optional field keeps only a complete value: a half-filled one (the previous type
+        // required it) would otherwise block the new type's submission.
+        if ((alt.required || []).includes(k) || validate(s, old[k], [], ctx.root).length === 0) v[k] = old[k];
       }
     }
     current.set(v);
