@@ -251,9 +251,18 @@ async function main() {
     // The daemon streams telemetry while an experiment runs (not while idle): watch this one.
     await page.goto(`${baseUrl}/#/rig`);
     await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(15000) });
-    await page.waitForFunction((id) => document.querySelector('[data-testid="live-experiment"]')?.textContent.includes(`#${id}`),
-      planId, { timeout: within(15000) });
-    await page.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
+    const seen = () => page.evaluate(() => ({
+      live: document.querySelector('[data-testid="live-experiment"]')?.textContent ?? null,
+      points: document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points ?? null,
+    }));
+    try {
+      await page.waitForFunction((id) => document.querySelector('[data-testid="live-experiment"]')?.textContent.includes(`#${id}`),
+        planId, { timeout: within(15000) });
+      await page.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
+    } catch (e) {
+      await shot(page, 'rig-live-missing');
+      throw new Error(`${e.message.split('\n')[0]}; the rig page shows ${JSON.stringify(await seen())}`);
+    }
     await page.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
     const px = await colouredPixels(page, tid('live-plots'));
     if (px < 100) throw new Error(`only ${px} coloured pixels on the live plots`);

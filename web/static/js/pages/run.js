@@ -13,9 +13,20 @@ const TERMINAL = new Set(['completed', 'failed', 'tripped', 'cancelled', 'interr
 const DEFAULT_CHANNELS = ['tau_s_Nm', 'omega_l_rad_s', 'a_l_rad_s2', 'iq_A', 'tau_d_Nm'];
 const TARGET_POINTS = 3000;
 
+/** How many samples a run recorded: run.samples where the server gives it (the dev mock), else
+ *  estimated from the plan's duration and the run's period (jointrigd's run has no count);
+ *  null when neither is known. */
+function sampleCount(e) {
+  const r = e.run;
+  if (!r) return null;
+  if (typeof r.samples === 'number') return r.samples;
+  const d = e.plan?.duration_s;
+  return typeof d === 'number' && r.period_s > 0 ? Math.round(d / r.period_s) + 1 : null;
+}
+
 /** GET samples with a decimation that leaves about TARGET_POINTS per channel. */
 async function loadSamples(e) {
-  const n = e.run?.samples ?? 0;
+  const n = sampleCount(e) ?? 0;
   const decimate = Math.max(1, Math.ceil(n / TARGET_POINTS));
   return get(`/experiments/${e.id}/samples`, { decimate });
 }
@@ -126,7 +137,7 @@ export default {
         r ? ['Seed', String(r.seed)] : null,
         r ? ['Software', r.software_version] : null,
         r ? ['Period [µs]', `${fmt(r.period_s * 1e6)} (${fmt(1 / r.period_s / 1000)} kHz)`] : null,
-        r ? ['Samples', `${fmt(r.samples)} (${fmt(r.samples * r.period_s)} s)`] : null,
+        r && typeof r.samples === 'number' ? ['Samples', `${fmt(r.samples)} (${fmt(r.samples * r.period_s)} s)`] : null,
       ], 'run-summary'),
       r && r.gains && Object.keys(r.gains).length ? h('details', { open: true }, h('summary', {}, 'Designed gains'),
         h('table', { class: 'kv', 'data-testid': 'run-gains' }, h('tbody', {}, Object.entries(r.gains).map(([k, v]) =>
@@ -156,7 +167,7 @@ export default {
     };
 
     const renderPicker = () => {
-      replace(picker, h('legend', {}, `Channels (every ${samples ? samples.decimate : '?'}th sample of ${fmt(exp.run?.samples)})`),
+      replace(picker, h('legend', {}, `Channels (every ${samples ? samples.decimate : '?'}th sample${typeof exp.run?.samples === 'number' ? ` of ${fmt(exp.run.samples)}` : ''})`),
         Object.keys(samples?.channels || {}).map((c) => {
           const cb = h('input', { type: 'checkbox', checked: selected.has(c), 'data-testid': `channel-${c}`,
             onchange: () => { if (cb.checked) selected.add(c); else selected.delete(c); renderTimePlots(); } });
@@ -244,7 +255,7 @@ export default {
       }
       if (loadedData) return;
       loadedData = true;
-      if (exp.run && exp.run.samples > 0) {
+      if (exp.run && (sampleCount(exp) ?? 1) > 0) {
         try {
           samples = await loadSamples(exp);
           const chans = Object.keys(samples.channels);
