@@ -169,6 +169,7 @@ async function main() {
   }, { needs: ['dashboard loads and reads /health'] });
 
   let planId = null;
+  let rigPage = null;
   await check('generated form offers backdrive and shows field errors', async () => {
     await page.goto(`${baseUrl}/#/queue`);
     const select = await page.waitForSelector(tid('plan-type'), { timeout: within(15000) });
@@ -201,7 +202,9 @@ async function main() {
     // Defaults stay as the schema gives them. What the schema leaves without a default (the
     // daemon's schema has few defaults) is filled like the daemon's own example,
     // rigs/plans/backdrive.json: the TTC with MNC, pushed by a 5 N m, 10 ms disturbance pulse.
-    // The run lasts 4 s so that the rig page can be watched streaming it. A name, where the
+    // The run lasts 4 s (real time; the example's 2 s, doubled, to give the rig page, open in a
+    // second tab from before the submission, time to show it streaming; much longer, and the
+    // pushed load drifts out of the daemon's load-angle window and trips it). A name, where the
     // schema has one, marks the run.
     const form = tid('generated-form');
     const fillIfEmpty = async (selector, value) => {
@@ -230,6 +233,12 @@ async function main() {
     for (const input of await page.$$(`${form} input[type="text"][aria-required="true"]`)) {
       if (!(await input.inputValue())) await input.fill('e2e');
     }
+    // The rig page, in a second tab, listens to the stream before the experiment starts.
+    rigPage = await context.newPage();
+    rigPage.on('pageerror', (e) => pageErrors.push(`rig tab pageerror: ${e.message}`));
+    await rigPage.goto(`${baseUrl}/#/rig`, { waitUntil: 'domcontentloaded', timeout: within(15000) });
+    await rigPage.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(15000) });
+    await page.bringToFront();
     await page.click(tid('submit-plan'));
     const outcome = await page.waitForFunction(() => {
       const link = document.querySelector('[data-testid="submitted-link"]');
@@ -248,25 +257,30 @@ async function main() {
   }, { needs: ['generated form offers backdrive and shows field errors'] });
 
   await check('rig page streams live telemetry of the running experiment', async () => {
-    // The daemon streams telemetry while an experiment runs (not while idle): watch this one.
-    await page.goto(`${baseUrl}/#/rig`);
-    await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(15000) });
-    const seen = () => page.evaluate(() => ({
+    // The daemon streams telemetry while an experiment runs (not while idle): the rig tab,
+    // opened before the submission, must show this experiment's samples arriving.
+    const rig = rigPage;
+    await rig.bringToFront();
+    const seen = () => rig.evaluate(() => ({
       live: document.querySelector('[data-testid="live-experiment"]')?.textContent ?? null,
       points: document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points ?? null,
     }));
     try {
-      await page.waitForFunction((id) => document.querySelector('[data-testid="live-experiment"]')?.textContent.includes(`#${id}`),
+      await rig.waitForFunction((id) => document.querySelector('[data-testid="live-experiment"]')?.textContent.includes(`#${id}`),
         planId, { timeout: within(15000) });
-      await page.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
+      await rig.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
+      await rig.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
+      const px = await colouredPixels(rig, tid('live-plots'));
+      if (px < 100) throw new Error(`only ${px} coloured pixels on the live plots`);
+      await shot(rig, 'rig-live');
     } catch (e) {
-      await shot(page, 'rig-live-missing');
+      await shot(rig, 'rig-live-missing');
       throw new Error(`${e.message.split('\n')[0]}; the rig page shows ${JSON.stringify(await seen())}`);
+    } finally {
+      await rig.close();
+      rigPage = null;
+      await page.bringToFront();
     }
-    await page.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
-    const px = await colouredPixels(page, tid('live-plots'));
-    if (px < 100) throw new Error(`only ${px} coloured pixels on the live plots`);
-    await shot(page, 'rig-live');
   }, { needs: ['submit a backdrive experiment from the generated form'] });
 
   await check('the experiment completes (results list)', async () => {
@@ -287,7 +301,7 @@ async function main() {
     await page.waitForSelector(`${tid('bode-plot')} canvas`, { timeout: within(20000) });
     await page.waitForSelector(`${tid('metrics-table')}`, { timeout: within(5000) });
     const series = await page.$$eval(`${tid('bode-plot-mag')} .u-legend .u-series`, (els) => els.length - 1);
-    if (series < 2) throw new Error(`the magnitude plot has ${series} series; expected measured and analytic at least`);
+    if (series < 2) throw new Error(`the magnitude plot has ${series} series; expected the measurement and a reference (analytic or the ideal 1/J_ln) at least`);
     const points = Number(await page.getAttribute(tid('bode-plot-mag'), 'data-points'));
     if (!(points > 10)) throw new Error(`the magnitude plot has ${points} points`);
     const px = await colouredPixels(page, tid('bode-plot'));
