@@ -194,7 +194,7 @@ export default {
         curves.push({ label: `measured #${other.exp.id}`, w: other.frf.w_rad_s, mag_db: other.frf.measured.mag_db, phase_deg: other.frf.measured.phase_deg, color: COLORS[1], dash: DASH.overlay });
         if (other.frf.measured.coherence) coherence.push({ label: `γ² #${other.exp.id}`, w: other.frf.w_rad_s, values: other.frf.measured.coherence, color: COLORS[1], dash: DASH.overlay });
       }
-      bodeBox.append(h('p', { class: 'muted', 'data-testid': 'bode-caption' }, `From ${frf.input} to ${frf.output}; magnitude in dB${responseUnit(frf.input, frf.output)}. Solid: measured (H1); dashed: analytic; dotted: ideal 1/J`, h('sub', {}, 'ln'), ` = ${fmt(frf.ideal_mag_db)} dB.`));
+      bodeBox.append(h('p', { class: 'muted', 'data-testid': 'bode-caption' }, `From ${frf.input} to ${frf.output}; magnitude in dB${responseUnit(frf.input, frf.output)}. Solid: measured (H1); ${frf.analytic ? 'dashed: analytic; ' : 'no analytic curve for this run; '}dotted: ideal 1/J`, h('sub', {}, 'ln'), ` = ${fmt(frf.ideal_mag_db)} dB.`));
       bode = bodePlot(bodeBox, { curves, idealDb: frf.ideal_mag_db, idealLabel: 'ideal 1/J_ln', coherence, magLabel: responseLabel(frf.input, frf.output), testid: 'bode-plot' });
       if (frf.identified && Object.keys(frf.identified).length) {
         identBox.append(h('h3', {}, 'Identified from the measurement'), h('table', { class: 'kv', 'data-testid': 'frf-identified' }, h('tbody', {},
