@@ -168,16 +168,8 @@ async function main() {
     await page.waitForFunction(() => /signed in|no tokens/.test(document.querySelector('[data-testid="who"]')?.textContent || ''), null, { timeout: within(10000) });
   }, { needs: ['dashboard loads and reads /health'] });
 
-  await check('rig page streams live telemetry', async () => {
-    const sup = await page.getAttribute(tid('supervisor-state'), 'data-state');
-    if (sup === 'tripped') throw new Error('the supervisor was already tripped before the test; reset it first');
-    await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(15000) });
-    await page.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
-    await page.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
-    await shot(page, 'rig');
-  }, { needs: ['sign in with the token'] });
-
   let planId = null;
+  let rigPage = null;
   await check('generated form offers backdrive and shows field errors', async () => {
     await page.goto(`${baseUrl}/#/queue`);
     const select = await page.waitForSelector(tid('plan-type'), { timeout: within(15000) });
@@ -205,13 +197,48 @@ async function main() {
   }, { needs: ['sign in with the token'] });
 
   await check('submit a backdrive experiment from the generated form', async () => {
-    // Defaults stay as the schema gives them; a name, where the schema has one, marks the run,
-    // and a required text field without a default gets one (a real daemon's schema may have such).
-    const name = await page.$('[data-testid="field-name"]');
+    const sup = await page.getAttribute(tid('supervisor-state'), 'data-state');
+    if (sup === 'tripped') throw new Error('the supervisor was already tripped before the test; reset it first');
+    // Defaults stay as the schema gives them. What the schema leaves without a default (the
+    // daemon's schema has few defaults) is filled like the daemon's own example,
+    // rigs/plans/backdrive.json: the TTC with MNC, pushed by a 5 N m, 10 ms disturbance pulse.
+    // The run lasts 4 s (real time; the example's 2 s, doubled, to give the rig page, open in a
+    // second tab from before the submission, time to show it streaming; much longer, and the
+    // pushed load drifts out of the daemon's load-angle window and trips it). A name, where the
+    // schema has one, marks the run.
+    const form = tid('generated-form');
+    const fillIfEmpty = async (selector, value) => {
+      const input = await page.$(`${form} ${selector}`);
+      if (input && !(await input.inputValue())) await input.fill(String(value));
+      return input;
+    };
+    const name = await page.$(`${form} [data-testid="field-name"]`);
     if (name) await name.fill(`e2e backdrive ${new Date().toISOString()}`);
-    for (const input of await page.$$('[data-testid="generated-form"] input[type="text"][aria-required="true"]')) {
+    await fillIfEmpty('input[type="text"][data-testid="field-controller.type"]', 'ttc_mnc');
+    const duration = await page.$(`${form} input[type="number"][data-testid="field-duration_s"]`);
+    if (duration) await duration.fill('4');
+    const kind = await page.$(`${form} select[data-testid="oneof-disturbance"]`);
+    if (kind) {
+      // A disturbance kind whose required numbers have no default: the example's pulse.
+      const unset = await page.$$eval(`${form} [data-path="disturbance"] input[type="number"][aria-required="true"]`,
+        (els) => els.length === 0 || els.some((e) => e.value === ''));
+      const pulse = await kind.evaluate((s) => [...s.options].find((o) => o.dataset.value === 'pulse')?.value ?? null);
+      if (unset && pulse !== null) {
+        await kind.selectOption(pulse);
+        await fillIfEmpty('[data-testid="field-disturbance.amplitude"]', 5);
+        await fillIfEmpty('[data-testid="field-disturbance.start_s"]', 0.1);
+        await fillIfEmpty('[data-testid="field-disturbance.width_s"]', 0.01);
+      }
+    }
+    for (const input of await page.$$(`${form} input[type="text"][aria-required="true"]`)) {
       if (!(await input.inputValue())) await input.fill('e2e');
     }
+    // The rig page, in a second tab, listens to the stream before the experiment starts.
+    rigPage = await context.newPage();
+    rigPage.on('pageerror', (e) => pageErrors.push(`rig tab pageerror: ${e.message}`));
+    await rigPage.goto(`${baseUrl}/#/rig`, { waitUntil: 'domcontentloaded', timeout: within(15000) });
+    await rigPage.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(15000) });
+    await page.bringToFront();
     await page.click(tid('submit-plan'));
     const outcome = await page.waitForFunction(() => {
       const link = document.querySelector('[data-testid="submitted-link"]');
@@ -228,6 +255,33 @@ async function main() {
     if (!Number.isInteger(planId) || planId <= 0) throw new Error(`bad id in the submit result: ${planId}`);
     await shot(page, 'queue-submitted');
   }, { needs: ['generated form offers backdrive and shows field errors'] });
+
+  await check('rig page streams live telemetry of the running experiment', async () => {
+    // The daemon streams telemetry while an experiment runs (not while idle): the rig tab,
+    // opened before the submission, must show this experiment's samples arriving.
+    const rig = rigPage;
+    await rig.bringToFront();
+    const seen = () => rig.evaluate(() => ({
+      live: document.querySelector('[data-testid="live-experiment"]')?.textContent ?? null,
+      points: document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points ?? null,
+    }));
+    try {
+      await rig.waitForFunction((id) => document.querySelector('[data-testid="live-experiment"]')?.textContent.includes(`#${id}`),
+        planId, { timeout: within(15000) });
+      await rig.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
+      await rig.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
+      const px = await colouredPixels(rig, tid('live-plots'));
+      if (px < 100) throw new Error(`only ${px} coloured pixels on the live plots`);
+      await shot(rig, 'rig-live');
+    } catch (e) {
+      await shot(rig, 'rig-live-missing');
+      throw new Error(`${e.message.split('\n')[0]}; the rig page shows ${JSON.stringify(await seen())}`);
+    } finally {
+      await rig.close();
+      rigPage = null;
+      await page.bringToFront();
+    }
+  }, { needs: ['submit a backdrive experiment from the generated form'] });
 
   await check('the experiment completes (results list)', async () => {
     await page.goto(`${baseUrl}/#/results`);
@@ -247,7 +301,7 @@ async function main() {
     await page.waitForSelector(`${tid('bode-plot')} canvas`, { timeout: within(20000) });
     await page.waitForSelector(`${tid('metrics-table')}`, { timeout: within(5000) });
     const series = await page.$$eval(`${tid('bode-plot-mag')} .u-legend .u-series`, (els) => els.length - 1);
-    if (series < 2) throw new Error(`the magnitude plot has ${series} series; expected measured and analytic at least`);
+    if (series < 2) throw new Error(`the magnitude plot has ${series} series; expected the measurement and a reference (analytic or the ideal 1/J_ln) at least`);
     const points = Number(await page.getAttribute(tid('bode-plot-mag'), 'data-points'));
     if (!(points > 10)) throw new Error(`the magnitude plot has ${points} points`);
     const px = await colouredPixels(page, tid('bode-plot'));
