@@ -7,7 +7,7 @@ target_include_directories(daemon PUBLIC ${PROJECT_SOURCE_DIR})
 jointrig_embed_text(daemon ${CMAKE_CURRENT_SOURCE_DIR}/plan_schema.json
                     daemon/plan_schema_embedded.hpp kPlanSchemaJson)
 target_link_libraries(daemon PUBLIC rigs rt_core db web CLI11::CLI11 Boost::json spdlog::spdlog
-                      PRIVATE jointrig_warnings)
+                      PRIVATE OpenSSL::Crypto jointrig_warnings)
 
 add_executable(jointrig jointrig_main.cpp)
 target_link_libraries(jointrig PRIVATE daemon jointrig_warnings)

@@ -11,6 +11,7 @@
 #include <iostream>
 
 #include "daemon/cli.hpp"
+#include "daemon/cli_token.hpp"
 #include "daemon/config.hpp"
 #include "db/store.hpp"
 #include "rigs/profile.hpp"
@@ -31,6 +32,7 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "token") return jointrig::token_main(argc - 1, argv + 1);
   CLI::App app{"jointrigd: the jointrig test-rig daemon"};
   jointrig::DaemonOptions options;
   jointrig::add_daemon_options(app, options);

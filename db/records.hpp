@@ -93,4 +93,13 @@ struct Event {
   std::string message;
 };
 
+/// An access token as callers see it: never its hash, never its secret.
+struct TokenRecord {
+  std::string name;
+  std::string role;  ///< viewer, operator or admin
+  std::string created_at;
+  std::string revoked_at;  ///< empty while active
+  bool operator==(const TokenRecord&) const = default;
+};
+
 }  // namespace jointrig::db

@@ -92,7 +92,20 @@ CREATE TABLE settings (
 );
 )sql";
 
-constexpr Migration kMigrations[] = {{1, kVersion1}};
+// Access tokens of the HTTP API. Only the SHA-256 of a token's secret is stored; a revoked token
+// keeps its row (revoked_at set) until its name is reused.
+constexpr std::string_view kVersion2 = R"sql(
+CREATE TABLE tokens (
+  name       TEXT PRIMARY KEY,
+  role       TEXT NOT NULL CHECK (role IN ('viewer', 'operator', 'admin')),
+  hash       BLOB NOT NULL CHECK (length(hash) = 32),  -- SHA-256 of the secret
+  created_at TEXT NOT NULL,
+  revoked_at TEXT
+);
+CREATE UNIQUE INDEX tokens_hash ON tokens(hash);
+)sql";
+
+constexpr Migration kMigrations[] = {{1, kVersion1}, {2, kVersion2}};
 
 void ensure_version_table(SQLite::Database& db) {
   db.exec(

@@ -565,4 +565,62 @@ std::optional<std::string> Store::setting(const std::string& key) {
   return q.getColumn(0).getString();
 }
 
+namespace {
+constexpr const char* kTokenColumns = "name, role, created_at, revoked_at";
+TokenRecord read_token(SQLite::Statement& q) {
+  return {text(q.getColumn(0)), text(q.getColumn(1)), text(q.getColumn(2)), text(q.getColumn(3))};
+}
+}  // namespace
+
+void Store::add_token(const std::string& name, const std::string& role, const std::string& hash) {
+  if (hash.size() != 32) throw std::invalid_argument("hash: must be 32 bytes (SHA-256)");
+  const std::lock_guard lock(mutex_);
+  SQLite::Transaction tx(db_);
+  SQLite::Statement q(db_, std::string("INSERT INTO tokens(name, role, hash, created_at) "
+                                       "VALUES (?1, ?2, ?3, ") +
+                               kNow +
+                               ") ON CONFLICT(name) DO UPDATE SET role = excluded.role, "
+                               "hash = excluded.hash, created_at = excluded.created_at, "
+                               "revoked_at = NULL WHERE tokens.revoked_at IS NOT NULL");
+  q.bind(1, name);
+  q.bind(2, role);
+  q.bind(3, hash.data(), static_cast<int>(hash.size()));
+  if (q.exec() == 0) throw Conflict("name: a token named '" + name + "' already exists");
+  insert_event(db_, "token", "created token " + name + " (" + role + ")", std::nullopt);
+  tx.commit();
+}
+
+std::vector<TokenRecord> Store::tokens() {
+  const std::lock_guard lock(mutex_);
+  SQLite::Statement q(db_, std::string("SELECT ") + kTokenColumns + " FROM tokens ORDER BY name");
+  std::vector<TokenRecord> out;
+  while (q.executeStep()) out.push_back(read_token(q));
+  return out;
+}
+
+std::optional<TokenRecord> Store::find_token_by_hash(const std::string& hash) {
+  const std::lock_guard lock(mutex_);
+  SQLite::Statement q(db_, std::string("SELECT ") + kTokenColumns +
+                               " FROM tokens WHERE hash = ? AND revoked_at IS NULL");
+  q.bind(1, hash.data(), static_cast<int>(hash.size()));
+  if (!q.executeStep()) return std::nullopt;
+  return read_token(q);
+}
+
+void Store::revoke_token(const std::string& name) {
+  const std::lock_guard lock(mutex_);
+  SQLite::Transaction tx(db_);
+  SQLite::Statement q(db_, std::string("UPDATE tokens SET revoked_at = ") + kNow +
+                               " WHERE name = ? AND revoked_at IS NULL");
+  q.bind(1, name);
+  if (q.exec() == 0) throw NotFound("name: no active token named '" + name + "'");
+  insert_event(db_, "token", "revoked token " + name, std::nullopt);
+  tx.commit();
+}
+
+std::int64_t Store::count_active_tokens() {
+  const std::lock_guard lock(mutex_);
+  return db_.execAndGet("SELECT COUNT(*) FROM tokens WHERE revoked_at IS NULL").getInt64();
+}
+
 }  // namespace jointrig::db

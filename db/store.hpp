@@ -88,6 +88,20 @@ class Store {
   void set_setting(const std::string& key, const std::string& value);
   [[nodiscard]] std::optional<std::string> setting(const std::string& key);
 
+  // --- access tokens -------------------------------------------------------------------------
+  // The store keeps the SHA-256 of each secret (32 bytes), never the secret; it never returns
+  // hashes. Creating and revoking a token are logged as "token" events (name and role only).
+  /// Adds an active token. Conflict if an active token has this name (a revoked one is
+  /// replaced). Throws std::invalid_argument ("hash") unless the hash is 32 bytes.
+  void add_token(const std::string& name, const std::string& role, const std::string& hash);
+  /// All tokens, active and revoked, by name.
+  [[nodiscard]] std::vector<TokenRecord> tokens();
+  /// The active token with this hash, if any.
+  [[nodiscard]] std::optional<TokenRecord> find_token_by_hash(const std::string& hash);
+  /// Revokes the active token `name`; NotFound if there is none.
+  void revoke_token(const std::string& name);
+  [[nodiscard]] std::int64_t count_active_tokens();
+
  private:
   std::mutex mutex_;
   SQLite::Database db_;

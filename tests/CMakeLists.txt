@@ -21,8 +21,9 @@ jointrig_test_suite(db_tests db db)
 jointrig_test_suite(daemon_tests daemon daemon)
 jointrig_test_suite(web_tests web web)
 target_compile_definitions(daemon_tests PRIVATE
-                           JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>")
-add_dependencies(daemon_tests jointrig)
+                           JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>"
+                           JOINTRIGD_PATH="$<TARGET_FILE:jointrigd>")
+add_dependencies(daemon_tests jointrig jointrigd)
 
 # The dissertation's claims on the simulated rig, end to end: slow, labelled (ctest -L slow).
 file(GLOB CLAIMS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/claims/*_test.cpp)

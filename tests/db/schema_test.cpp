@@ -20,7 +20,7 @@ TEST(Schema, MigratesAnEmptyDatabaseToTheLatestVersion) {
   EXPECT_EQ(v, static_cast<int>(migrations().size()));
   EXPECT_GE(v, 1);
   for (const char* table : {"experiments", "runs", "samples", "metrics", "timing", "trips",
-                            "events", "settings", "schema_version"}) {
+                            "events", "settings", "tokens", "schema_version"}) {
     EXPECT_TRUE(db.tableExists(table)) << table;
   }
   EXPECT_EQ(db.execAndGet("SELECT COUNT(*) FROM schema_version").getInt(), v);
@@ -59,6 +59,20 @@ TEST(Schema, AppliesOnlyTheMissingStepsInOrder) {
   EXPECT_EQ(order, (std::vector<int>{1, 2, 3}));
   EXPECT_TRUE(db.tableExists("c"));
   EXPECT_EQ(migrate(db, kSteps), 3);  // idempotent
+}
+
+// A version-1 database (written before access tokens existed) gains the tokens table and keeps
+// its experiments.
+TEST(Schema, UpgradesAVersionOneDatabaseToTokens) {
+  auto db = memory();
+  ASSERT_EQ(migrate(db, migrations().first(1)), 1);
+  db.exec(
+      "INSERT INTO experiments(type, plan, status, created_at) "
+      "VALUES ('step', '{}', 'queued', 'then')");
+  EXPECT_FALSE(db.tableExists("tokens"));
+  EXPECT_EQ(migrate(db), 2);
+  EXPECT_TRUE(db.tableExists("tokens"));
+  EXPECT_EQ(db.execAndGet("SELECT COUNT(*) FROM experiments").getInt(), 1);
 }
 
 TEST(Schema, AFailingStepLeavesTheLastCompletedVersion) {
