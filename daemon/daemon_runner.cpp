@@ -297,8 +297,8 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
     next_sample += session.k;
     out.ticks = session.k;
     if (supervisor_.tripped()) {
-      out.end = LoopOutcome::End::limit;
-      out.reason = to_string(supervisor_.trip().reason);
+      out.end = LoopOutcome::End::tripped;
+      out.trip = supervisor_.trip();
     }
     return out;
   };

@@ -12,6 +12,7 @@
 #include <iostream>
 
 #include "daemon/cli.hpp"
+#include "daemon/cli_token.hpp"
 #include "daemon/config.hpp"
 #include "daemon/daemon_runner.hpp"
 #include "daemon/lab_service.hpp"
@@ -45,6 +46,7 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "token") return jointrig::token_main(argc - 1, argv + 1);
   CLI::App app{"jointrigd: the jointrig test-rig daemon"};
   jointrig::DaemonOptions options;
   jointrig::add_daemon_options(app, options);
