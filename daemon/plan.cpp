@@ -34,10 +34,11 @@ std::string str(const json::object& o, std::string_view key, const std::string& 
   std::string what = e.what();
   const std::string prefix = "signal.";
   if (what.rfind(prefix, 0) == 0) {
-    const auto space = what.find(' ');
-    const std::string param = what.substr(prefix.size(), space - prefix.size());
-    throw PlanError(path + "." + param,
-                    space == std::string::npos ? "invalid" : what.substr(space + 1));
+    // "signal.period_s must ..." or "signal.period_s: no harmonic ...".
+    const auto end = what.find_first_of(" :", prefix.size());
+    const std::string param = what.substr(prefix.size(), end - prefix.size());
+    const auto text = what.find_first_not_of(" :", end);
+    throw PlanError(path + "." + param, text == std::string::npos ? "invalid" : what.substr(text));
   }
   throw PlanError(path, what);
 }

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "rt_core/check.hpp"
+#include "rt_core/fft.hpp"
 
 namespace jointrig {
 
@@ -13,6 +14,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr double kMaxHarmonic = 65536.0;  // of 1/period_s, for multisine_schroeder
 
 }  // namespace
 
@@ -146,6 +148,10 @@ Signal Signal::multisine_schroeder(double peak, double f_min_hz, double f_max_hz
   require_positive("signal.f_min_hz", f_min_hz);
   require_positive("signal.f_max_hz", f_max_hz);
   if (f_max_hz < f_min_hz) throw std::invalid_argument("signal.f_max_hz must be >= f_min_hz");
+  // Bounds the harmonic indices (before they are cast to integers) and the peak measurement.
+  if (f_max_hz * period_s > kMaxHarmonic) {
+    throw std::invalid_argument("signal.f_max_hz: f_max_hz * period_s must not exceed 65536");
+  }
   const double df = 1.0 / period_s;
   const auto k0 = static_cast<long>(std::ceil(f_min_hz / df - 1e-9));
   const auto k1 = static_cast<long>(std::floor(f_max_hz / df + 1e-9));
@@ -160,14 +166,18 @@ Signal Signal::multisine_schroeder(double peak, double f_min_hz, double f_max_hz
     const auto i = static_cast<double>(tones.size() + 1);
     tones.push_back({static_cast<double>(k) * df, 1.0, -std::numbers::pi * i * (i - 1.0) / n});
   }
-  // Scale to the requested peak, measured over one period at 16 samples per fastest cycle.
-  Signal unit = multisine(tones, 0.0, 0.0);
-  const auto samples = static_cast<long>(std::ceil(16.0 * f_max_hz * period_s));
-  double max_abs = 0.0;
-  for (long i = 0; i < samples; ++i) {
-    max_abs = std::max(
-        max_abs, std::abs(unit(period_s * static_cast<double>(i) / static_cast<double>(samples))));
+  // Scale to the requested peak, measured over one period at >= 16 samples per fastest cycle.
+  // The samples x_i = sum_k sin(2 pi k i / N + phi_k) = -Im(FFT(e^{-j phi_k})_i), in
+  // O(N log N) rather than O(N K).
+  const std::size_t samples =
+      next_pow2(static_cast<std::size_t>(std::ceil(16.0 * f_max_hz * period_s)));
+  std::vector<std::complex<double>> spectrum(samples);
+  for (std::size_t j = 0; j < tones.size(); ++j) {
+    spectrum[static_cast<std::size_t>(std::max(k0, 1L)) + j] = std::polar(1.0, -tones[j].phase_rad);
   }
+  fft(spectrum);
+  double max_abs = 0.0;
+  for (const auto& x : spectrum) max_abs = std::max(max_abs, std::abs(x.imag()));
   for (auto& t : tones) t.amplitude = peak / max_abs;
   Signal s = multisine(std::move(tones), start_s, duration_s, offset);
   s.peak_abs_ = std::abs(offset) + peak * 1.01;  // the sampled peak; between samples a little more

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "daemon/json_schema.hpp"
@@ -142,6 +144,58 @@ TEST(Plan, SchemaRigOverridesAreTheSimFields) {
   std::set<std::string> sim_keys;
   for (const auto& f : sim_fields()) sim_keys.emplace(f.key);
   EXPECT_EQ(schema_keys, sim_keys);
+}
+
+// Found by tests/fuzz/plan_fuzz. An frf plan exciting with a Schroeder multisine.
+std::string multisine_plan(const std::string& f_min_hz, const std::string& f_max_hz,
+                           const std::string& period_s) {
+  return R"({"type": "frf", "controller": {"type": "none"}, "duration_s": 10,
+             "excitation": {"type": "multisine", "amplitude": 1.0, "f_min_hz": )" +
+         f_min_hz + R"(, "f_max_hz": )" + f_max_hz + R"(, "period_s": )" + period_s + "}}";
+}
+
+std::string parse_error(const std::string& text) {
+  try {
+    (void)parse_plan(text);
+  } catch (const PlanError& e) {
+    return e.what();
+  }
+  return "valid";
+}
+
+TEST(Plan, RejectsAMultisineWhoseHarmonicIndexOverflows) {
+  // f_max_hz / (1 / period_s) = 1e300 was cast to long (undefined behaviour).
+  EXPECT_EQ(parse_error(multisine_plan("1e300", "1e300", "1.0")),
+            "excitation.f_max_hz: f_max_hz * period_s must not exceed 65536");
+}
+
+TEST(Plan, RejectsAMultisineTooFineToMeasure) {
+  // One tone at the 10^9th harmonic: its peak was measured from 1.6e10 samples (a hang).
+  EXPECT_EQ(parse_error(multisine_plan("1000000", "1000000.5", "1000")),
+            "excitation.f_max_hz: f_max_hz * period_s must not exceed 65536");
+}
+
+TEST(Plan, NamesTheSignalFieldOfAColonMessage) {
+  // "signal.period_s: no harmonic ..." came out as "excitation.period_s:: no harmonic ...".
+  EXPECT_EQ(parse_error(multisine_plan("1.2", "1.8", "1")),
+            "excitation.period_s: no harmonic of 1/period_s in [f_min_hz, f_max_hz]");
+}
+
+TEST(Plan, ScalesAMultisineOfHighHarmonicsToItsPeak) {
+  // Harmonics 1000..1010 of 0.1 Hz (the spectrum's first bin is not harmonic 1); the peak is
+  // sampled here independently of the FFT the factory measures it with.
+  const auto plan = parse_plan(multisine_plan("100", "101", "10"));
+  ASSERT_EQ(plan->excitation_A.tones().size(), 11u);
+  double peak = 0.0;
+  for (int i = 0; i < 1'000'000; ++i) peak = std::max(peak, std::abs(plan->excitation_A(i * 1e-5)));
+  EXPECT_NEAR(peak, 1.0, 0.01);
+  EXPECT_GE(plan->excitation_A.peak_abs(), peak);
+}
+
+TEST(Plan, AcceptsAMultisineAtTheHarmonicLimit) {
+  // 5000 tones up to the 65536th harmonic: measured in O(N log N), N = 2^20.
+  const auto plan = parse_plan(multisine_plan("7567.125", "8192", "8"));
+  EXPECT_EQ(plan->excitation_A.tones().size(), 5000u);
 }
 
 }  // namespace
