@@ -9,6 +9,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(JOINTRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(JOINTRIG_BUILD_TESTS "Build unit tests" ON)
 option(JOINTRIG_BUILD_BENCHMARKS "Build Google Benchmarks" ON)
+option(JOINTRIG_BUILD_FUZZERS "Build the libFuzzer targets (tests/fuzz; clang only)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -29,6 +30,17 @@ target_compile_options(jointrig_warnings INTERFACE -Wall -Wextra -Wpedantic -Wer
 
 if(JOINTRIG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# libFuzzer: every library is instrumented for coverage (fuzzer-no-link); only the fuzz targets
+# link the fuzzer's main (-fsanitize=fuzzer, tests/fuzz/CMakeLists.txt).
+if(JOINTRIG_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "JOINTRIG_BUILD_FUZZERS needs clang (cmake --preset fuzz)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -64,4 +76,9 @@ if(JOINTRIG_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(JOINTRIG_BUILD_FUZZERS)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

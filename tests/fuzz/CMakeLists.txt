@@ -1,0 +1,10 @@
+# libFuzzer targets (JOINTRIG_BUILD_FUZZERS, preset "fuzz"). The ctest runs the seed corpus once,
+# so that an input that once crashed and was added to the corpus stays fixed.
+add_executable(plan_fuzz plan_fuzz.cpp)
+target_link_libraries(plan_fuzz PRIVATE daemon rigs jointrig_warnings)
+target_link_options(plan_fuzz PRIVATE -fsanitize=fuzzer)
+
+add_test(NAME plan_fuzz_corpus
+         COMMAND plan_fuzz -runs=0 -dict=${CMAKE_CURRENT_SOURCE_DIR}/plan.dict
+                 ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
+set_tests_properties(plan_fuzz_corpus PROPERTIES LABELS fuzz)
