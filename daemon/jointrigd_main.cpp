@@ -18,6 +18,7 @@
 #include "daemon/lab_service.hpp"
 #include "daemon/recorder.hpp"
 #include "daemon/scheduler.hpp"
+#include "daemon/token_store.hpp"
 #include "db/store.hpp"
 #include "rigs/profile.hpp"
 #include "web/api_routes.hpp"
@@ -103,13 +104,29 @@ int main(int argc, char** argv) {
     for (const auto id : scheduler.recovered()) {
       spdlog::warn("jointrigd: experiment {} was running at the last stop: now interrupted", id);
     }
-    struct NoTokens : web::Authenticator {
-      [[nodiscard]] bool tokens_configured() const override { return false; }
-      [[nodiscard]] std::optional<Identity> verify(const std::string&) const override {
-        return std::nullopt;
-      }
-    } auth;
+    TokenStore auth(store);
     LabService lab(store, scheduler, runner, auth, JOINTRIG_VERSION, publish);
+    lab.set_token_ops(
+        {[&auth] {
+           boost::json::array a;
+           for (const auto& t : auth.list()) {
+             a.push_back({{"name", t.name},
+                          {"role", t.role},
+                          {"created_at", t.created_at},
+                          {"revoked_at", t.revoked_at.empty() ? boost::json::value(nullptr)
+                                                              : boost::json::value(t.revoked_at)}});
+           }
+           return boost::json::value(std::move(a));
+         },
+         [&auth](const std::string& name, const std::string& role) {
+           const CreatedToken t = auth.create(name, role);
+           return boost::json::value{
+               {"name", t.name}, {"role", web::role_name(t.role)}, {"token", t.token}};
+         },
+         [&auth](const std::string& name) {
+           auth.revoke(name);
+           return boost::json::value{{"revoked", name}};
+         }});
     web::Router router;
     web::add_api_routes(router, lab);
     web::ServerOptions http;
