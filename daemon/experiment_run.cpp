@@ -123,18 +123,17 @@ void single_run_metrics(const ExperimentPlan& plan, const RunRecord& run,
 }  // namespace
 
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile) {
-  return run_experiment(plan, profile,
-                        [&](SimRig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks) {
-                          // The daemon's supervisor, on the tick clock; no watchdog offline (no
-                          // scheduler heartbeat).
-                          SupervisorParams sp =
-                              SupervisorParams::for_limits(profile.limits, profile.period_s);
-                          sp.watchdog_timeout_s = 0.0;
-                          sp.instability.enabled = plan.instability_trip;
-                          SafetySignals signals;
-                          Supervisor supervisor(sp, signals);
-                          return run_ticks(rig, tick, rec, ticks, &rig, &supervisor);
-                        });
+  return run_experiment(
+      plan, profile, [&](SimRig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks) {
+        // The daemon's supervisor, on the tick clock; no watchdog offline (no
+        // scheduler heartbeat).
+        SupervisorParams sp = SupervisorParams::for_limits(profile.limits, profile.period_s);
+        sp.watchdog_timeout_s = 0.0;
+        sp.instability.enabled = plan.instability_trip;
+        SafetySignals signals;
+        Supervisor supervisor(sp, signals);
+        return run_ticks(rig, tick, rec, ticks, &rig, &supervisor);
+      });
 }
 
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile,

@@ -30,10 +30,11 @@ struct ExperimentResult {
 };
 
 /// Runs the ticks of one run: the rig, the tick and the recording are prepared; it returns how
-/// the run ended. The offline default is run_ticks() with the profile's limits; the daemon runs
-/// the same ticks on its real-time thread under the safety supervisor.
+/// the run ended. The offline default is run_ticks() under a Supervisor with the profile's limits
+/// on the tick clock (no watchdog); the daemon runs the same ticks on its real-time thread under
+/// its own supervisor.
 using TickRunner = std::function<LoopOutcome(SimRig& rig, ExperimentTick& tick, Recording& rec,
-                                            std::uint64_t ticks)>;
+                                             std::uint64_t ticks)>;
 
 /// Runs `plan` (check_plan() must have accepted it for `profile`) offline, as fast as possible.
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile);
