@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "daemon/design_document.hpp"
 #include "daemon/plan.hpp"
 #include "db/errors.hpp"
 #include "rt_core/frf.hpp"
@@ -341,14 +342,7 @@ json::value LabService::analysis(const std::string& kind, const json::object& pa
     const std::string m = e.what();
     throw ApiError::bad_request(m, m.rfind("controller.", 0) == 0 ? m.substr(0, m.find(':')) : "");
   }
-  json::object gains, freq;
-  for (const auto& [k, v] : d.gains) gains[k] = v;
-  for (const auto& [k, v] : d.frequencies) freq[k] = v;
-  return {{"controller", d.controller},
-          {"profile", profile.name},
-          {"reference", d.reference},
-          {"gains", gains},
-          {"frequencies", freq}};
+  return design_document(d, profile);
 }
 
 json::value LabService::plan_schema() {

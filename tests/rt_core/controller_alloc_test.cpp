@@ -6,7 +6,7 @@
 
 #include "rigs/profile.hpp"
 #include "rt_core/controller.hpp"
-#include "tests/support/alloc_counter.hpp"
+#include "tests/support/controller_probe.hpp"
 
 namespace jointrig {
 namespace {
@@ -17,17 +17,9 @@ TEST(Controllers, StepNeverAllocates) {
   ASSERT_GE(types.size(), 6u);
   for (const auto& type : types) {
     Controller c = make_controller({type, {}, {}}, profile.plant, profile.period_s);
-    Sensors s;
-    double sum = 0.0;
-    test::AllocationGuard guard;
-    for (int k = 0; k < 200; ++k) {
-      s.omega_m_rad_s = 0.01 * std::sin(0.01 * k);
-      s.tau_s_Nm = 0.1 * std::cos(0.01 * k);
-      s.a_l_rad_s2 = 0.001 * k;
-      sum += c.step(s, 1.0);
-    }
-    EXPECT_EQ(guard.allocations(), 0u) << type;
-    EXPECT_TRUE(std::isfinite(sum)) << type;
+    const test::StepProbe probe = test::probe_steps(c);
+    EXPECT_EQ(probe.allocations, 0u) << type;
+    EXPECT_TRUE(std::isfinite(probe.sum)) << type;
   }
 }
 

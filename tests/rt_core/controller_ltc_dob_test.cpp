@@ -9,8 +9,8 @@
 #include "rt_core/closed_loop.hpp"
 #include "rt_core/controller.hpp"
 #include "rt_core/plant_model.hpp"
-#include "tests/support/alloc_counter.hpp"
 #include "tests/support/closed_loop_sim.hpp"
+#include "tests/support/controller_probe.hpp"
 #include "tests/support/transfer_function.hpp"
 
 namespace jointrig {
@@ -80,16 +80,9 @@ TEST(ControllerLtcDob, NamedSignalsAndAllocationFreeStep) {
   Controller c = make_controller({"ltc_dob", {}, {}}, nominal(), kTs);
   EXPECT_GE(c.signal_index("tau_ext_hat_Nm"), 0);
   EXPECT_GE(c.signal_index("a_m_ref_rad_s2"), 0);
-  Sensors s;
-  test::AllocationGuard guard;
-  double sum = 0.0;
-  for (int k = 0; k < 200; ++k) {
-    s.omega_m_rad_s = 0.01 * k;
-    s.tau_s_Nm = 0.02 * k;
-    sum += c.step(s, 1.0);
-  }
-  EXPECT_EQ(guard.allocations(), 0u);
-  EXPECT_TRUE(std::isfinite(sum));
+  const test::StepProbe probe = test::probe_steps(c);
+  EXPECT_EQ(probe.allocations, 0u);
+  EXPECT_TRUE(std::isfinite(probe.sum));
 }
 
 }  // namespace

@@ -9,8 +9,8 @@
 #include "rt_core/closed_loop.hpp"
 #include "rt_core/controller.hpp"
 #include "rt_core/plant_model.hpp"
-#include "tests/support/alloc_counter.hpp"
 #include "tests/support/closed_loop_sim.hpp"
+#include "tests/support/controller_probe.hpp"
 #include "tests/support/diagram_tools.hpp"
 #include "tests/support/transfer_function.hpp"
 
@@ -139,16 +139,9 @@ TEST(ControllerTtcMnc, NamedSignalsAndAllocationFreeStep) {
   for (const char* name : {"omega_s_hat_rad_s", "loop_feedback", "tau_dm_hat_Nm", "iq_ttc_A"}) {
     EXPECT_GE(c.signal_index(name), 0) << name;
   }
-  Sensors s;
-  test::AllocationGuard guard;
-  double sum = 0.0;
-  for (int k = 0; k < 200; ++k) {
-    s.omega_m_rad_s = 0.01 * k;
-    s.tau_s_Nm = 0.02 * k;
-    sum += c.step(s, 1.0);
-  }
-  EXPECT_EQ(guard.allocations(), 0u);
-  EXPECT_TRUE(std::isfinite(sum));
+  const test::StepProbe probe = test::probe_steps(c);
+  EXPECT_EQ(probe.allocations, 0u);
+  EXPECT_TRUE(std::isfinite(probe.sum));
 }
 
 }  // namespace
