@@ -210,9 +210,12 @@ TEST_F(JointrigdTest, CrashDuringAnExperimentLosesNothing) {
 // zero; the trip is latched, the queue will not resume until an admin resets it.
 TEST_F(JointrigdTest, EstopZeroesCommandsAndLatchesUntilReset) {
   start({"--pace", "realtime"});
-  json::value plan = json::parse(read_file(source_dir() / "rigs/plans/step.json"));
-  plan.as_object()["duration_s"] = 10.0;
-  const std::int64_t id = submit(json::serialize(plan));
+  // ERRC pressing 2 N m into the rubber block: at rest in contact, so nothing but the e-stop can
+  // trip it (a step on the free load would spin it up to the velocity limit within a second).
+  const std::string plan = R"({"type":"step","controller":{"type":"errc_ltc"},
+    "rig":{"environment":{"mode":"unilateral"}},"duration_s":10.0,
+    "reference":{"type":"step","amplitude":2.0,"start_s":0.02}})";
+  const std::int64_t id = submit(plan);
   wait_status(id, "running");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   const auto h = call("POST", "/api/v1/estop", {}, 200);
