@@ -48,6 +48,8 @@ class OscillationDetector {
   /// Feeds one sample; returns true once the oscillation is declared unstable (latched).
   bool step(double x) noexcept;
   void reset() noexcept;
+  /// Turns detection on or off (Params::enabled); the history is kept.
+  void set_enabled(bool enabled) noexcept { params_.enabled = enabled; }
 
   [[nodiscard]] bool unstable() const noexcept { return unstable_; }
   /// Peak |d| of the half-cycle that tripped the detector (0 before).

@@ -103,6 +103,14 @@ void Supervisor::reset() noexcept {
   signals_.trip_tick.store(0, std::memory_order_release);
 }
 
+void Supervisor::begin_run(bool instability_trip) noexcept {
+  oscillation_.reset();
+  oscillation_.set_enabled(instability_trip);
+  params_.instability.enabled = instability_trip;
+  have_frame_ = false;
+  stale_count_ = 0;
+}
+
 void Supervisor::trip(TripReason reason, double value) noexcept {
   if (tripped()) return;  // the first reason is the one kept
   trip_ = {reason, tick_, value};

@@ -105,6 +105,10 @@ class Supervisor {
   /// Clears the latch and every detector. Only from the tick's thread, or while it is stopped;
   /// other threads bump SafetySignals::reset_requests instead.
   void reset() noexcept;
+  /// Starts a new run (a new rig session, whose frames count from anew): the detectors' history
+  /// starts afresh and the instability trip is on or off for this run (a plan's
+  /// `safety.instability_trip`); a latched trip stays latched. Only while the tick is stopped.
+  void begin_run(bool instability_trip) noexcept;
 
   [[nodiscard]] bool tripped() const noexcept { return trip_.reason != TripReason::none; }
   [[nodiscard]] const TripRecord& trip() const noexcept { return trip_; }

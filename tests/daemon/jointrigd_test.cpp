@@ -120,15 +120,19 @@ class JointrigdTest : public ::testing::Test {
 };
 
 // The same plan gives bit-identical samples whether the daemon runs it (real-time thread,
-// supervisor, recorder, store, HTTP) or `jointrig run` does offline.
+// supervisor, recorder, store, HTTP) or `jointrig run` does offline. The frf plan turns the
+// supervisor's instability trip off (its multisine through the resonance looks like a growing
+// oscillation): the daemon honours that as the offline run does.
 TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
   start({"--pace", "fast"});
-  for (const std::string type : {"step", "backdrive", "contact"}) {
+  for (const std::string type : {"step", "backdrive", "contact", "frf"}) {
     SCOPED_TRACE(type);
     const fs::path plan = source_dir() / "rigs" / "plans" / (type + ".json");
     const std::int64_t id = submit(read_file(plan));
     ASSERT_EQ(wait_final(id), "completed") << daemon_->log();
-    const auto online = samples(id);
+    // The daemon stores every sample; the frf plan's recording.decimation (8) shapes the
+    // offline samples.csv, and the samples endpoint decimates the same way on request.
+    const auto online = samples(id, type == "frf" ? "&decimate=8" : "");
 
     const fs::path out = dir_ / ("offline-" + type);
     const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " run " + plan.string() + " --out " +

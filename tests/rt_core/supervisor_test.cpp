@@ -339,6 +339,31 @@ TEST(Supervisor, GrowingTorsionOscillationTripsAsInstabilityBeforeTheLimit) {
   EXPECT_GT(peak - 5.0, 0.6);
 }
 
+// A plan may turn the instability trip off for its run (a multisine through the resonance looks
+// like a growing oscillation); the next run turns it on again and starts with a clean history,
+// and a latched trip survives the start of a run.
+TEST(Supervisor, BeginRunSetsTheInstabilityTripPerRunAndKeepsTheLatch) {
+  Harness h;
+  const double w = 2 * std::numbers::pi * 40.0;
+  const double sigma = std::log(1.3) * 40.0;
+  const auto growing = [&](double t) { return 5.0 + 0.1 * std::exp(sigma * t) * std::sin(w * t); };
+  h.supervisor.begin_run(false);
+  const double peak = run_torque(h, 0.35, growing);
+  EXPECT_FALSE(h.supervisor.tripped());
+  EXPECT_GT(peak - 5.0, 3.0);  // where the enabled detector has tripped (test above)
+
+  h.supervisor.begin_run(true);
+  EXPECT_FALSE(h.supervisor.tripped());
+  (void)run_torque(h, 2.0, growing);
+  ASSERT_EQ(h.supervisor.trip().reason, TripReason::instability);
+
+  h.supervisor.begin_run(true);
+  EXPECT_TRUE(h.supervisor.tripped());
+  EXPECT_EQ(h.tick().iq_ref_A, 0.0);
+  h.supervisor.reset();
+  EXPECT_FALSE(h.supervisor.tripped());
+}
+
 // A well-damped (zeta = 0.3) 20 N m step response at 300 rad/s with 0.1 N m sensor noise,
 // repeated up and down: no trip.
 TEST(Supervisor, DampedStepResponsesWithNoiseDoNotTrip) {
