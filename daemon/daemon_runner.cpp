@@ -277,7 +277,7 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
                                       std::uint64_t ticks) {
     LoopOutcome out;
     if (supervisor_.tripped() || abort.load()) return out;  // later ke_sweep points: skip
-    supervisor_.begin_run(plan->instability_trip);  // a new rig session, the plan's trips
+    supervisor_.begin_run(plan->instability_trip);          // a new rig session, the plan's trips
     Session session{rig,   tick,        rec,         ticks, supervisor_, ctx.telemetry,
                     live_, live_every_, next_sample, e.id,  abort,       !options_.loop.paced,
                     0,     0,           false,       {},    {},          {}};

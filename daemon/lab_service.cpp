@@ -95,6 +95,26 @@ json::object LabService::experiment_json(const db::ExperimentRecord& e) {
                 {"channels", std::move(channels)},
                 {"period_s", runner_.profile().period_s},
                 {"profile", runner_.profile().name}};
+    o["run"].as_object()["timing"] = nullptr;
+    o["run"].as_object()["samples"] = nullptr;  // known when the run has ended
+    if (const auto t = store_.timing(run->id)) {
+      const auto us = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-3; };
+      o["run"].as_object()["samples"] = t->recorded_frames;
+      o["run"].as_object()["timing"] = {{"ticks", t->ticks},
+                                        {"overruns", t->overruns},
+                                        {"wakeup_latency_us",
+                                         {{"p50", us(t->latency_p50_ns)},
+                                          {"p99", us(t->latency_p99_ns)},
+                                          {"p999", us(t->latency_p999_ns)},
+                                          {"max", us(t->latency_max_ns)}}},
+                                        {"compute_us",
+                                         {{"p50", us(t->compute_p50_ns)},
+                                          {"p99", us(t->compute_p99_ns)},
+                                          {"p999", us(t->compute_p999_ns)},
+                                          {"max", us(t->compute_max_ns)}}},
+                                        {"recorded_frames", t->recorded_frames},
+                                        {"dropped_frames", t->dropped_frames}};
+    }
     if (doc.is_object() && doc.as_object().contains("metrics")) {
       json::object m = doc.as_object().at("metrics").as_object();
       m["type"] = e.type;

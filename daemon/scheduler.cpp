@@ -187,6 +187,10 @@ bool Scheduler::run_next() {
     }
     if (recording) {
       const RecorderStats r = recorder_->end_run();
+      if (outcome.timing) {
+        outcome.timing->recorded_frames = r.frames;
+        outcome.timing->dropped_frames = r.dropped;
+      }
       if (r.dropped > 0 || r.gaps > 0 || r.malformed > 0 || r.write_errors > 0) {
         store_.log_event("recorder",
                          "run " + std::to_string(run_id) + ": " + std::to_string(r.dropped) +

@@ -74,6 +74,8 @@ struct TimingRecord {
   std::uint64_t overruns = 0;
   std::int64_t latency_p50_ns = 0, latency_p99_ns = 0, latency_p999_ns = 0, latency_max_ns = 0;
   std::int64_t compute_p50_ns = 0, compute_p99_ns = 0, compute_p999_ns = 0, compute_max_ns = 0;
+  std::uint64_t recorded_frames = 0;  ///< frames the recorder stored (one per sample)
+  std::uint64_t dropped_frames = 0;   ///< frames the tick dropped on a full recorder queue
   bool operator==(const TimingRecord&) const = default;
 };
 

@@ -105,7 +105,13 @@ CREATE TABLE tokens (
 CREATE UNIQUE INDEX tokens_hash ON tokens(hash);
 )sql";
 
-constexpr Migration kMigrations[] = {{1, kVersion1}, {2, kVersion2}};
+// What the recorder stored of a run and what the tick had to drop (a full queue).
+constexpr std::string_view kVersion3 = R"sql(
+ALTER TABLE timing ADD COLUMN recorded_frames INTEGER NOT NULL DEFAULT 0;
+ALTER TABLE timing ADD COLUMN dropped_frames  INTEGER NOT NULL DEFAULT 0;
+)sql";
+
+constexpr Migration kMigrations[] = {{1, kVersion1}, {2, kVersion2}, {3, kVersion3}};
 
 void ensure_version_table(SQLite::Database& db) {
   db.exec(

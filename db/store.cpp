@@ -460,8 +460,8 @@ void Store::set_timing(std::int64_t run_id, const TimingRecord& t) {
   SQLite::Statement q(db_,
                       "INSERT OR REPLACE INTO timing(run_id, ticks, overruns, latency_p50_ns, "
                       "latency_p99_ns, latency_p999_ns, latency_max_ns, compute_p50_ns, "
-                      "compute_p99_ns, compute_p999_ns, compute_max_ns) "
-                      "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+                      "compute_p99_ns, compute_p999_ns, compute_max_ns, recorded_frames, "
+                      "dropped_frames) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
   q.bind(1, run_id);
   q.bind(2, static_cast<std::int64_t>(t.ticks));
   q.bind(3, static_cast<std::int64_t>(t.overruns));
@@ -469,6 +469,8 @@ void Store::set_timing(std::int64_t run_id, const TimingRecord& t) {
                                  t.latency_max_ns,  t.compute_p50_ns, t.compute_p99_ns,
                                  t.compute_p999_ns, t.compute_max_ns};
   for (int i = 0; i < 8; ++i) q.bind(4 + i, values[i]);
+  q.bind(12, static_cast<std::int64_t>(t.recorded_frames));
+  q.bind(13, static_cast<std::int64_t>(t.dropped_frames));
   q.exec();
 }
 
@@ -477,7 +479,8 @@ std::optional<TimingRecord> Store::timing(std::int64_t run_id) {
   SQLite::Statement q(db_,
                       "SELECT ticks, overruns, latency_p50_ns, latency_p99_ns, latency_p999_ns, "
                       "latency_max_ns, compute_p50_ns, compute_p99_ns, compute_p999_ns, "
-                      "compute_max_ns FROM timing WHERE run_id = ?");
+                      "compute_max_ns, recorded_frames, dropped_frames FROM timing "
+                      "WHERE run_id = ?");
   q.bind(1, run_id);
   if (!q.executeStep()) return std::nullopt;
   TimingRecord t;
@@ -487,6 +490,8 @@ std::optional<TimingRecord> Store::timing(std::int64_t run_id) {
                             &t.latency_max_ns,  &t.compute_p50_ns, &t.compute_p99_ns,
                             &t.compute_p999_ns, &t.compute_max_ns};
   for (int i = 0; i < 8; ++i) *fields[i] = q.getColumn(2 + i).getInt64();
+  t.recorded_frames = static_cast<std::uint64_t>(q.getColumn(10).getInt64());
+  t.dropped_frames = static_cast<std::uint64_t>(q.getColumn(11).getInt64());
   return t;
 }
 

@@ -150,6 +150,12 @@ TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
     }
     const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
     EXPECT_FALSE(e.at("metrics").is_null());
+    // Every tick's frame reached the store (fast mode waits for the recorder, never drops).
+    const auto& run = e.at("run");
+    EXPECT_EQ(run.at("timing").at("dropped_frames").as_int64(), 0) << run;
+    EXPECT_EQ(run.at("samples").as_int64(), run.at("timing").at("ticks").as_int64()) << run;
+    EXPECT_EQ(static_cast<std::size_t>(run.at("samples").as_int64()),
+              online.begin()->second.size() * (type == "frf" ? 8 : 1));  // 132000 % 8 == 0
   }
 }
 

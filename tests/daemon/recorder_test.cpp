@@ -129,8 +129,9 @@ TEST(Recorder, RecorderThreadDrainsAConcurrentProducer) {
 TEST(Recorder, RejectsBadRuns) {
   Fixture fx;
   Recorder rec(fx.store, *fx.queue);
-  EXPECT_THROW(rec.begin_run(fx.run, std::vector<std::string>(kMaxTelemetryChannels + 1, "x"), 1e-3),
-               std::invalid_argument);
+  EXPECT_THROW(
+      rec.begin_run(fx.run, std::vector<std::string>(kMaxTelemetryChannels + 1, "x"), 1e-3),
+      std::invalid_argument);
   EXPECT_THROW(rec.begin_run(fx.run, {}, 1e-3), std::invalid_argument);
   rec.begin_run(fx.run, {"a"}, 1e-3);
   EXPECT_THROW(rec.begin_run(fx.run, {"a"}, 1e-3), std::logic_error);

@@ -107,7 +107,7 @@ TEST(Scheduler, OutcomesBecomeFinalStatesWithMetricsAndTiming) {
     o.kind = ExperimentOutcome::Kind::failed;
     o.message = "plan rejected by the rig";
     o.metrics_json = R"({"overshoot": 0.1})";
-    o.timing = db::TimingRecord{100, 1, 2000, 3000, 4000, 5000, 600, 700, 800, 900};
+    o.timing = db::TimingRecord{100, 1, 2000, 3000, 4000, 5000, 600, 700, 800, 900, 0, 0};
     return o;
   };
   fx.scheduler.run_next();
@@ -339,7 +339,10 @@ TEST(Scheduler, TelemetryPushedByTheRunIsRecorded) {
       f.values[1] = -static_cast<double>(k);
       ctx.telemetry->push(f);
     }
-    return ExperimentOutcome{};
+    ExperimentOutcome o;
+    o.timing = db::TimingRecord{};
+    o.timing->ticks = 250;
+    return o;
   };
   Scheduler s(store, runner, &recorder);
   const auto a = s.submit("step", "{}", "");
@@ -351,6 +354,35 @@ TEST(Scheduler, TelemetryPushedByTheRunIsRecorded) {
   EXPECT_EQ(chunks[2].first_sample, 200);
   EXPECT_EQ(chunks[2].data.back(), -249.0);
   EXPECT_FALSE(recorder.in_run());
+  // The recorder's figures go with the run's timing.
+  EXPECT_EQ(store.timing(run)->recorded_frames, 250u);
+  EXPECT_EQ(store.timing(run)->dropped_frames, 0u);
+}
+
+// A tick that outruns the recorder drops frames; the run's record says how many.
+TEST(Scheduler, FramesDroppedOnAFullTelemetryQueueAreCountedInTheRun) {
+  db::Store store(":memory:");
+  auto queue = std::make_unique<TelemetryQueue>();
+  Recorder recorder(store, *queue, {100, std::chrono::milliseconds(5)});  // no thread: no drain
+  FakeRunner runner;
+  runner.on_run = [](const db::ExperimentRecord&, const RunContext& ctx) {
+    for (std::uint64_t k = 0; k < kTelemetryQueueCapacity + 7; ++k) {
+      TelemetryFrame f;
+      f.sample = k;
+      f.count = 2;  // the fake run's two channels
+      (void)ctx.telemetry->push(f);
+    }
+    ExperimentOutcome o;
+    o.timing = db::TimingRecord{};
+    return o;
+  };
+  Scheduler s(store, runner, &recorder);
+  const auto a = s.submit("step", "{}", "");
+  s.run_next();
+  const auto t = store.timing(store.runs(a).at(0).id);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(t->dropped_frames, 7u);
+  EXPECT_EQ(t->recorded_frames, kTelemetryQueueCapacity);
 }
 
 TEST(Scheduler, AliveBumpsTheWatchdogHeartbeat) {

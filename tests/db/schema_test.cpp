@@ -70,9 +70,23 @@ TEST(Schema, UpgradesAVersionOneDatabaseToTokens) {
       "INSERT INTO experiments(type, plan, status, created_at) "
       "VALUES ('step', '{}', 'queued', 'then')");
   EXPECT_FALSE(db.tableExists("tokens"));
-  EXPECT_EQ(migrate(db), 2);
+  EXPECT_EQ(migrate(db), static_cast<int>(migrations().size()));
   EXPECT_TRUE(db.tableExists("tokens"));
   EXPECT_EQ(db.execAndGet("SELECT COUNT(*) FROM experiments").getInt(), 1);
+}
+
+// A version-2 database keeps its timing rows; the recorder's figures of those runs read as 0.
+TEST(Schema, UpgradesAVersionTwoDatabaseToRecorderFigures) {
+  auto db = memory();
+  ASSERT_EQ(migrate(db, migrations().first(2)), 2);
+  db.exec(
+      "INSERT INTO experiments(type, plan, status, created_at) "
+      "VALUES ('step', '{}', 'completed', 'then');"
+      "INSERT INTO runs(experiment_id, started_at) VALUES (1, 'then');"
+      "INSERT INTO timing VALUES (1, 8000, 0, 1, 2, 3, 4, 5, 6, 7, 8)");
+  EXPECT_EQ(migrate(db), 3);
+  EXPECT_EQ(db.execAndGet("SELECT ticks FROM timing").getInt(), 8000);
+  EXPECT_EQ(db.execAndGet("SELECT recorded_frames + dropped_frames FROM timing").getInt(), 0);
 }
 
 TEST(Schema, AFailingStepLeavesTheLastCompletedVersion) {

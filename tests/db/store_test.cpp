@@ -167,7 +167,7 @@ TEST(Store, MetricsTimingTripsAndSettingsRoundTrip) {
   store.set_metrics(run, R"({"rise_time_s": 0.012})");
   EXPECT_EQ(store.metrics(run), R"({"rise_time_s": 0.012})");
 
-  const TimingRecord t{80000, 2, 3000, 9000, 15000, 40000, 1200, 1800, 2500, 9000};
+  const TimingRecord t{80000, 2, 3000, 9000, 15000, 40000, 1200, 1800, 2500, 9000, 79990, 10};
   store.set_timing(run, t);
   EXPECT_EQ(store.timing(run), t);
 
