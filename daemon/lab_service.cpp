@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "daemon/design_document.hpp"
@@ -68,6 +69,21 @@ std::optional<db::RunRecord> LabService::last_run(std::int64_t id) {
 }
 
 json::object LabService::experiment_json(const db::ExperimentRecord& e) {
+  if (!db::is_final(e.status)) return build_experiment_json(e);
+  {
+    const std::lock_guard lock(cache_mutex_);
+    if (const auto it = final_documents_.find(e.id); it != final_documents_.end()) {
+      return it->second;
+    }
+  }
+  json::object o = build_experiment_json(e);
+  const std::lock_guard lock(cache_mutex_);
+  if (final_documents_.size() >= kMaxCachedDocuments) final_documents_.clear();
+  final_documents_.emplace(e.id, o);
+  return o;
+}
+
+json::object LabService::build_experiment_json(const db::ExperimentRecord& e) {
   json::object o{{"id", e.id},
                  {"type", e.type},
                  {"status", std::string(db::to_string(e.status))},
@@ -159,18 +175,44 @@ json::value LabService::submit(const json::value& plan_value, const std::string&
 
 json::value LabService::list(const web::ListQuery& q) {
   return api([&] {
-    if (q.status) (void)db::parse_status(*q.status);
+    db::ExperimentFilter f;
+    if (q.status) f.status = db::parse_status(*q.status);
+    f.type = q.type;
+    f.limit = static_cast<std::int64_t>(q.limit);
+    f.offset = static_cast<std::int64_t>(
+        std::min<std::size_t>(q.offset, std::numeric_limits<std::int64_t>::max()));
+    const db::ExperimentPage page = store_.experiment_page(f);
     json::array items;
-    std::size_t total = 0;
-    for (const auto& e : store_.experiments(1000000)) {
-      if (q.status && std::string(db::to_string(e.status)) != *q.status) continue;
-      if (q.type && e.type != *q.type) continue;
-      if (total >= q.offset && items.size() < q.limit) items.push_back(experiment_json(e));
-      ++total;
-    }
-    return json::value{
-        {"items", std::move(items)}, {"total", total}, {"limit", q.limit}, {"offset", q.offset}};
+    for (const auto& e : page.items) items.push_back(experiment_json(e));
+    return json::value{{"items", std::move(items)},
+                       {"total", page.total},
+                       {"limit", q.limit},
+                       {"offset", q.offset}};
   });
+}
+
+std::string LabService::list_body(const web::ListQuery& q) {
+  const std::string key = q.status.value_or("") + '\n' + q.type.value_or("") + '\n' +
+                          std::to_string(q.limit) + '\n' + std::to_string(q.offset);
+  // Read before building: a write while building leaves the entry stale, never wrong.
+  const std::int64_t revision = store_.revision();
+  {
+    const std::lock_guard lock(cache_mutex_);
+    for (const auto& c : lists_) {
+      if (c.key == key && c.revision == revision) return c.body;
+    }
+  }
+  std::string body = json::serialize(list(q));
+  const std::lock_guard lock(cache_mutex_);
+  const auto same =
+      std::find_if(lists_.begin(), lists_.end(), [&](const CachedList& c) { return c.key == key; });
+  if (same != lists_.end()) {
+    *same = {key, revision, body};
+  } else {
+    if (lists_.size() >= kMaxCachedLists) lists_.erase(lists_.begin());
+    lists_.push_back({key, revision, body});
+  }
+  return body;
 }
 
 json::value LabService::get(std::int64_t id) {

@@ -4,7 +4,10 @@
 // a bad plan is 400 naming its field, db::NotFound 404, db::Conflict 409.
 
 #include <functional>
+#include <mutex>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
 #include "daemon/daemon_runner.hpp"
 #include "daemon/scheduler.hpp"
@@ -24,6 +27,9 @@ class LabService : public web::LabApi {
   boost::json::value rig() override;
   boost::json::value submit(const boost::json::value& plan, const std::string& who) override;
   boost::json::value list(const web::ListQuery& query) override;
+  /// Cached per query until the store's revision changes: a dashboard or script polling the
+  /// list costs a string copy, not a hundred documents.
+  std::string list_body(const web::ListQuery& query) override;
   boost::json::value get(std::int64_t id) override;
   boost::json::value cancel(std::int64_t id, const std::string& who) override;
   boost::json::value abort(std::int64_t id, const std::string& who) override;
@@ -53,6 +59,7 @@ class LabService : public web::LabApi {
 
  private:
   boost::json::object experiment_json(const db::ExperimentRecord& e);
+  boost::json::object build_experiment_json(const db::ExperimentRecord& e);
   std::optional<db::RunRecord> last_run(std::int64_t id);
   void event(const std::string& name, std::optional<std::int64_t> id);
 
@@ -63,6 +70,18 @@ class LabService : public web::LabApi {
   std::string version_;
   std::function<void(const std::string&)> publish_;
   TokenOps token_ops_;
+
+  static constexpr std::size_t kMaxCachedLists = 16;
+  static constexpr std::size_t kMaxCachedDocuments = 4096;
+  struct CachedList {
+    std::string key;  // the query
+    std::int64_t revision = -1;
+    std::string body;
+  };
+  std::mutex cache_mutex_;  // guards the two caches
+  std::vector<CachedList> lists_;
+  // An experiment in a final state never changes again: its document is built once.
+  std::unordered_map<std::int64_t, boost::json::object> final_documents_;
 };
 
 }  // namespace jointrig

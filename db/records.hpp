@@ -42,6 +42,19 @@ struct ExperimentRecord {
   std::string message;  ///< why it failed, tripped, was cancelled or interrupted
 };
 
+/// A page of the experiment list, newest first, and how many match the filter in all.
+struct ExperimentFilter {
+  std::optional<ExperimentStatus> status;
+  std::optional<std::string> type;
+  std::int64_t limit = 50;
+  std::int64_t offset = 0;
+};
+
+struct ExperimentPage {
+  std::vector<ExperimentRecord> items;
+  std::int64_t total = 0;
+};
+
 struct NewRun {
   std::string gains_json;        ///< designed gains
   std::string profile_snapshot;  ///< the rig profile as used (TOML or JSON text)

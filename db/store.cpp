@@ -2,6 +2,7 @@
 
 #include <SQLiteCpp/Statement.h>
 #include <SQLiteCpp/Transaction.h>
+#include <sqlite3.h>
 
 #include <algorithm>
 #include <bit>
@@ -196,6 +197,11 @@ std::optional<ExperimentRecord> Store::find_experiment(std::int64_t id) {
   return read_experiment(q);
 }
 
+std::int64_t Store::revision() {
+  const std::lock_guard lock(mutex_);
+  return sqlite3_total_changes64(db_.getHandle());
+}
+
 ExperimentRecord Store::experiment(std::int64_t id) {
   auto r = find_experiment(id);
   if (!r) throw NotFound("experiment " + std::to_string(id) + " does not exist");
@@ -208,6 +214,29 @@ std::vector<ExperimentRecord> Store::experiments(std::int64_t limit) {
                                " FROM experiments ORDER BY id DESC LIMIT ?");
   q.bind(1, limit);
   return read_experiments(q);
+}
+
+ExperimentPage Store::experiment_page(const ExperimentFilter& f) {
+  const std::lock_guard lock(mutex_);
+  const std::string where =
+      " FROM experiments WHERE (?1 IS NULL OR status = ?1) AND "
+      "(?2 IS NULL OR type = ?2)";
+  const auto bind_filter = [&](SQLite::Statement& q) {
+    if (f.status) q.bind(1, std::string(to_string(*f.status)));
+    if (f.type) q.bind(2, *f.type);
+  };
+  // Under the mutex nothing writes between the count and the page.
+  SQLite::Statement count(db_, "SELECT COUNT(*)" + where);
+  bind_filter(count);
+  ExperimentPage page;
+  if (count.executeStep()) page.total = count.getColumn(0).getInt64();
+  SQLite::Statement q(db_, std::string("SELECT ") + kExperimentColumns + where +
+                               " ORDER BY id DESC LIMIT ?3 OFFSET ?4");
+  bind_filter(q);
+  q.bind(3, f.limit);
+  q.bind(4, f.offset);
+  page.items = read_experiments(q);
+  return page;
 }
 
 std::vector<ExperimentRecord> Store::queue() {

@@ -27,6 +27,10 @@ class Store {
   explicit Store(const std::string& path);
 
   [[nodiscard]] int schema_version();
+  /// Grows with every row this store has inserted, changed or deleted (SQLite's total changes
+  /// of its one connection): an unchanged revision means unchanged data, so readers may cache
+  /// what they derived from it. Other processes write only tokens.
+  [[nodiscard]] std::int64_t revision();
   /// "wal" for files, "memory" for :memory:.
   [[nodiscard]] std::string journal_mode();
   /// PRAGMA integrity_check's answer ("ok" when sound).
@@ -40,6 +44,9 @@ class Store {
   [[nodiscard]] std::optional<ExperimentRecord> find_experiment(std::int64_t id);
   /// All experiments, newest first, at most `limit`.
   [[nodiscard]] std::vector<ExperimentRecord> experiments(std::int64_t limit = 1000);
+  /// The experiments matching `filter`, newest first, `limit` of them after `offset`, and the
+  /// number matching in all (one consistent read).
+  [[nodiscard]] ExperimentPage experiment_page(const ExperimentFilter& filter);
   /// Queued experiments in queue order.
   [[nodiscard]] std::vector<ExperimentRecord> queue();
   /// Experiments in `status`, oldest first.

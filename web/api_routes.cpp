@@ -150,7 +150,7 @@ void add_api_routes(Router& router, LabApi& lab) {
     if (r.query.count("type")) q.type = r.query.at("type");
     q.limit = count_param(r, "limit", 50, 1, 1000);
     q.offset = count_param(r, "offset", 0, 0, SIZE_MAX);
-    return ok(lab.list(q));
+    return Response::json(lab.list_body(q));
   });
   router.add(verb::post, "/api/v1/experiments", Role::operator_,
              [&](const Request& r) { return ok(lab.submit(body_json(r), r.caller), 201); });

@@ -159,6 +159,38 @@ TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
   }
 }
 
+// The list is answered from a cache; every change of the store shows in the next answer.
+TEST_F(JointrigdTest, TheExperimentListFollowsEveryChange) {
+  start({"--pace", "fast"});
+  const std::string step = read_file(source_dir() / "rigs/plans/step.json");
+  call("POST", "/api/v1/queue/pause", {}, 200);
+  EXPECT_EQ(call("GET", "/api/v1/experiments").at("total").as_int64(), 0);
+  const std::int64_t a = submit(step);
+  const std::int64_t b = submit(step);
+  const auto item = [&](const json::value& list, std::size_t i) {
+    return list.at("items").as_array().at(i);
+  };
+  auto l = call("GET", "/api/v1/experiments");
+  EXPECT_EQ(l.at("total").as_int64(), 2);
+  EXPECT_EQ(item(l, 0).at("id").as_int64(), b);
+  EXPECT_EQ(item(l, 0).at("status").as_string(), "queued");
+  EXPECT_EQ(item(l, 0).at("queue_position").as_int64(), 1);
+
+  call("POST", "/api/v1/experiments/" + std::to_string(a) + "/cancel", {}, 200);
+  l = call("GET", "/api/v1/experiments");
+  EXPECT_EQ(item(l, 1).at("status").as_string(), "cancelled");
+  EXPECT_EQ(item(l, 0).at("queue_position").as_int64(), 0);
+
+  call("POST", "/api/v1/queue/resume", {}, 200);
+  ASSERT_EQ(wait_final(b), "completed");
+  l = call("GET", "/api/v1/experiments?status=completed");
+  EXPECT_EQ(l.at("total").as_int64(), 1);
+  EXPECT_EQ(item(l, 0).at("id").as_int64(), b);
+  EXPECT_EQ(item(l, 0).at("run").at("samples").as_int64(), 2800);  // 0.35 s at 8 kHz
+  EXPECT_EQ(call("GET", "/api/v1/experiments?offset=1&limit=1").at("items").as_array().size(), 1u);
+  EXPECT_TRUE(call("GET", "/api/v1/experiments?offset=2").at("items").as_array().empty());
+}
+
 TEST_F(JointrigdTest, BadRequestsChangeNothing) {
   start({"--pace", "fast"});
   const auto r = http_request(daemon_->port(), "POST", "/api/v1/experiments",

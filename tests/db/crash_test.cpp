@@ -73,6 +73,10 @@ TEST(StoreCrash, KilledWriterLeavesASoundDatabaseWithEveryCommittedChunk) {
   kill(child, SIGKILL);  // mid-run: it is writing the next batch
   int status = 0;
   waitpid(child, &status, 0);
+  // The writer ran on while we read: the last index it reported is what it had committed.
+  for (std::int64_t k = 0; read(fds[0], &k, sizeof k) == static_cast<ssize_t>(sizeof k);) {
+    committed = k;
+  }
   close(fds[0]);
   ASSERT_TRUE(WIFSIGNALED(status));
   ASSERT_EQ(WTERMSIG(status), SIGKILL);

@@ -32,6 +32,60 @@ TEST(Store, ExperimentsQueueInSubmissionOrder) {
   EXPECT_TRUE(r.started_at.empty());
 }
 
+// Filters, paging and the total are done by the database: newest first.
+TEST(Store, ExperimentPageFiltersAndPages) {
+  Store store(":memory:");
+  std::vector<std::int64_t> ids;
+  for (int i = 0; i < 7; ++i) {
+    ids.push_back(store.add_experiment({i % 2 == 0 ? "step" : "frf", "{}", "", {}}));
+  }
+  ASSERT_TRUE(store.transition(ids[0], S::queued, S::cancelled));
+  ASSERT_TRUE(store.transition(ids[2], S::queued, S::cancelled));
+
+  auto page = store.experiment_page({});
+  EXPECT_EQ(page.total, 7);
+  ASSERT_EQ(page.items.size(), 7u);
+  EXPECT_EQ(page.items.front().id, ids[6]);
+  EXPECT_EQ(page.items.back().id, ids[0]);
+
+  page = store.experiment_page({std::nullopt, std::string("step"), 2, 1});
+  EXPECT_EQ(page.total, 4);  // ids 0, 2, 4, 6
+  ASSERT_EQ(page.items.size(), 2u);
+  EXPECT_EQ(page.items[0].id, ids[4]);
+  EXPECT_EQ(page.items[1].id, ids[2]);
+
+  page = store.experiment_page({S::cancelled, std::string("step"), 50, 0});
+  EXPECT_EQ(page.total, 2);
+  ASSERT_EQ(page.items.size(), 2u);
+  EXPECT_EQ(page.items[0].id, ids[2]);
+
+  page = store.experiment_page({S::queued, std::string("frf"), 50, 10});
+  EXPECT_EQ(page.total, 3);
+  EXPECT_TRUE(page.items.empty());
+  EXPECT_EQ(store.experiment_page({std::nullopt, std::string("warp"), 50, 0}).total, 0);
+}
+
+// The revision grows with every write and only then, so that derived data may be cached.
+TEST(Store, RevisionGrowsWithEveryWriteAndOnlyThen) {
+  Store store(":memory:");
+  const std::int64_t r0 = store.revision();
+  const auto id = store.add_experiment({"step", "{}", "", {}});
+  const std::int64_t r1 = store.revision();
+  EXPECT_GT(r1, r0);
+  (void)store.experiment_page({});
+  (void)store.experiment(id);
+  (void)store.queue();
+  EXPECT_EQ(store.revision(), r1);
+  const auto run = *store.start_experiment(id, {});
+  const std::int64_t r2 = store.revision();
+  EXPECT_GT(r2, r1);
+  store.write_chunks({{run, "tau_s_Nm", 0, 0, 125e-6, {1.0, 2.0}}});
+  EXPECT_GT(store.revision(), r2);
+  const std::int64_t r3 = store.revision();
+  EXPECT_FALSE(store.transition(id, S::queued, S::cancelled));  // refused: nothing written
+  EXPECT_EQ(store.revision(), r3);
+}
+
 TEST(Store, UnknownExperimentIsNotFound) {
   Store store(":memory:");
   EXPECT_THROW(store.experiment(42), NotFound);
