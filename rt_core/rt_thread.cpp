@@ -93,6 +93,27 @@ std::vector<std::string> apply_realtime_setup(const LoopConfig& config) {
   return warnings;
 }
 
+std::optional<std::string> keep_off_cpu(int rt_cpu) {
+  if (rt_cpu < 0) return std::nullopt;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof(set), &set) != 0) {
+    return "rt: cannot read the CPU affinity (" + os_error(errno) +
+           "): other threads may run on CPU " + std::to_string(rt_cpu);
+  }
+  if (rt_cpu >= CPU_SETSIZE) return std::nullopt;  // LoopConfig::validate() reports it
+  CPU_CLR(static_cast<std::size_t>(rt_cpu), &set);
+  if (CPU_COUNT(&set) == 0) {
+    return "rt: CPU " + std::to_string(rt_cpu) +
+           " is the only CPU allowed: the other threads share it with the loop";
+  }
+  if (sched_setaffinity(0, sizeof(set), &set) != 0) {
+    return "rt: cannot keep the other threads off CPU " + std::to_string(rt_cpu) + " (" +
+           os_error(errno) + ")";
+  }
+  return std::nullopt;
+}
+
 RtThread::RtThread(const LoopConfig& config, const TimingStats::Config& stats)
     : config_(config), stats_(stats) {
   config_.validate();

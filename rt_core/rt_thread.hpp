@@ -19,6 +19,7 @@
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <thread>
 #include <type_traits>
@@ -154,5 +155,12 @@ class RtThread {
 /// Applies the real-time setup of `config` to the calling thread; returns what could not be
 /// done, one message each. Used by RtThread; exposed for the latency benchmark.
 std::vector<std::string> apply_realtime_setup(const LoopConfig& config);
+
+/// Moves the calling thread, and so every thread it creates afterwards, off the loop's CPU
+/// `rt_cpu` onto the other CPUs it may use: the HTTP, recorder and scheduler threads, and the
+/// kernel work their sockets and files cause, then leave that CPU to the loop (the loop's own
+/// thread pins itself back to it). Call it before any other thread is started. Returns a
+/// warning when it cannot (rt_cpu is the only CPU allowed, or the call failed); -1 does nothing.
+std::optional<std::string> keep_off_cpu(int rt_cpu);
 
 }  // namespace jointrig

@@ -1,8 +1,10 @@
 #include "rt_core/rt_thread.hpp"
 
 #include <gtest/gtest.h>
+#include <sched.h>
 
 #include <array>
+#include <thread>
 
 #include "tests/support/alloc_counter.hpp"
 
@@ -248,6 +250,69 @@ TEST(RtThread, ImpossibleSetupIsReportedAsAWarningAndTheLoopStillRuns) {
   EXPECT_TRUE(rt.start(tick).empty());
   rt.join();
   EXPECT_EQ(rt.ticks(), 10u);
+}
+
+cpu_set_t affinity() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  EXPECT_EQ(sched_getaffinity(0, sizeof(set), &set), 0);
+  return set;
+}
+
+// The daemon's other threads stay off the loop's CPU; threads they create inherit that, and the
+// loop's own thread still pins itself to it. Runs in threads of its own (affinity is per thread).
+TEST(KeepOffCpu, MovesTheCallerAndItsThreadsOffTheLoopsCpu) {
+  if (const cpu_set_t all = affinity(); CPU_COUNT(&all) < 2) {
+    GTEST_SKIP() << "one CPU allowed: nothing to move to";
+  }
+  std::thread([] {
+    const cpu_set_t before = affinity();
+    EXPECT_FALSE(keep_off_cpu(-1).has_value());
+    const cpu_set_t unchanged = affinity();
+    EXPECT_TRUE(CPU_EQUAL(&before, &unchanged));
+    int cpu = 0;
+    while (!CPU_ISSET(static_cast<std::size_t>(cpu), &before)) ++cpu;
+    EXPECT_FALSE(keep_off_cpu(cpu).has_value());
+    const cpu_set_t after = affinity();
+    EXPECT_FALSE(CPU_ISSET(static_cast<std::size_t>(cpu), &after));
+    EXPECT_EQ(CPU_COUNT(&after), CPU_COUNT(&before) - 1);
+    std::thread([&] {
+      const cpu_set_t inherited = affinity();
+      EXPECT_TRUE(CPU_EQUAL(&inherited, &after));
+    }).join();
+
+    LoopConfig c;
+    c.paced = false;
+    c.lock_memory = false;
+    c.cpu = cpu;
+    RtThread rt(c);
+    int ran_on = -1;
+    auto tick = [&](const TickInfo&) noexcept {
+      ran_on = sched_getcpu();
+      return false;
+    };
+    EXPECT_TRUE(rt.start(tick).empty());
+    rt.join();
+    EXPECT_EQ(ran_on, cpu);
+  }).join();
+}
+
+// With the loop's CPU the only one allowed, nothing moves and the daemon is told why.
+TEST(KeepOffCpu, SaysSoWhenTheLoopsCpuIsTheOnlyOne) {
+  std::thread([] {
+    const cpu_set_t before = affinity();
+    int cpu = 0;
+    while (!CPU_ISSET(static_cast<std::size_t>(cpu), &before)) ++cpu;
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(static_cast<std::size_t>(cpu), &one);
+    ASSERT_EQ(sched_setaffinity(0, sizeof(one), &one), 0);
+    const auto warning = keep_off_cpu(cpu);
+    ASSERT_TRUE(warning.has_value());
+    EXPECT_NE(warning->find("only CPU"), std::string::npos) << *warning;
+    const cpu_set_t after = affinity();
+    EXPECT_TRUE(CPU_EQUAL(&one, &after));
+  }).join();
 }
 
 TEST(RtThread, PacedLoopStopsOnRequest) {
