@@ -306,7 +306,9 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
 
   ExperimentOutcome outcome;
   try {
-    const ExperimentResult result = run_experiment(*plan, profile, on_rt_thread);
+    // The store gets every channel through the recorder; memory holds what the metrics need.
+    const ExperimentResult result =
+        run_experiment(*plan, profile, on_rt_thread, KeptChannels::metrics);
     outcome.metrics_json = json::serialize(result_document(*plan, profile, result));
     if (supervisor_.tripped()) {
       outcome.kind = ExperimentOutcome::Kind::tripped;

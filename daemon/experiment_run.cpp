@@ -32,7 +32,8 @@ std::string end_text(const LoopOutcome& o) {
 }
 
 RunRecord run_one(const ExperimentPlan& plan, const RigProfile& profile, const SimConfig& sim,
-                  const PlantParams& nominal, const TickRunner& runner) {
+                  const PlantParams& nominal, const TickRunner& runner,
+                  const std::vector<std::string>& kept) {
   SimRig rig(sim, profile.period_s);
   rig.configure();
   rig.activate();
@@ -40,7 +41,7 @@ RunRecord run_one(const ExperimentPlan& plan, const RigProfile& profile, const S
   const ExperimentSignals profiles{plan.reference, plan.disturbance_Nm, plan.excitation_A};
   ExperimentTick tick(controller, profiles);
   const auto ticks = static_cast<std::uint64_t>(std::llround(plan.duration_s / profile.period_s));
-  RunRecord r{{}, Recording(recording_channels(&rig), ticks, profile.period_s), {}};
+  RunRecord r{{}, Recording(recording_channels(&rig), ticks, profile.period_s, kept), {}};
   r.outcome = runner(rig, tick, r.recording, ticks);
   return r;
 }
@@ -136,12 +137,31 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
       });
 }
 
+std::vector<std::string> metric_channels(const ExperimentPlan& plan, const Design& design) {
+  // What single_run_metrics() and step_metrics_json() read; channel_values() derives the
+  // external torque and the impulses from tau_s and a_l.
+  std::vector<std::string> names = {"tau_s_Nm", "a_l_rad_s2",  "tau_d_Nm",
+                                    "iq_A",     "theta_m_rad", "theta_l_rad"};
+  if (plan.type == ExperimentType::step || plan.type == ExperimentType::ke_sweep) {
+    const std::string output = step_output_channel(plan, design);
+    const auto recorded = recording_channels(nullptr);  // the tick's own channels
+    if (std::find(names.begin(), names.end(), output) == names.end() &&
+        std::find(recorded.begin(), recorded.end(), output) != recorded.end()) {
+      names.push_back(output);
+    }
+  }
+  return names;
+}
+
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile,
-                                const TickRunner& runner) {
+                                const TickRunner& runner, KeptChannels kept_channels) {
   ExperimentResult result;
   const SimConfig sim = sim_config_for(plan, profile);
   const PlantParams& nominal = profile.plant;
   const Design design = design_controller(plan.controller, nominal);
+  const std::vector<std::string> kept = kept_channels == KeptChannels::metrics
+                                            ? metric_channels(plan, design)
+                                            : std::vector<std::string>{};
   json::object& m = result.metrics;
   if (plan.type == ExperimentType::ke_sweep) {
     json::array points;
@@ -150,7 +170,7 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
       SimConfig c = sim;
       c.environment.Ke_Nm_rad = p.Ke_Nm_rad;
       const PlantParams n = nominal_for_point(nominal, p);
-      RunRecord run = run_one(plan, profile, c, n, runner);
+      RunRecord run = run_one(plan, profile, c, n, runner, kept);
       run.point = p;
       json::object o = step_metrics_json(plan, run, n, design);
       o.emplace("Ke_Nm_rad", p.Ke_Nm_rad);
@@ -165,7 +185,7 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
     m.emplace("all_stable", all_stable);
     return result;
   }
-  RunRecord run = run_one(plan, profile, sim, nominal, runner);
+  RunRecord run = run_one(plan, profile, sim, nominal, runner, kept);
   result.failed = run.outcome.end != LoopOutcome::End::completed;
   m.emplace("end", end_text(run.outcome));
   try {

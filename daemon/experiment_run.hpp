@@ -36,11 +36,19 @@ struct ExperimentResult {
 using TickRunner = std::function<LoopOutcome(SimRig& rig, ExperimentTick& tick, Recording& rec,
                                              std::uint64_t ticks)>;
 
+/// What a run keeps in memory: every channel (`jointrig run` writes them all to samples.csv), or
+/// only those its metrics read (the daemon streams every channel to its store instead: a 60 s run
+/// at 8 kHz would otherwise hold 73 MB of samples twice).
+enum class KeptChannels { all, metrics };
+
+/// The recorded channels the metrics of `plan` read.
+std::vector<std::string> metric_channels(const ExperimentPlan& plan, const Design& design);
+
 /// Runs `plan` (check_plan() must have accepted it for `profile`) offline, as fast as possible.
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile);
 /// The same with the ticks of each run run by `runner`.
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile,
-                                const TickRunner& runner);
+                                const TickRunner& runner, KeptChannels kept = KeptChannels::all);
 
 /// The JSON document `jointrig run` prints and writes as metrics.json.
 boost::json::object result_document(const ExperimentPlan& plan, const RigProfile& profile,

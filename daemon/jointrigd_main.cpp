@@ -82,6 +82,9 @@ int main(int argc, char** argv) {
     using namespace jointrig;
     // Before any thread exists: every thread but the loop's stays off the loop's CPU.
     if (const auto warning = keep_off_cpu(config.rt_cpu)) spdlog::warn("{}", *warning);
+    if (const auto warning = set_thread_stack_size(kDaemonThreadStackBytes)) {
+      spdlog::warn("{}", *warning);
+    }
     db::Store store(config.database_path);
     spdlog::info("jointrigd: rig {} with profile {} (Ts = {} s), database {} (schema {}, {})",
                  config.rig, profile.source, profile.period_s, config.database_path,

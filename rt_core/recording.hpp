@@ -26,7 +26,11 @@ class Recording {
  public:
   Recording() = default;
   /// Allocates room for `capacity` rows of `names.size()` channels; names must be unique.
-  Recording(std::vector<std::string> names, std::size_t capacity, double period_s);
+  /// With `kept` (a subset of `names`), every row still has every channel (next_row(): what the
+  /// daemon streams to its recorder), but only the kept channels' samples are stored: a long
+  /// paced run keeps in memory just what its metrics need.
+  Recording(std::vector<std::string> names, std::size_t capacity, double period_s,
+            const std::vector<std::string>& kept = {});
 
   /// Appends one row (row.size() == channels()); false, and counted as dropped, when full.
   bool push(std::span<const double> row) noexcept;
@@ -47,15 +51,17 @@ class Recording {
   /// Index of a channel, or -1.
   [[nodiscard]] int index(std::string_view name) const;
   [[nodiscard]] bool has(std::string_view name) const { return index(name) >= 0; }
-  /// The recorded samples of one channel; throws std::invalid_argument for an unknown name.
+  /// True when the samples of channel `name` are stored (see `kept` above).
+  [[nodiscard]] bool stores(std::string_view name) const;
+  /// The recorded samples of one channel; throws std::invalid_argument for an unknown name or a
+  /// channel whose samples are not kept.
   [[nodiscard]] std::span<const double> channel(std::string_view name) const;
-  [[nodiscard]] std::span<const double> channel(std::size_t i) const {
-    return {data_.data() + i * capacity_, rows_};
-  }
+  [[nodiscard]] std::span<const double> channel(std::size_t i) const;
 
  private:
   std::vector<std::string> names_;
-  std::vector<double> data_;  // column-major: channel i at [i * capacity_, i * capacity_ + rows_)
+  std::vector<int> column_;   // storage column of each channel, -1 if not kept
+  std::vector<double> data_;  // column-major: column c at [c * capacity_, c * capacity_ + rows_)
   std::vector<double> scratch_;
   std::size_t capacity_ = 0;
   std::size_t rows_ = 0;

@@ -114,6 +114,20 @@ std::optional<std::string> keep_off_cpu(int rt_cpu) {
   return std::nullopt;
 }
 
+std::optional<std::string> set_thread_stack_size(std::size_t bytes) {
+  pthread_attr_t attr;
+  if (const int e = pthread_attr_init(&attr); e != 0)
+    return "rt: pthread_attr_init: " + os_error(e);
+  int e = pthread_attr_setstacksize(&attr, bytes);
+  if (e == 0) e = pthread_setattr_default_np(&attr);
+  pthread_attr_destroy(&attr);
+  if (e != 0) {
+    return "rt: cannot set the threads' stack size to " + std::to_string(bytes) + " bytes (" +
+           os_error(e) + "): locked memory grows by the default stack per thread";
+  }
+  return std::nullopt;
+}
+
 RtThread::RtThread(const LoopConfig& config, const TimingStats::Config& stats)
     : config_(config), stats_(stats) {
   config_.validate();

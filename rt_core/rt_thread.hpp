@@ -163,4 +163,12 @@ std::vector<std::string> apply_realtime_setup(const LoopConfig& config);
 /// warning when it cannot (rt_cpu is the only CPU allowed, or the call failed); -1 does nothing.
 std::optional<std::string> keep_off_cpu(int rt_cpu);
 
+/// The stack size of every thread the process creates from now on (pthread_setattr_default_np).
+/// The loop locks the process's memory (mlockall with MCL_FUTURE), which makes each thread's whole
+/// stack resident: glibc's default, RLIMIT_STACK (8 MiB), would cost 8 MiB of RAM per thread.
+/// Call it before any other thread is started; returns a warning when it cannot.
+std::optional<std::string> set_thread_stack_size(std::size_t bytes);
+/// What the daemon sets: room for the loop's prefaulted 256 KiB and the sanitizers' frames.
+inline constexpr std::size_t kDaemonThreadStackBytes = 2 * 1024 * 1024;
+
 }  // namespace jointrig

@@ -149,7 +149,13 @@ TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
       }
     }
     const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-    EXPECT_FALSE(e.at("metrics").is_null());
+    // The same metrics, although the daemon keeps in memory only the channels they read.
+    const auto offline_metrics = json::parse(read_file(out / "metrics.json")).at("metrics");
+    ASSERT_TRUE(e.at("metrics").is_object()) << e;
+    for (const auto& [k, v] : offline_metrics.as_object()) {
+      ASSERT_TRUE(e.at("metrics").as_object().contains(k)) << k;
+      EXPECT_EQ(e.at("metrics").at(k), v) << k;
+    }
     // Every tick's frame reached the store (fast mode waits for the recorder, never drops).
     const auto& run = e.at("run");
     EXPECT_EQ(run.at("timing").at("dropped_frames").as_int64(), 0) << run;

@@ -91,5 +91,31 @@ TEST(Recording, DropsAndCountsRowsBeyondItsCapacity) {
   EXPECT_THROW(Recording({"a", "a"}, 1, 1e-3), std::invalid_argument);
 }
 
+// Every row has every channel; only the kept ones are stored.
+TEST(Recording, StoresOnlyTheKeptChannels) {
+  Recording rec({"a", "b", "c"}, 3, 1e-3, {"c", "a"});
+  for (int k = 0; k < 3; ++k) {
+    const auto row = rec.next_row();
+    ASSERT_EQ(row.size(), 3u);
+    for (std::size_t i = 0; i < 3; ++i) row[i] = 10.0 * k + static_cast<double>(i);
+    ASSERT_TRUE(rec.commit_row());
+  }
+  EXPECT_EQ(rec.channels(), 3u);
+  EXPECT_TRUE(rec.has("b"));
+  EXPECT_FALSE(rec.stores("b"));
+  EXPECT_TRUE(rec.stores("c"));
+  EXPECT_EQ(std::vector<double>(rec.channel("a").begin(), rec.channel("a").end()),
+            (std::vector<double>{0.0, 10.0, 20.0}));
+  EXPECT_EQ(std::vector<double>(rec.channel(2).begin(), rec.channel(2).end()),
+            (std::vector<double>{2.0, 12.0, 22.0}));
+  try {
+    (void)rec.channel("b");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("no samples of channel 'b'"), std::string::npos);
+  }
+  EXPECT_THROW(Recording({"a"}, 1, 1e-3, {"z"}), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace jointrig

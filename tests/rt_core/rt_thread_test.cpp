@@ -1,6 +1,7 @@
 #include "rt_core/rt_thread.hpp"
 
 #include <gtest/gtest.h>
+#include <pthread.h>
 #include <sched.h>
 
 #include <array>
@@ -313,6 +314,26 @@ TEST(KeepOffCpu, SaysSoWhenTheLoopsCpuIsTheOnlyOne) {
     const cpu_set_t after = affinity();
     EXPECT_TRUE(CPU_EQUAL(&one, &after));
   }).join();
+}
+
+// Threads created after the call get the stack size asked for (the default is restored after).
+TEST(ThreadStackSize, AppliesToThreadsCreatedAfterwards) {
+  pthread_attr_t saved;
+  ASSERT_EQ(pthread_getattr_default_np(&saved), 0);
+  EXPECT_FALSE(set_thread_stack_size(kDaemonThreadStackBytes).has_value());
+  std::size_t size = 0;
+  std::thread([&] {
+    pthread_attr_t a;
+    ASSERT_EQ(pthread_getattr_np(pthread_self(), &a), 0);
+    pthread_attr_getstacksize(&a, &size);
+    pthread_attr_destroy(&a);
+  }).join();
+  EXPECT_EQ(size, kDaemonThreadStackBytes);
+  const auto warning = set_thread_stack_size(1);  // below PTHREAD_STACK_MIN
+  ASSERT_TRUE(warning.has_value());
+  EXPECT_NE(warning->find("stack size"), std::string::npos) << *warning;
+  ASSERT_EQ(pthread_setattr_default_np(&saved), 0);
+  pthread_attr_destroy(&saved);
 }
 
 TEST(RtThread, PacedLoopStopsOnRequest) {
