@@ -233,7 +233,17 @@ TEST_F(JointrigdTest, CrashDuringAnExperimentLosesNothing) {
   const std::int64_t q1 = submit(quick);
   const std::int64_t q2 = submit(quick);
   call("POST", "/api/v1/queue/pause", {}, 200);
-  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // > 2 chunks of 0.5 s recorded
+  // Kill once more than one chunk (4096 samples) is stored, however slow the machine is.
+  const std::string target =
+      "/api/v1/experiments/" + std::to_string(running) + "/samples?format=csv&channels=tau_s_Nm";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  for (;;) {
+    const auto r = http_request(daemon_->port(), "GET", target);
+    if (r.status == 200 && csv(r.body)["tau_s_Nm"].size() > 4096u) break;
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "no second chunk: " << r.body;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_EQ(status(running), "running");
   daemon_->kill();
 
   {
