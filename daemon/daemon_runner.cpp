@@ -287,10 +287,18 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
         warned_.push_back(w);
       }
     }
+    auto next_timing = std::chrono::steady_clock::now() + std::chrono::seconds(1);
     while (thread_.running()) {
       ctx.alive();
       if (ctx.stop.stop_requested()) abort.store(true);
       publish_live(e.id);
+      if (std::chrono::steady_clock::now() >= next_timing) {
+        next_timing += std::chrono::seconds(1);
+        json::object t = timing_json(thread_.stats().report().run);
+        t["type"] = "timing";
+        t["experiment"] = e.id;
+        publish(t);
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     thread_.join();

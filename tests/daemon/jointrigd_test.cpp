@@ -165,6 +165,46 @@ TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
   }
 }
 
+// The WebSocket stream carries the running experiment's telemetry at >= 200 Hz, contiguous, and
+// its timing about once a second.
+TEST_F(JointrigdTest, StreamCarriesLiveTelemetryAndTiming) {
+  start({"--pace", "realtime"});
+  std::vector<std::string> got;
+  std::thread reader(
+      [&] { got = test::websocket_read(daemon_->port(), "/api/v1/stream", 100, 20000); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the reader connects
+  json::value plan = json::parse(read_file(source_dir() / "rigs/plans/backdrive.json"));
+  plan.as_object()["duration_s"] = 3.0;
+  const std::int64_t id = submit(json::serialize(plan));
+  reader.join();
+  std::size_t samples = 0;
+  double first_t = -1.0, last_t = 0.0, dt = 0.0;
+  bool timing = false;
+  for (const auto& text : got) {
+    const json::object m = json::parse(text).as_object();
+    const std::string type(m.at("type").as_string());
+    if (type == "timing") {
+      timing = true;
+      EXPECT_GT(m.at("ticks").as_int64(), 0);
+      EXPECT_TRUE(m.at("wakeup_latency_us").as_object().contains("p99"));
+    }
+    if (type != "telemetry") continue;
+    EXPECT_EQ(m.at("experiment").as_int64(), id);
+    dt = m.at("dt_s").as_double();
+    const std::size_t n = m.at("channels").at("tau_s_Nm").as_array().size();
+    EXPECT_EQ(m.at("channels").at("a_l_rad_s2").as_array().size(), n);
+    if (first_t < 0.0) first_t = m.at("t_s").as_double();
+    last_t = m.at("t_s").as_double() + dt * static_cast<double>(n);
+    samples += n;
+  }
+  ASSERT_EQ(got.size(), 100u);
+  EXPECT_TRUE(timing);
+  ASSERT_GT(samples, 100u);
+  EXPECT_LE(dt, 1.0 / 200.0);
+  // Contiguous: as many samples as the time they span at dt, i.e. at least 200 per second.
+  EXPECT_NEAR(static_cast<double>(samples), (last_t - first_t) / dt, 1.0);
+}
+
 // The list is answered from a cache; every change of the store shows in the next answer.
 TEST_F(JointrigdTest, TheExperimentListFollowsEveryChange) {
   start({"--pace", "fast"});
