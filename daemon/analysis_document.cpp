@@ -1,0 +1,469 @@
+#include "daemon/analysis_document.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "rt_core/analysis/drivability.hpp"
+#include "rt_core/analysis/frequency_response.hpp"
+#include "rt_core/analysis/joint_loop.hpp"
+#include "rt_core/analysis/loop_cut.hpp"
+#include "rt_core/analysis/margins.hpp"
+#include "rt_core/analysis/robustness.hpp"
+#include "rt_core/analysis/stability.hpp"
+
+namespace jointrig {
+
+namespace {
+
+using namespace jointrig::analysis;
+
+// The K_e sweep of Tables 2.1 and 4.2, the default of robustness.
+const std::vector<double> kTableSweep = {0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 5.5};
+
+// JSON has no infinity or NaN.
+boost::json::value num(double x) {
+  return std::isfinite(x) ? boost::json::value(x) : boost::json::value(nullptr);
+}
+
+boost::json::array arr(const std::vector<double>& v) {
+  boost::json::array a;
+  for (const double x : v) a.push_back(num(x));
+  return a;
+}
+
+// The request field a design error names: "controller.options.x must ..." -> "options.x",
+// "controller.poles_rad_s: ..." -> "poles_rad_s", anything else -> "controller".
+std::string design_field(const std::string& message) {
+  const std::string prefix = "controller.";
+  if (message.rfind(prefix, 0) != 0) return "controller";
+  const std::string rest = message.substr(prefix.size());
+  const std::string field = rest.substr(0, rest.find_first_of(": "));
+  if (field == "type" || field.empty()) return "controller";
+  return field;
+}
+
+class Analysis {
+ public:
+  Analysis(const AnalysisRequest& r, const RigProfile& profile, const AnalysisLimits& limits,
+           AnalysisCsv csv)
+      : r_(r), profile_(profile), with_csv_(csv == AnalysisCsv::yes) {
+    const auto& kinds = analysis_kinds();
+    if (std::find(kinds.begin(), kinds.end(), r.what) == kinds.end()) {
+      std::string known;
+      for (const auto& k : kinds) known += (known.empty() ? "" : ", ") + k;
+      throw AnalysisError("what", "unknown analysis '" + r.what + "' (known: " + known + ")");
+    }
+    for (const double x : r.ke_ratios) {
+      if (!std::isfinite(x) || x <= 0.0) {
+        throw AnalysisError("ke_ratios",
+                            "must be positive and finite (got " + std::to_string(x) + ")");
+      }
+    }
+    if (limits.max_ke_ratios != 0 && r.ke_ratios.size() > limits.max_ke_ratios) {
+      throw AnalysisError("ke_ratios", "at most " + std::to_string(limits.max_ke_ratios) +
+                                           " ratios (got " + std::to_string(r.ke_ratios.size()) +
+                                           ")");
+    }
+    if (r.free_load && !r.ke_ratios.empty()) {
+      throw AnalysisError("free_load", "conflicts with {ke_ratios}");
+    }
+    if (r.free_load && r.what == "ke-boundary") {
+      throw AnalysisError("free_load", "ke-boundary searches K_e itself");
+    }
+    if (!std::isfinite(r.w_min_rad_s) || r.w_min_rad_s <= 0.0) {
+      throw AnalysisError("w_min_rad_s", "must be positive and finite");
+    }
+    period_s_ = r.discrete ? profile_.period_s : 0.0;
+    const double nyquist = std::numbers::pi / profile_.period_s;
+    w_max_ = r.w_max_rad_s != 0.0 ? r.w_max_rad_s : (r.discrete ? nyquist : 1e5);
+    if (!std::isfinite(w_max_) || w_max_ <= r.w_min_rad_s) {
+      throw AnalysisError(
+          "w_max_rad_s", "must be finite and greater than {w_min_rad_s} (empty or inverted range)");
+    }
+    if (r.discrete && w_max_ > nyquist * (1.0 + 1e-12)) {
+      throw AnalysisError("w_max_rad_s", "exceeds the Nyquist frequency " +
+                                             std::to_string(nyquist) +
+                                             " rad/s of the profile's period with {discrete}");
+    }
+    if (r.points < 2) throw AnalysisError("points", "must be at least 2");
+    if (limits.max_points != 0 && r.points > limits.max_points) {
+      throw AnalysisError("points", "must be at most " + std::to_string(limits.max_points));
+    }
+    if (!(r.ke_min > 0.0 && r.ke_min < 1.0)) throw AnalysisError("ke_min", "must be in (0, 1)");
+    if (!(r.ke_max > 1.0) || !std::isfinite(r.ke_max)) {
+      throw AnalysisError("ke_max", "must be finite and greater than 1");
+    }
+    try {
+      (void)make_controller(r.controller, profile_.plant, profile_.period_s);
+    } catch (const std::invalid_argument& e) {
+      throw AnalysisError::of_design(e);
+    }
+    grid_ = logspace(r.w_min_rad_s, w_max_, r.points);
+    model_.torque_sensor_lag = r.sensor_lags;
+    model_.accelerometer_lag = r.sensor_lags;
+  }
+
+  AnalysisResult run() {
+    boost::json::object d = document();
+    return {std::move(d), std::move(text_), with_csv_ ? std::move(csv_) : std::string()};
+  }
+
+ private:
+  boost::json::object document() {
+    boost::json::object out{
+        {"what", r_.what},          {"controller", r_.controller.type},
+        {"profile", profile_.name}, {"discrete", r_.discrete},
+        {"period_s", period_s_},    {"Ken_Nm_rad", nominal_ke(r_.controller, profile_.plant)}};
+    if (r_.what == "bode") bode(out);
+    if (r_.what == "margins") margins_of(out);
+    if (r_.what == "poles") poles(out);
+    if (r_.what == "drivability") drivability(out);
+    if (r_.what == "robustness") robustness(out);
+    if (r_.what == "ke-boundary") boundary(out);
+    return out;
+  }
+
+  std::vector<double> ratios(std::vector<double> fallback) const {
+    if (r_.free_load) return {0.0};
+    return r_.ke_ratios.empty() ? fallback : r_.ke_ratios;
+  }
+
+  static const char* verdict(const PoleReport& p) {
+    return p.stable ? "stable" : p.marginal ? "marginal" : "unstable";
+  }
+
+  Diagram loop_at(double ke_ratio) const {
+    JointLoopOptions o;
+    o.ke_ratio = ke_ratio;
+    o.model = model_;
+    return joint_loop(r_.controller, profile_.plant, profile_.period_s, o);
+  }
+
+  // The cut signal: the request's, else the controller's "loop_feedback", else the plant input.
+  std::string cut_signal(const Diagram& loop) const {
+    if (!r_.cut.empty()) return r_.cut;
+    for (const auto& n : loop.nodes()) {
+      for (const auto& s : n.outputs) {
+        if (s == kLoopFeedback) return s;
+      }
+    }
+    return "iq_ref_A";
+  }
+
+  StateSpace open_loop_at(double ke_ratio, std::string& cut) const {
+    const Diagram loop = loop_at(ke_ratio);
+    cut = cut_signal(loop);
+    try {
+      return open_loop(loop, cut, period_s_);
+    } catch (const std::invalid_argument& e) {
+      throw AnalysisError("cut", e.what());
+    }
+  }
+
+  void curve(boost::json::object& o, const std::vector<std::complex<double>>& h,
+             const std::string& label) {
+    const auto mag = magnitude_db(h);
+    const auto ph = unwrapped_phase_deg(h);
+    o["omega_rad_s"] = arr(grid_);
+    o["magnitude_dB"] = arr(mag);
+    o["phase_deg"] = arr(ph);
+    for (std::size_t i = 0; with_csv_ && i < grid_.size(); ++i) {
+      csv_ += label + "," + std::to_string(grid_[i]) + "," + std::to_string(mag[i]) + "," +
+              std::to_string(ph[i]) + "\n";
+    }
+  }
+
+  void bode(boost::json::object& out) {
+    csv_ = "ke_ratio,omega_rad_s,magnitude_dB,phase_deg\n";
+    boost::json::array curves;
+    std::string cut;
+    for (const double r : ratios({1.0})) {
+      const StateSpace l = open_loop_at(r, cut);
+      boost::json::object c{{"ke_ratio", r}, {"order", l.states()}};
+      curve(c, FrequencyResponse(l).siso(grid_), std::to_string(r));
+      curves.push_back(std::move(c));
+      text_ += "open loop at " + cut + ", K_e = " + std::to_string(r) +
+               " K_en: " + std::to_string(l.states()) + " states, " + std::to_string(grid_.size()) +
+               " points (use --json or --csv for the curve)\n";
+    }
+    out["cut"] = cut;
+    out["curves"] = std::move(curves);
+  }
+
+  void margins_of(boost::json::object& out) {
+    boost::json::array results;
+    std::string cut;
+    for (const double r : ratios({1.0})) {
+      const StateSpace l = open_loop_at(r, cut);
+      const LoopMargins m = margins(l, grid_);
+      const PoleReport poles = pole_report(loop_at(r).linear_model(period_s_));
+      const bool stable = poles.stable;
+      boost::json::array pc, gc;
+      for (const auto& c : m.phase_crossovers) {
+        pc.push_back({{"omega_rad_s", c.omega_rad_s}, {"gain_margin_dB", num(c.margin)}});
+      }
+      for (const auto& c : m.gain_crossovers) {
+        gc.push_back({{"omega_rad_s", c.omega_rad_s}, {"phase_margin_deg", c.margin}});
+      }
+      boost::json::object o{{"ke_ratio", r},
+                            {"closed_loop_stable", stable},
+                            {"closed_loop", verdict(poles)},
+                            {"phase_crossovers", std::move(pc)},
+                            {"gain_crossovers", std::move(gc)}};
+      o["gain_margin_dB"] = m.gain_margin ? num(m.gain_margin->margin) : nullptr;
+      o["gain_margin_omega_rad_s"] = m.gain_margin ? num(m.gain_margin->omega_rad_s) : nullptr;
+      o["phase_margin_deg"] = m.phase_margin ? num(m.phase_margin->margin) : nullptr;
+      o["phase_margin_omega_rad_s"] = m.phase_margin ? num(m.phase_margin->omega_rad_s) : nullptr;
+      o["smallest_gain_margin_dB"] =
+          m.smallest_gain_margin ? num(m.smallest_gain_margin->margin) : nullptr;
+      o["smallest_phase_margin_deg"] =
+          m.smallest_phase_margin ? num(m.smallest_phase_margin->margin) : nullptr;
+      results.push_back(std::move(o));
+      text_ += "K_e = " + std::to_string(r) + " K_en: GM = " +
+               (m.gain_margin ? std::to_string(m.gain_margin->margin) + " dB at " +
+                                    std::to_string(m.gain_margin->omega_rad_s) + " rad/s"
+                              : std::string("none")) +
+               ", PM = " +
+               (m.phase_margin ? std::to_string(m.phase_margin->margin) + " deg at " +
+                                     std::to_string(m.phase_margin->omega_rad_s) + " rad/s"
+                               : std::string("none")) +
+               " (lowest-frequency crossovers; " + std::to_string(m.phase_crossovers.size()) +
+               " phase and " + std::to_string(m.gain_crossovers.size()) +
+               " gain crossovers, smallest GM " +
+               (m.smallest_gain_margin ? std::to_string(m.smallest_gain_margin->margin) : "-") +
+               " dB, smallest PM " +
+               (m.smallest_phase_margin ? std::to_string(m.smallest_phase_margin->margin) : "-") +
+               " deg), closed loop " + verdict(poles) + "\n";
+    }
+    out["cut"] = cut;
+    out["headline"] =
+        "gain_margin_dB and phase_margin_deg are at the lowest-frequency crossover (the "
+        "dissertation's tables); smallest_* are the crossovers with the smallest |margin|";
+    out["results"] = std::move(results);
+  }
+
+  void poles(boost::json::object& out) {
+    boost::json::array results;
+    for (const double r : ratios({1.0})) {
+      const PoleReport p = pole_report(loop_at(r).linear_model(period_s_));
+      boost::json::array list;
+      for (const auto& z : p.poles) list.push_back({{"re", z.real()}, {"im", z.imag()}});
+      results.push_back({{"ke_ratio", r},
+                         {"stable", p.stable},
+                         {"marginal", p.marginal},
+                         {"closed_loop", verdict(p)},
+                         {r_.discrete ? "max_abs_z" : "max_real_rad_s", p.worst},
+                         {"poles", std::move(list)}});
+      text_ += "K_e = " + std::to_string(r) + " K_en: " + std::to_string(p.poles.size()) +
+               " poles, " + verdict(p) + ", " + (r_.discrete ? "max |z| = " : "max Re s = ") +
+               std::to_string(p.worst) + "\n";
+      for (const auto& z : p.poles) {
+        text_ += "  " + std::to_string(z.real()) + (z.imag() < 0 ? " - " : " + ") +
+                 std::to_string(std::abs(z.imag())) + "j\n";
+      }
+    }
+    out["results"] = std::move(results);
+  }
+
+  void drivability(boost::json::object& out) {
+    csv_ = "ke_ratio,function,omega_rad_s,magnitude_dB,phase_deg\n";
+    const IdealDrivability ideal = ideal_drivability(profile_.plant);
+    const std::pair<const char*, double> ideals[] = {
+        {"G_bf", ideal.G_bf}, {"G_b", ideal.G_b}, {"G_f", ideal.G_f}, {"G_fb", ideal.G_fb}};
+    boost::json::object io;
+    for (const auto& [name, v] : ideals) {
+      io[name] = {{"value", v}, {"magnitude_dB", 20.0 * std::log10(std::abs(v))}};
+    }
+    out["ideal"] = std::move(io);
+    out["inputs"] =
+        "tau_l^ext: external torque on the load (against positive motion); tau_m: motor torque "
+        "added at the plant's current input as tau_m / K_t, unseen by the controller";
+    boost::json::array results;
+    for (const double r : ratios({0.0})) {
+      const DrivabilityMatrix m = drivability_matrix(loop_at(r), period_s_);
+      const std::pair<const char*, const StateSpace*> fs[] = {
+          {"G_bf", &m.G_bf}, {"G_b", &m.G_b}, {"G_f", &m.G_f}, {"G_fb", &m.G_fb}};
+      boost::json::object fo;
+      text_ += "K_e = " + std::to_string(r) + " K_en:\n";
+      for (const auto& [name, sys] : fs) {
+        const auto h = FrequencyResponse(*sys).siso(grid_);
+        boost::json::object c;
+        const auto mag = magnitude_db(h);
+        const auto peak = std::max_element(mag.begin(), mag.end());
+        c["low_frequency_dB"] = num(mag.front());
+        c["peak_dB"] = num(*peak);
+        c["peak_omega_rad_s"] = grid_[static_cast<std::size_t>(peak - mag.begin())];
+        curve(c, h, std::to_string(r) + "," + name);
+        text_ += std::string("  ") + name + ": " + std::to_string(mag.front()) + " dB at " +
+                 std::to_string(grid_.front()) + " rad/s, peak " + std::to_string(*peak) +
+                 " dB at " + std::to_string(grid_[static_cast<std::size_t>(peak - mag.begin())]) +
+                 " rad/s\n";
+        fo[name] = std::move(c);
+      }
+      results.push_back({{"ke_ratio", r}, {"functions", std::move(fo)}});
+    }
+    out["results"] = std::move(results);
+  }
+
+  void robustness(boost::json::object& out) {
+    csv_ = "ke_ratio,omega_rad_s,T_dB,inv_delta_dB\n";
+    std::string cut;
+    const StateSpace nominal = open_loop_at(1.0, cut);
+    boost::json::array results;
+    for (const double r : ratios(kTableSweep)) {
+      const SmallGain g = small_gain(nominal, open_loop_at(r, cut), grid_);
+      results.push_back({{"ke_ratio", r},
+                         {"holds", g.holds},
+                         {"worst_ratio", num(g.worst_ratio)},
+                         {"worst_omega_rad_s", g.worst_omega_rad_s},
+                         {"omega_rad_s", arr(grid_)},
+                         {"T_dB", arr(g.T_dB)},
+                         {"inv_delta_dB", arr(g.inv_delta_dB)}});
+      for (std::size_t i = 0; with_csv_ && i < grid_.size(); ++i) {
+        csv_ += std::to_string(r) + "," + std::to_string(grid_[i]) + "," +
+                std::to_string(g.T_dB[i]) + "," + std::to_string(g.inv_delta_dB[i]) + "\n";
+      }
+      text_ += "K_e = " + std::to_string(r) + " K_en: |T| < |Delta^-1| " +
+               (g.holds ? "holds" : "FAILS") +
+               ", worst |T Delta| = " + std::to_string(g.worst_ratio) + " at " +
+               std::to_string(g.worst_omega_rad_s) + " rad/s\n";
+    }
+    out["cut"] = cut;
+    out["condition"] = "|T(jw)| < |Delta(jw)^-1| over the band, (2.61)";
+    out["results"] = std::move(results);
+  }
+
+  // A geometric scan by factors of 2 from 1 to ke_min and ke_max, then bisection: at most
+  // log2(ke_max / ke_min) + 2 x ~20 pole reports, whatever the bounds.
+  void boundary(boost::json::object& out) {
+    const auto stable_at = [&](double r) {
+      return pole_report(loop_at(r).linear_model(period_s_)).stable;
+    };
+    KeBoundary b;
+    try {
+      b = ke_boundary(stable_at, r_.ke_min, r_.ke_max);
+    } catch (const std::invalid_argument& e) {
+      throw AnalysisError("controller", e.what());
+    }
+    out["upper_ke_ratio"] = b.upper ? num(*b.upper) : nullptr;
+    out["lower_ke_ratio"] = b.lower ? num(*b.lower) : nullptr;
+    out["searched"] = {b.min_ratio, b.max_ratio};
+    const auto show = [](const std::optional<double>& x, const char* none) {
+      return x ? std::to_string(*x) + " K_en" : std::string(none);
+    };
+    text_ += "stable from K_e = " + show(b.lower, "(below the search)") + " to " +
+             show(b.upper, "(above the search)") + " (searched " + std::to_string(b.min_ratio) +
+             " ... " + std::to_string(b.max_ratio) + " K_en)\n";
+  }
+
+  const AnalysisRequest& r_;
+  const RigProfile& profile_;
+  bool with_csv_;
+  double period_s_ = 0.0;
+  double w_max_ = 0.0;
+  std::vector<double> grid_;
+  PlantModelOptions model_;
+  std::string text_;
+  std::string csv_;
+};
+
+}  // namespace
+
+const std::vector<std::string>& analysis_kinds() {
+  static const std::vector<std::string> kinds = {"bode",        "margins",    "poles",
+                                                 "drivability", "robustness", "ke-boundary"};
+  return kinds;
+}
+
+AnalysisError::AnalysisError(std::string field, const std::string& problem)
+    : AnalysisError(field, problem,
+                    field + ": " + render(problem, [](const std::string& f) { return f; })) {}
+
+std::string AnalysisError::render(const std::string& text,
+                                  const std::function<std::string(const std::string&)>& name) {
+  std::string out;
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t open = text.find('{', at);
+    const std::size_t close = open == std::string::npos ? open : text.find('}', open);
+    if (close == std::string::npos) break;
+    out += text.substr(at, open - at) + name(text.substr(open + 1, close - open - 1));
+    at = close + 1;
+  }
+  return out + text.substr(at);
+}
+
+AnalysisError::AnalysisError(std::string field, std::string problem, const std::string& what)
+    : std::invalid_argument(what), field_(std::move(field)), problem_(std::move(problem)) {}
+
+AnalysisError AnalysisError::of_design(const std::invalid_argument& e) {
+  return {design_field(e.what()), {}, e.what()};
+}
+
+AnalysisRequest analysis_request(const std::string& what, const boost::json::object& body) {
+  AnalysisRequest r;
+  r.what = what;
+  const auto number = [](const boost::json::value& v, const std::string& field) {
+    if (!v.is_number()) throw AnalysisError(field, "must be a number");
+    return v.to_number<double>();
+  };
+  const auto numbers = [&](const boost::json::value& v, const std::string& field) {
+    if (!v.is_array()) throw AnalysisError(field, "must be an array of numbers");
+    std::vector<double> out;
+    for (const auto& x : v.as_array()) out.push_back(number(x, field));
+    return out;
+  };
+  const auto flag = [](const boost::json::value& v, const std::string& field) {
+    if (!v.is_bool()) throw AnalysisError(field, "must be true or false");
+    return v.as_bool();
+  };
+  const auto text = [](const boost::json::value& v, const std::string& field) {
+    if (!v.is_string()) throw AnalysisError(field, "must be a string");
+    return std::string(v.as_string());
+  };
+  static const std::vector<std::string> known = {
+      "profile",     "controller",  "options", "poles_rad_s", "ke_ratios",
+      "w_min_rad_s", "w_max_rad_s", "points",  "discrete",    "sensor_lags",
+      "free_load",   "cut",         "ke_min",  "ke_max"};
+  for (const auto& [key, v] : body) {
+    const std::string k(key);
+    if (std::find(known.begin(), known.end(), k) == known.end()) {
+      std::string list;
+      for (const auto& n : known) list += (list.empty() ? "" : ", ") + n;
+      throw AnalysisError(k, "unknown field (known: " + list + ")");
+    }
+    if (k == "controller") r.controller.type = text(v, k);
+    if (k == "options") {
+      if (!v.is_object()) throw AnalysisError(k, "must be an object of numbers");
+      for (const auto& [name, x] : v.as_object()) {
+        const std::string field = "options." + std::string(name);
+        r.controller.options[std::string(name)] = number(x, field);
+      }
+    }
+    if (k == "poles_rad_s") r.controller.poles_rad_s = numbers(v, k);
+    if (k == "ke_ratios") r.ke_ratios = numbers(v, k);
+    if (k == "w_min_rad_s") r.w_min_rad_s = number(v, k);
+    if (k == "w_max_rad_s") r.w_max_rad_s = number(v, k);
+    if (k == "points") {
+      const double p = number(v, k);
+      if (!std::isfinite(p) || p != std::floor(p)) throw AnalysisError(k, "must be an integer");
+      r.points = p > 1e9 ? 1000000000 : p < -1e9 ? -1000000000 : static_cast<int>(p);
+    }
+    if (k == "discrete") r.discrete = flag(v, k);
+    if (k == "sensor_lags") r.sensor_lags = flag(v, k);
+    if (k == "free_load") r.free_load = flag(v, k);
+    if (k == "cut") r.cut = text(v, k);
+    if (k == "ke_min") r.ke_min = number(v, k);
+    if (k == "ke_max") r.ke_max = number(v, k);
+  }
+  if (!body.contains("controller")) throw AnalysisError("controller", "is required");
+  return r;
+}
+
+AnalysisResult analyze(const AnalysisRequest& request, const RigProfile& profile,
+                       const AnalysisLimits& limits, AnalysisCsv csv) {
+  return Analysis(request, profile, limits, csv).run();
+}
+
+}  // namespace jointrig
