@@ -4,9 +4,13 @@
 #include <cmath>
 #include <numbers>
 
+#include "daemon/analysis_document.hpp"
 #include "daemon/design_document.hpp"
 #include "daemon/plan.hpp"
 #include "db/errors.hpp"
+#include "rt_core/analysis/drivability.hpp"
+#include "rt_core/analysis/frequency_response.hpp"
+#include "rt_core/analysis/joint_loop.hpp"
 #include "rt_core/frf.hpp"
 #include "web/api_error.hpp"
 
@@ -16,6 +20,11 @@ namespace json = boost::json;
 using web::ApiError;
 
 namespace {
+
+// What a viewer may ask of the HTTP threads: the heaviest request (drivability, 4 functions at
+// each of 8 ratios x 5000 points) takes about a quarter of a second of CPU and makes 10 MB of
+// JSON (tests/bench/analysis_document_bench.cpp).
+constexpr AnalysisLimits kAnalysisLimits{5000, 8};
 
 // Runs `f`, translating the daemon's typed errors into API errors.
 template <class F>
@@ -40,6 +49,48 @@ json::value parse_or_null(const std::string& text) {
 
 json::value text_or_null(const std::string& s) {
   return s.empty() ? json::value(nullptr) : json::value(s);
+}
+
+// |h| [dB]; null where it is not finite (JSON has no infinity).
+json::value db_or_null(std::complex<double> h) {
+  const double v = 20.0 * std::log10(std::abs(h));
+  return std::isfinite(v) ? json::value(v) : json::value(nullptr);
+}
+
+// The analytic G_bf = a_l / tau_l^ext (2.7) of a run at w [rad/s], and what it is: the plan's
+// controller, designed for the profile's nominal plant as the run designed it, closed around the
+// linear nominal plant (rt_core/analysis/joint_loop.hpp) in discrete time at the control period,
+// with the run's environment: a free load for mode "none", the spring K_e of the run's rig
+// configuration for "bilateral" (as K_e / K_en). A unilateral wall has no linear model (the load
+// leaves it and comes back): no curve, the note says why.
+struct AnalyticGbf {
+  std::vector<std::complex<double>> h;  ///< empty: none
+  std::string note;
+};
+
+AnalyticGbf analytic_gbf(const ExperimentPlan& plan, const RigProfile& profile,
+                         const std::vector<double>& w) {
+  const SimConfig sim = sim_config_for(plan, profile).effective();
+  const std::string& c = plan.controller.type;
+  if (sim.environment.mode == EnvironmentMode::unilateral) {
+    return {{},
+            "none: a unilateral wall is not linear (run with the environment's mode none or "
+            "bilateral, or the ideal rig, for an analytic curve)"};
+  }
+  analysis::JointLoopOptions o;
+  o.ke_ratio = 0.0;
+  std::string environment = "free load";
+  if (sim.environment.mode == EnvironmentMode::bilateral) {
+    const double ken = analysis::nominal_ke(plan.controller, profile.plant);
+    o.ke_ratio = sim.environment.Ke_Nm_rad / ken;
+    environment = "K_e = " + std::to_string(sim.environment.Ke_Nm_rad) +
+                  " N m/rad = " + std::to_string(o.ke_ratio) + " K_en";
+  }
+  const Diagram loop = analysis::joint_loop(plan.controller, profile.plant, profile.period_s, o);
+  const auto m = analysis::drivability_matrix(loop, profile.period_s);
+  return {analysis::FrequencyResponse(m.G_bf).siso(w),
+          c + " on the linear nominal plant of profile " + profile.name + ", " + environment +
+              ", discrete at Ts"};
 }
 
 }  // namespace
@@ -285,64 +336,86 @@ json::value LabService::frf(std::int64_t id) {
     if (x.size() < segment) throw ApiError::conflict("the run is too short for a response");
     const FrequencyResponse h = h1_estimate(x, y, 1.0 / s.period_s, segment, SpectralWindow::hann);
     // G_bf = a_l / tau_l^ext with tau_l^ext = -tau_d (rt_core/types.hpp).
-    const PlantParams& p = runner_.profile().plant;
-    json::array w, mag, phase, coh;
-    for (std::size_t i = 1; i < h.h.size(); ++i) {
+    const RigProfile& profile = runner_.profile();
+    std::vector<double> w;
+    std::vector<std::complex<double>> g;
+    json::array coh;
+    for (std::size_t i = 0; i < h.h.size(); ++i) {  // h1_estimate has no DC bin
       const double f = h.frequency_hz[i];
       if (f < 1.0 || f > 300.0) continue;
-      const std::complex<double> g = -h.h[i];
-      w.emplace_back(2.0 * std::numbers::pi * f);
-      mag.emplace_back(20.0 * std::log10(std::abs(g)));
-      phase.emplace_back(std::arg(g) * 180.0 / std::numbers::pi);
+      w.push_back(2.0 * std::numbers::pi * f);
+      g.push_back(-h.h[i]);
       coh.emplace_back(h.coherence[i]);
+    }
+    AnalyticGbf analytic_curve;
+    try {
+      analytic_curve = analytic_gbf(*plan_from_json(json::parse(e.plan_json)), profile, w);
+    } catch (const std::exception& ex) {
+      analytic_curve = {
+          {}, std::string("none: the run's plan does not fit the daemon's profile: ") + ex.what()};
+    }
+    const std::vector<std::complex<double>>& model = analytic_curve.h;
+    const std::vector<double> model_phase = analysis::unwrapped_phase_deg(model);
+    json::array mag, phase, model_mag;
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      mag.push_back(db_or_null(g[i]));
+      // The measured phase on the 360 deg branch nearest the analytic curve's.
+      const double p = std::arg(g[i]) * 180.0 / std::numbers::pi;
+      phase.emplace_back(model.empty() ? p : p + 360.0 * std::round((model_phase[i] - p) / 360.0));
+      if (!model.empty()) model_mag.push_back(db_or_null(model[i]));
+    }
+    json::value analytic = nullptr;
+    if (!model.empty()) {
+      analytic = {{"mag_db", std::move(model_mag)}, {"phase_deg", json::value_from(model_phase)}};
     }
     return json::value{{"input", "tau_l^ext = -tau_d [N m]"},
                        {"output", "a_l [rad/s^2]"},
-                       {"w_rad_s", std::move(w)},
+                       {"w_rad_s", json::value_from(w)},
                        {"measured", {{"mag_db", mag}, {"phase_deg", phase}, {"coherence", coh}}},
-                       {"analytic", nullptr},
-                       {"ideal_mag_db", 20.0 * std::log10(1.0 / p.Jl_kgm2)}};
+                       {"analytic", std::move(analytic)},
+                       {"analytic_model", analytic_curve.note},
+                       {"ideal_mag_db", 20.0 * std::log10(1.0 / profile.plant.Jl_kgm2)}};
   });
 }
 
 json::value LabService::analysis(const std::string& kind, const json::object& params) {
-  if (kind != "design") throw ApiError::not_found("analysis '" + kind + "' is not available");
-  const auto* controller = params.if_contains("controller");
-  if (controller == nullptr || !controller->is_string()) {
-    throw ApiError::bad_request("controller must be a controller name", "controller");
+  std::vector<std::string> kinds = analysis_kinds();
+  kinds.insert(kinds.begin(), "design");
+  if (std::find(kinds.begin(), kinds.end(), kind) == kinds.end()) {
+    std::string known;
+    for (const auto& k : kinds) known += (known.empty() ? "" : ", ") + k;
+    throw ApiError::not_found("no analysis '" + kind + "' (known: " + known + ")");
   }
-  ControllerSpec spec;
-  spec.type = std::string(controller->as_string());
-  if (const auto* o = params.if_contains("options"); o != nullptr && o->is_object()) {
-    for (const auto& [k, v] : o->as_object()) {
-      if (!v.is_number())
-        throw ApiError::bad_request("options." + std::string(k) + " must be a number",
-                                    "options." + std::string(k));
-      spec.options[std::string(k)] = v.to_number<double>();
-    }
-  }
-  if (const auto* ps = params.if_contains("poles_rad_s"); ps != nullptr && ps->is_array()) {
-    for (const auto& v : ps->as_array()) {
-      if (!v.is_number()) throw ApiError::bad_request("poles_rad_s must be numbers", "poles_rad_s");
-      spec.poles_rad_s.push_back(v.to_number<double>());
-    }
-  }
-  RigProfile profile = runner_.profile();
-  if (const auto* pr = params.if_contains("profile"); pr != nullptr && pr->is_string()) {
-    try {
-      profile = load_profile(std::string(pr->as_string()));
-    } catch (const std::exception& e) {
-      throw ApiError::bad_request(e.what(), "profile");
-    }
-  }
-  Design d;
   try {
-    d = design_controller(spec, profile.plant);
-  } catch (const std::invalid_argument& e) {
-    const std::string m = e.what();
-    throw ApiError::bad_request(m, m.rfind("controller.", 0) == 0 ? m.substr(0, m.find(':')) : "");
+    const AnalysisRequest request = analysis_request(kind, params);
+    const RigProfile profile = profile_of(params);
+    if (kind != "design") return analyze(request, profile, kAnalysisLimits).document;
+    try {
+      return design_document(design_controller(request.controller, profile.plant), profile);
+    } catch (const std::invalid_argument& e) {
+      throw AnalysisError::of_design(e);
+    }
+  } catch (const AnalysisError& e) {
+    throw ApiError::bad_request(e.what(), e.field());
   }
-  return design_document(d, profile);
+}
+
+// The daemon's own profile, or a builtin one by name; never a path (the caller is a viewer).
+RigProfile LabService::profile_of(const json::object& params) const {
+  const auto* p = params.if_contains("profile");
+  if (p == nullptr) return runner_.profile();
+  if (!p->is_string()) throw AnalysisError("profile", "must be a profile name");
+  const std::string name(p->as_string());
+  if (name == runner_.profile().name) return runner_.profile();
+  const auto builtin = builtin_profiles();
+  if (std::find(builtin.begin(), builtin.end(), name) == builtin.end()) {
+    std::string known = runner_.profile().name;
+    for (const auto& b : builtin) {
+      if (b != runner_.profile().name) known += ", " + b;
+    }
+    throw AnalysisError("profile", "unknown profile '" + name + "' (known: " + known + ")");
+  }
+  return load_profile(name);
 }
 
 json::value LabService::plan_schema() {

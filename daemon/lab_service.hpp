@@ -54,6 +54,7 @@ class LabService : public web::LabApi {
  private:
   boost::json::object experiment_json(const db::ExperimentRecord& e);
   std::optional<db::RunRecord> last_run(std::int64_t id);
+  RigProfile profile_of(const boost::json::object& params) const;
   void event(const std::string& name, std::optional<std::int64_t> id);
 
   db::Store& store_;

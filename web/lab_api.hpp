@@ -58,7 +58,8 @@ class LabApi {
   virtual boost::json::value metrics(std::int64_t id) = 0;
   virtual boost::json::value frf(std::int64_t id) = 0;
 
-  /// kind: design, bode, margins, poles, drivability, robustness; params as the CLI's options.
+  /// kind: design, bode, margins, poles, drivability, robustness, ke-boundary; params: the
+  /// request body of API.md (the fields of `jointrig analyze`).
   virtual boost::json::value analysis(const std::string& kind,
                                       const boost::json::object& params) = 0;
   /// The plan JSON Schema (for the dashboard's generated form).
