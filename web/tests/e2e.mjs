@@ -217,6 +217,12 @@ async function main() {
     await fillIfEmpty('input[type="text"][data-testid="field-controller.type"]', 'ttc_mnc');
     const duration = await page.$(`${form} input[type="number"][data-testid="field-duration_s"]`);
     if (duration) await duration.fill('4');
+    // The example's free load (a unilateral wall has no analytic response to compare with).
+    const mode = await page.$(`${form} select[data-testid="field-rig.environment.mode"]`);
+    if (mode) {
+      const none = await mode.evaluate((s) => [...s.options].find((o) => o.textContent.trim() === 'none')?.value ?? null);
+      if (none !== null) await mode.selectOption(none);
+    }
     const kind = await page.$(`${form} select[data-testid="oneof-disturbance"]`);
     if (kind) {
       // A disturbance kind whose required numbers have no default: the example's pulse.
@@ -307,8 +313,30 @@ async function main() {
     const px = await colouredPixels(page, tid('bode-plot'));
     if (px < 300) throw new Error(`only ${px} coloured pixels on the Bode canvases`);
     await page.waitForSelector(`${tid('time-plots')} canvas`, { timeout: within(10000) });
+    const labels = await page.$$eval(`${tid('bode-plot-mag')} .u-legend .u-series`, (els) => els.map((e) => e.textContent));
+    if (!labels.some((l) => /analytic/.test(l))) throw new Error(`no analytic curve on the magnitude plot (series: ${labels.join(' | ')})`);
     await shot(page, 'result-bode');
   }, { needs: ['the experiment completes (results list)'] });
+
+  await check('the analysis page draws a Bode plot, margins and the back-drivability', async () => {
+    await page.goto(`${baseUrl}/#/analysis`);
+    await page.waitForSelector(`${tid('analysis-form')} select`, { timeout: within(15000) });
+    const points = Number(await page.inputValue(`${tid('analysis-form')} input[type="number"][max="5000"]`));
+    await page.click(tid('analysis-bode'));
+    await page.waitForSelector(`${tid('analysis-bode-plot')} canvas`, { timeout: within(15000) });
+    await page.waitForSelector(`${tid('margins-table')} ${tid('margins-row-0')}`, { timeout: within(15000) });
+    const drawn = Number(await page.getAttribute(tid('analysis-bode-plot-mag'), 'data-points'));
+    if (!(drawn >= points && points > 10)) throw new Error(`the Bode magnitude plot has ${drawn} points for a ${points}-point request`);
+    const stability = await page.getAttribute(tid('margins-stability-0'), 'data-state');
+    if (!['stable', 'marginal', 'unstable'].includes(stability)) throw new Error(`margins row 0 reads closed loop "${stability}"`);
+    const px = await colouredPixels(page, tid('analysis-bode-plot'));
+    if (px < 300) throw new Error(`only ${px} coloured pixels on the analysis Bode canvases`);
+    await page.click(tid('analysis-drivability'));
+    await page.waitForSelector(`${tid('drivability-plot')} canvas`, { timeout: within(15000) });
+    const series = await page.$$eval(`${tid('drivability-plot-mag')} .u-legend .u-series`, (els) => els.map((e) => e.textContent));
+    if (!series.some((l) => /ideal/.test(l))) throw new Error(`no ideal 1/J_ln line on the back-drivability plot (series: ${series.join(' | ')})`);
+    await shot(page, 'analysis');
+  }, { needs: ['sign in with the token'] });
 
   await check('E-STOP trips the supervisor and shows it', async () => {
     await page.click(tid('estop'));

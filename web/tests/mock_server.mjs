@@ -16,7 +16,7 @@ import { fileURLToPath } from 'node:url';
 
 import { acceptWebSocket } from './mock/websocket.mjs';
 import { planSchema, CONTROLLERS } from './mock/plan_schema.mjs';
-import { PROFILES, simulate, measuredFrf, metricsOf, design, margins, bodeCurve, logspace, rng } from './mock/physics.mjs';
+import { PROFILES, simulate, measuredFrf, metricsOf, design, loopCurve, loopMargins, bodeCurve, logspace, rng } from './mock/physics.mjs';
 import { validate, pathString } from '../static/js/schema.js';
 
 const HERE = dirname(fileURLToPath(import.meta.url));
@@ -275,41 +275,65 @@ export function startMock(options = {}) {
     return { period_s: sim.period_s, decimate: dec, first_index: i0, names, idx, sim };
   }
 
+  // POST /analysis/{kind}: the daemon's request validation and document shapes (web/API.md),
+  // with made-up loops; poles, robustness and ke-boundary are not in the mock.
+  const ANALYSIS_FIELDS = ['profile', 'controller', 'options', 'poles_rad_s', 'ke_ratios', 'w_min_rad_s',
+    'w_max_rad_s', 'points', 'discrete', 'sensor_lags', 'free_load', 'cut', 'ke_min', 'ke_max'];
+  const ANALYSIS_KINDS = ['design', 'bode', 'margins', 'poles', 'drivability', 'robustness', 'ke-boundary'];
   function analysis(kind, body) {
+    if (!ANALYSIS_KINDS.includes(kind)) throw notFound(`no analysis '${kind}' (known: ${ANALYSIS_KINDS.join(', ')})`);
+    if (!['design', 'bode', 'margins', 'drivability'].includes(kind)) throw notFound(`analysis '${kind}' is not in the mock (design, bode, margins, drivability)`);
+    for (const k of Object.keys(body)) {
+      if (!ANALYSIS_FIELDS.includes(k)) throw badRequest(`${k}: unknown field (known: ${ANALYSIS_FIELDS.join(', ')})`, k);
+    }
     const prof = body.profile ?? 'default';
-    const ctrl = body.controller ?? 'none';
-    if (!PROFILES[prof]) throw badRequest(`unknown profile '${prof}'`, 'profile');
-    if (!CONTROLLERS.includes(ctrl)) throw badRequest(`unknown controller '${ctrl}'; one of ${CONTROLLERS.join(', ')}`, 'controller');
+    const ctrl = body.controller;
+    if (typeof ctrl !== 'string') throw badRequest('controller: is required', 'controller');
+    if (!PROFILES[prof]) throw badRequest(`profile: unknown profile '${prof}' (known: ${Object.keys(PROFILES).join(', ')})`, 'profile');
+    if (!CONTROLLERS.includes(ctrl)) throw badRequest(`controller.type: unknown controller '${ctrl}' (known: ${CONTROLLERS.join(', ')})`, 'controller');
     const opt = body.options ?? {};
-    if (typeof opt !== 'object' || Array.isArray(opt)) throw badRequest('options must be an object', 'options');
+    if (typeof opt !== 'object' || Array.isArray(opt)) throw badRequest('options: must be an object of numbers', 'options');
     for (const [k, v] of Object.entries(opt)) {
-      if (typeof v !== 'number' || !(v > 0)) throw badRequest(`option ${k} must be a positive number`, `options.${k}`);
+      if (typeof v !== 'number' || !(v > 0)) throw badRequest(`controller.options.${k} must be positive and finite`, `options.${k}`);
     }
-    const poles = body.poles_rad_s ?? [];
-    if (!Array.isArray(poles) || poles.some((p) => typeof p !== 'number' || !(p > 0))) {
-      throw badRequest('poles_rad_s must be positive numbers', 'poles_rad_s');
-    }
+    const numbers = (v, field) => {
+      if (!Array.isArray(v) || v.some((x) => typeof x !== 'number' || !(x > 0))) throw badRequest(`${field}: must be positive numbers`, field);
+      return v;
+    };
+    const poles = numbers(body.poles_rad_s ?? [], 'poles_rad_s');
     if (kind === 'design') return design(prof, ctrl, poles, opt);
-    if (kind === 'margins') return margins(prof, ctrl);
-    if (kind === 'bode') {
-      const lo = body.w_min_rad_s ?? 1; const hi = body.w_max_rad_s ?? 1e4; const n = body.points ?? 400;
-      if (!(lo > 0)) throw badRequest('w_min_rad_s must be > 0', 'w_min_rad_s');
-      if (!(hi > lo)) throw badRequest('w_max_rad_s must be above w_min_rad_s', 'w_max_rad_s');
-      if (!Number.isInteger(n) || n < 2 || n > 10000) throw badRequest('points must be an integer in 2..10000', 'points');
-      const what = body.what ?? 'gbf';
-      if (what !== 'gbf') throw badRequest(`unknown response '${what}' (the mock knows gbf)`, 'what');
-      const w = logspace(lo, hi, n);
-      const p = PROFILES[prof].plant;
-      return {
-        w_rad_s: w,
-        curves: [
-          { name: `gbf ${ctrl}`, ...bodeCurve(p, ctrl, w) },
-          ...(ctrl === 'none' ? [] : [{ name: 'gbf none', ...bodeCurve(p, 'none', w) }]),
-        ],
-        ideal_mag_db: 20 * Math.log10(1 / p.Jl_kgm2),
-      };
+
+    const ratios = numbers(body.ke_ratios ?? [], 'ke_ratios');
+    if (ratios.length > 8) throw badRequest(`ke_ratios: at most 8 ratios (got ${ratios.length})`, 'ke_ratios');
+    if (body.free_load && ratios.length) throw badRequest('free_load: conflicts with ke_ratios', 'free_load');
+    const { plant, period_s: Ts } = PROFILES[prof];
+    const discrete = body.discrete ?? false;
+    const lo = body.w_min_rad_s ?? 1;
+    const hi = body.w_max_rad_s || (discrete ? Math.PI / Ts : 1e5);
+    const n = body.points ?? 1000;
+    if (!(lo > 0)) throw badRequest('w_min_rad_s: must be positive and finite', 'w_min_rad_s');
+    if (!(hi > lo) || (discrete && hi > Math.PI / Ts)) throw badRequest('w_max_rad_s: must be finite and greater than w_min_rad_s', 'w_max_rad_s');
+    if (!Number.isInteger(n) || n < 2 || n > 5000) throw badRequest(`points: must be an integer in 2..5000`, 'points');
+    const w = logspace(lo, hi, n);
+    const use = body.free_load ? [0] : ratios.length ? ratios : [kind === 'drivability' ? 0 : 1];
+    const head = { what: kind, controller: ctrl, profile: prof, discrete, period_s: discrete ? Ts : 0, Ken_Nm_rad: opt.Ken_Nm_rad ?? plant.Ke_Nm_rad };
+    const cut = body.cut || (['none', 'dob', 'ltc_dob'].includes(ctrl) ? 'iq_ref_A' : 'ctrl.loop_feedback');
+    if (kind === 'bode') return { ...head, cut, curves: use.map((r) => loopCurve(plant, ctrl, r, w)) };
+    if (kind === 'margins') {
+      return { ...head, cut, headline: 'gain_margin_dB and phase_margin_deg are at the lowest-frequency crossover', results: use.map((r) => loopMargins(plant, ctrl, r)) };
     }
-    throw notFound(`analysis '${kind}' is not in the mock (design, bode, margins)`);
+    const ideal = -1 / plant.Jl_kgm2;
+    const gbfCurve = () => {
+      const c = bodeCurve(plant, ctrl, w);
+      return { low_frequency_dB: c.mag_db[0], peak_dB: Math.max(...c.mag_db), peak_omega_rad_s: w[c.mag_db.indexOf(Math.max(...c.mag_db))],
+        omega_rad_s: w, magnitude_dB: c.mag_db, phase_deg: c.phase_deg };
+    };
+    return {
+      ...head,
+      ideal: { G_bf: { value: ideal, magnitude_dB: 20 * Math.log10(-ideal) } },
+      inputs: 'tau_l^ext: external torque on the load (the mock gives G_bf only)',
+      results: use.map((r) => ({ ke_ratio: r, functions: { G_bf: gbfCurve() } })),
+    };
   }
 
   async function readBody(req) {

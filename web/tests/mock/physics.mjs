@@ -121,6 +121,7 @@ export function measuredFrf(plant, controller, seed, wMin = 1, wMax = 3000) {
     w_rad_s: w,
     measured: { mag_db: mag, phase_deg: phase, coherence },
     analytic,
+    analytic_model: `${controller} on the mock's two-inertia model`,
     ideal_mag_db: 20 * Math.log10(1 / plant.Jl_kgm2),
     identified: {
       Jl_kgm2: plant.Jl_kgm2 * (1 + 0.03 * r.normal()),
@@ -291,33 +292,47 @@ export function design(profileName, controller, poles = [], options = {}) {
   };
 }
 
-/** Gain and phase margins of a made-up loop L(s) = k g² / (s (s + g)(s/ω_r + 1)). */
-export function margins(profileName, controller) {
-  const prof = PROFILES[profileName];
-  if (!prof) return null;
-  const p = prof.plant;
-  const wr = Math.sqrt(p.Ks_Nm_rad * (1 / p.Jl_kgm2 + 1 / (p.Jm_kgm2 * p.Rg ** 2)));
-  const k = 0.3 + 0.4 * compensation(controller);
+/** A made-up open loop L(jw) = k g^2 / (jw (jw + g)(jw/w_r + 1)), its gain k growing with the
+ *  environment's stiffness ratio (so that a stiff environment erodes the margins, as in Table 2.1). */
+function openLoop(plant, controller, keRatio) {
+  const wr = Math.sqrt(plant.Ks_Nm_rad * (1 / plant.Jl_kgm2 + 1 / (plant.Jm_kgm2 * plant.Rg ** 2)));
+  const k = (0.3 + 0.4 * compensation(controller)) * (1 + 0.3 * keRatio);
   const g = 300;
-  const L = (w) => {
+  return (w) => {
     const s = [0, w];
     const den = cx.mul(cx.mul(s, cx.add(s, [g, 0])), cx.add(cx.mul(s, [1 / wr, 0]), [1, 0]));
     return cx.div([k * g * g, 0], den);
   };
+}
+
+/** The open loop's curve at w, in the shape of the daemon's bode document. */
+export function loopCurve(plant, controller, keRatio, w) {
+  const L = openLoop(plant, controller, keRatio);
+  const h = w.map((x) => L(x));
+  return { ke_ratio: keRatio, order: 3, omega_rad_s: w, magnitude_dB: h.map(db), phase_deg: unwrap(h.map(deg)) };
+}
+
+/** One result of the daemon's margins document for the made-up loop. */
+export function loopMargins(plant, controller, keRatio) {
+  const L = openLoop(plant, controller, keRatio);
   const w = logspace(0.1, 1e5, 4000);
-  let wc = null; let wp = null;
+  const gc = [];
+  const pc = [];
   for (let i = 1; i < w.length; i++) {
-    if (wc === null && db(L(w[i - 1])) >= 0 && db(L(w[i])) < 0) wc = w[i];
-    if (wp === null && deg(L(w[i - 1])) > -180 + 1e-9 && deg(L(w[i])) <= -180 + 1e-9) wp = w[i];
-    if (wp === null && deg(L(w[i - 1])) < 0 && deg(L(w[i])) > 0) wp = w[i];
+    const a = L(w[i - 1]);
+    const b = L(w[i]);
+    if ((db(a) >= 0) !== (db(b) >= 0)) gc.push({ omega_rad_s: w[i], phase_margin_deg: 180 + deg(b) });
+    if (a[1] * b[1] < 0 && b[0] < 0) pc.push({ omega_rad_s: w[i], gain_margin_dB: -db(b) });
   }
-  const pm = wc ? 180 + deg(L(wc)) : null;
-  const gm = wp ? -db(L(wp)) : null;
+  const smallest = (list, key) => (list.length ? list.reduce((m, c) => (Math.abs(c[key]) < Math.abs(m[key]) ? c : m))[key] : null);
+  const gm = pc[0] ?? null;
+  const pm = gc[0] ?? null;
+  const stable = (gm === null || gm.gain_margin_dB > 0) && (pm === null || pm.phase_margin_deg > 0);
   return {
-    gain_margin_db: gm, phase_margin_deg: pm, gain_crossover_rad_s: wc, phase_crossover_rad_s: wp,
-    crossings: [
-      ...(wc ? [{ kind: 'gain', w_rad_s: wc, phase_deg: deg(L(wc)) }] : []),
-      ...(wp ? [{ kind: 'phase', w_rad_s: wp, mag_db: db(L(wp)) }] : []),
-    ],
+    ke_ratio: keRatio, closed_loop_stable: stable, closed_loop: stable ? 'stable' : 'unstable',
+    phase_crossovers: pc, gain_crossovers: gc,
+    gain_margin_dB: gm?.gain_margin_dB ?? null, gain_margin_omega_rad_s: gm?.omega_rad_s ?? null,
+    phase_margin_deg: pm?.phase_margin_deg ?? null, phase_margin_omega_rad_s: pm?.omega_rad_s ?? null,
+    smallest_gain_margin_dB: smallest(pc, 'gain_margin_dB'), smallest_phase_margin_deg: smallest(gc, 'phase_margin_deg'),
   };
 }

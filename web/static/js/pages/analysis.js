@@ -1,5 +1,7 @@
-// Analysis: designed gains, Bode curves and margins for any profile and controller, without
-// running anything (POST /analysis/design, /analysis/bode, /analysis/margins).
+// Analysis: designed gains, the open loop's Bode plot with its stability margins, and the
+// back-drivability G_bf against the ideal 1/J_ln, for any profile and controller, without
+// running anything (POST /analysis/design, /analysis/bode, /analysis/margins,
+// /analysis/drivability; the documents of `jointrig analyze --json`, web/API.md).
 
 import { post, errorBox } from '../api.js';
 import { h, replace } from '../dom.js';
@@ -7,36 +9,56 @@ import { state } from '../store.js';
 import { createForm } from '../form.js';
 import { bodePlot, COLORS, DASH } from '../plots.js';
 import { loadPlanSchema, controllerTypes, DEFAULT_CONTROLLERS } from '../plan.js';
-import { fmt, unitOf, nameOf } from '../units.js';
+import { fmt, unitOf } from '../units.js';
 
 const DESIGN_KEYS = ['profile', 'controller', 'poles_rad_s', 'options'];
-const MARGIN_KEYS = [...DESIGN_KEYS, 'discrete'];
-const BODE_KEYS = [...MARGIN_KEYS, 'what', 'w_min_rad_s', 'w_max_rad_s', 'points'];
+const LOOP_KEYS = [...DESIGN_KEYS, 'ke_ratios', 'free_load', 'discrete', 'sensor_lags', 'w_min_rad_s', 'w_max_rad_s', 'points'];
+const KEYS = { design: DESIGN_KEYS, bode: [...LOOP_KEYS, 'cut'], margins: [...LOOP_KEYS, 'cut'], drivability: LOOP_KEYS };
 
 function requestSchema(controllers, profile) {
+  const preferred = ['errc_ltc', 'dob'].find((c) => controllers.includes(c)) ?? controllers[0];
   return {
     type: 'object',
     required: ['profile', 'controller'],
     properties: {
-      profile: { type: 'string', title: 'Rig profile', default: profile, description: 'Builtin profile name (default, printed) or a TOML path on the daemon' },
-      controller: { type: 'string', title: 'Controller', enum: controllers, default: controllers.includes('dob') ? 'dob' : controllers[0] },
-      poles_rad_s: { type: 'array', title: 'Closed-loop poles [rad/s]', items: { type: 'number', exclusiveMinimum: 0 }, default: [], description: 'For pole-placement designs; empty: the design default' },
-      options: { type: 'object', title: 'Design options', additionalProperties: { type: 'number' }, default: {}, description: 'SI values named with their unit, e.g. g_dm_rad_s = 628, Ken_Nm_rad = 2592' },
+      profile: { type: 'string', title: 'Rig profile', default: profile, description: 'A builtin profile (default, printed) or the daemon\u2019s own' },
+      controller: { type: 'string', title: 'Controller', enum: controllers, default: preferred },
+      poles_rad_s: { type: 'array', title: 'Closed-loop poles [rad/s]', items: { type: 'number', exclusiveMinimum: 0 }, description: 'For pole-placement designs; empty: the design default' },
+      options: { type: 'object', title: 'Design options', additionalProperties: { type: 'number' }, description: 'SI values named with their unit, e.g. g_dm_rad_s = 628, Ken_Nm_rad = 2592' },
+      ke_ratios: { type: 'array', title: 'Environment K_e / K_en', items: { type: 'number', exclusiveMinimum: 0 }, description: 'At most 8, comma separated; empty: 1 (drivability: a free load)' },
+      free_load: { type: 'boolean', title: 'Free load (K_e = 0) instead of the ratios', default: false },
       discrete: { type: 'boolean', title: 'Discrete time (at the profile\u2019s control period)', default: false },
-      what: { type: 'string', title: 'Bode: response', default: 'gbf', description: 'gbf: load acceleration per disturbance torque (back-drivability)' },
-      w_min_rad_s: { type: 'number', title: 'Bode: lowest frequency [rad/s]', exclusiveMinimum: 0, default: 1 },
-      w_max_rad_s: { type: 'number', title: 'Bode: highest frequency [rad/s]', exclusiveMinimum: 0, default: 10000 },
-      points: { type: 'integer', title: 'Bode: points', minimum: 2, maximum: 10000, default: 400 },
+      sensor_lags: { type: 'boolean', title: 'Torque sensor and accelerometer lags', default: false },
+      w_min_rad_s: { type: 'number', title: 'Lowest frequency [rad/s]', exclusiveMinimum: 0, default: 1 },
+      w_max_rad_s: { type: 'number', title: 'Highest frequency [rad/s]', exclusiveMinimum: 0, description: 'Empty: 1e5, or the Nyquist frequency in discrete time' },
+      points: { type: 'integer', title: 'Points', minimum: 2, maximum: 5000, default: 1000 },
+      cut: { type: 'string', title: 'Open the loop at', description: 'A signal of the loop; empty: ctrl.loop_feedback where the controller has one, else iq_ref_A' },
     },
   };
 }
 
 const pick = (obj, keys) => Object.fromEntries(keys.filter((k) => obj[k] !== undefined).map((k) => [k, obj[k]]));
+const ratioLabel = (r) => (r === 0 ? 'free load' : `K_e = ${fmt(r)} K_en`);
 
 function valuesTable(obj, testid) {
   return h('table', { class: 'kv', 'data-testid': testid }, h('tbody', {}, Object.entries(obj || {}).map(([k, v]) =>
     h('tr', {}, h('th', { scope: 'row' }, h('code', {}, k), unitOf(k) ? h('span', { class: 'unit' }, ` [${unitOf(k)}]`) : null),
       h('td', { class: 'num' }, typeof v === 'object' && v !== null ? JSON.stringify(v) : fmt(v))))));
+}
+
+function marginsTable(doc) {
+  const at = (m, w) => (m === null || m === undefined ? '—' : `${fmt(m)} @ ${fmt(w)}`);
+  const cols = ['K_e / K_en', 'Closed loop', 'GM [dB] @ ω [rad/s]', 'PM [°] @ ω [rad/s]', 'min GM [dB]', 'min PM [°]', 'Crossings φ / |L|'];
+  return h('table', { 'data-testid': 'margins-table' },
+    h('thead', {}, h('tr', {}, cols.map((c) => h('th', { scope: 'col' }, c)))),
+    h('tbody', {}, doc.results.map((r, i) => h('tr', { 'data-testid': `margins-row-${i}` },
+      h('td', { class: 'num' }, fmt(r.ke_ratio)),
+      h('td', { 'data-testid': `margins-stability-${i}`, 'data-state': r.closed_loop }, r.closed_loop),
+      h('td', { class: 'num' }, at(r.gain_margin_dB, r.gain_margin_omega_rad_s)),
+      h('td', { class: 'num' }, at(r.phase_margin_deg, r.phase_margin_omega_rad_s)),
+      h('td', { class: 'num' }, fmt(r.smallest_gain_margin_dB)),
+      h('td', { class: 'num' }, fmt(r.smallest_phase_margin_deg)),
+      h('td', { class: 'num' }, `${r.phase_crossovers.length} / ${r.gain_crossovers.length}`)))));
 }
 
 export default {
@@ -47,25 +69,28 @@ export default {
     const designBox = h('div', { 'data-testid': 'design-result' }, h('p', { class: 'empty' }, 'Press “Design gains” or “Run all”.'));
     const marginsBox = h('div', { 'data-testid': 'margins-result' }, h('p', { class: 'empty' }, 'Press “Margins” or “Run all”.'));
     const bodeBox = h('div', {}, h('p', { class: 'empty' }, 'Press “Bode” or “Run all”.'));
-    const btn = (label, testid, kinds, primary) => h('button', { type: 'button', class: primary ? 'primary' : null, 'data-testid': testid, onclick: () => run(kinds) }, label);
+    const drivBox = h('div', {}, h('p', { class: 'empty' }, 'Press “Back-drivability” or “Run all”.'));
+    const btn = (label, testid, kinds) => h('button', { type: 'button', 'data-testid': testid, onclick: () => run(kinds) }, label);
 
     root.append(
       h('div', { class: 'page-head' }, h('h1', {}, 'Analysis')),
       h('div', { class: 'grid grid-2' },
         h('section', { class: 'card', 'aria-labelledby': 'a-h' },
           h('h2', { id: 'a-h' }, 'Profile and controller'),
-          h('form', { novalidate: true, onsubmit: (ev) => { ev.preventDefault(); run(['design', 'bode', 'margins']); } },
+          h('form', { novalidate: true, onsubmit: (ev) => { ev.preventDefault(); run(['design', 'bode', 'margins', 'drivability']); } },
             formHost,
             h('div', { class: 'row', style: 'margin-top:0.75rem' },
               h('button', { type: 'submit', class: 'primary', 'data-testid': 'analysis-all' }, 'Run all'),
               btn('Design gains', 'analysis-design', ['design']),
-              btn('Bode', 'analysis-bode', ['bode']),
-              btn('Margins', 'analysis-margins', ['margins'])),
+              btn('Bode', 'analysis-bode', ['bode', 'margins']),
+              btn('Margins', 'analysis-margins', ['margins']),
+              btn('Back-drivability', 'analysis-drivability', ['drivability'])),
             errors)),
         h('div', {},
           h('section', { class: 'card', 'aria-labelledby': 'd-h' }, h('h2', { id: 'd-h' }, 'Designed gains'), designBox),
           h('section', { class: 'card', 'aria-labelledby': 'm-h' }, h('h2', { id: 'm-h' }, 'Stability margins'), marginsBox))),
-      h('section', { class: 'card', 'aria-labelledby': 'b-h', style: 'margin-top:1rem' }, h('h2', { id: 'b-h' }, 'Bode plot'), bodeBox));
+      h('section', { class: 'card', 'aria-labelledby': 'b-h', style: 'margin-top:1rem' }, h('h2', { id: 'b-h' }, 'Open loop (Bode)'), bodeBox),
+      h('section', { class: 'card', 'aria-labelledby': 'g-h', style: 'margin-top:1rem' }, h('h2', { id: 'g-h' }, 'Back-drivability G', h('sub', {}, 'bf'), ' = a', h('sub', {}, 'l'), ' / τ', h('sub', {}, 'l'), h('sup', {}, 'ext')), drivBox));
 
     let controllers = DEFAULT_CONTROLLERS;
     try { controllers = controllerTypes(await loadPlanSchema()); } catch { /* the defaults will do */ }
@@ -73,6 +98,7 @@ export default {
     formHost.append(form.element);
 
     let bode = null;
+    let driv = null;
     let lastMargins = null;
     let lastBode = null;
 
@@ -82,12 +108,33 @@ export default {
       if (!lastBode) return;
       bodeBox.replaceChildren();
       const b = lastBode;
-      const curves = b.curves.map((c, i) => ({ label: c.name, w: b.w_rad_s, mag_db: c.mag_db, phase_deg: c.phase_deg, color: COLORS[i % COLORS.length], dash: i ? DASH.analytic : undefined, width: 2 }));
+      const curves = b.curves.map((c, i) => ({ label: `L, ${ratioLabel(c.ke_ratio)}`, w: c.omega_rad_s, mag_db: c.magnitude_dB, phase_deg: c.phase_deg, color: COLORS[i % COLORS.length], dash: i ? DASH.analytic : undefined, width: 2 }));
+      // The headline crossovers of the margins analysis, when it is of the same loop.
       const markers = [];
-      if (lastMargins?.gain_crossover_rad_s) markers.push({ x: lastMargins.gain_crossover_rad_s, label: 'ωgc' });
-      if (lastMargins?.phase_crossover_rad_s) markers.push({ x: lastMargins.phase_crossover_rad_s, label: 'ωpc' });
-      bode = bodePlot(bodeBox, { curves, idealDb: b.ideal_mag_db ?? null, idealLabel: 'ideal 1/J_ln', magLabel: 'Magnitude [dB]', testid: 'analysis-bode-plot', markers });
-      if (markers.length) bodeBox.append(h('p', { class: 'muted' }, 'Dashed verticals: gain crossover ωgc and phase crossover ωpc of the margins analysis (of its own loop, not of the plotted response).'));
+      const same = lastMargins && lastMargins.controller === b.controller && lastMargins.cut === b.cut && lastMargins.discrete === b.discrete;
+      for (const r of same ? lastMargins.results : []) {
+        const tag = lastMargins.results.length > 1 ? ` ${fmt(r.ke_ratio)}` : '';
+        if (r.phase_margin_omega_rad_s) markers.push({ x: r.phase_margin_omega_rad_s, label: `ωgc${tag}` });
+        if (r.gain_margin_omega_rad_s) markers.push({ x: r.gain_margin_omega_rad_s, label: `ωpc${tag}` });
+      }
+      bodeBox.append(h('p', { class: 'muted', 'data-testid': 'analysis-bode-caption' },
+        `Open loop L of ${b.controller} on ${b.profile}, cut at `, h('code', {}, b.cut), `${b.discrete ? ', discrete time' : ''}; the closed loop is L / (1 + L). Dotted: 0 dB.`,
+        markers.length ? ' Dashed verticals: gain crossover ωgc and phase crossover ωpc of the margins.' : ''));
+      bode = bodePlot(bodeBox, { curves, idealDb: 0, idealLabel: '0 dB', magLabel: '|L| [dB]', testid: 'analysis-bode-plot', markers });
+    };
+
+    const renderDrivability = (d) => {
+      driv?.destroy();
+      driv = null;
+      drivBox.replaceChildren();
+      const curves = d.results.map((r, i) => {
+        const g = r.functions.G_bf;
+        return { label: `G_bf, ${ratioLabel(r.ke_ratio)}`, w: g.omega_rad_s, mag_db: g.magnitude_dB, phase_deg: g.phase_deg, color: COLORS[i % COLORS.length], dash: i ? DASH.analytic : undefined, width: 2 };
+      });
+      const ideal = d.ideal.G_bf.magnitude_dB;
+      drivBox.append(h('p', { class: 'muted', 'data-testid': 'drivability-caption' },
+        `Load acceleration per external torque on the load, ${d.controller} on ${d.profile}; magnitude in dB re 1 (rad/s²)/(N·m). Dotted: the ideal 1/J`, h('sub', {}, 'ln'), ` = ${fmt(ideal)} dB (2.8). The external torque opposes positive motion, so G`, h('sub', {}, 'bf'), ' is negative (180°) at low frequency.'));
+      driv = bodePlot(drivBox, { curves, idealDb: ideal, idealLabel: 'ideal 1/J_ln', magLabel: '|G_bf| [dB]', testid: 'drivability-plot' });
     };
 
     async function run(kinds) {
@@ -96,9 +143,8 @@ export default {
       if (errs.length) { form.focusSummary(); return; }
       const v = form.getValue();
       const jobs = kinds.map(async (kind) => {
-        const keys = kind === 'design' ? DESIGN_KEYS : kind === 'margins' ? MARGIN_KEYS : BODE_KEYS;
         try {
-          const r = await post(`/analysis/${kind}`, pick(v, keys));
+          const r = await post(`/analysis/${kind}`, pick(v, KEYS[kind]));
           if (kind === 'design') {
             replace(designBox,
               h('p', {}, h('code', {}, r.controller), ' on profile ', h('code', {}, r.profile), r.reference ? [' · reference: ', r.reference] : null),
@@ -106,17 +152,15 @@ export default {
               h('h3', {}, 'Derived frequencies'), valuesTable(r.frequencies, 'design-frequencies'));
           } else if (kind === 'margins') {
             lastMargins = r;
-            const crossings = Array.isArray(r.crossings) ? r.crossings : [];
-            const cols = [...new Set(crossings.flatMap((c) => Object.keys(c)))];
             replace(marginsBox,
-              valuesTable(pick(r, ['gain_margin_db', 'phase_margin_deg', 'gain_crossover_rad_s', 'phase_crossover_rad_s']), 'margins-table'),
-              crossings.length ? [h('h3', {}, 'Crossings'), h('table', { 'data-testid': 'margins-crossings' },
-                h('thead', {}, h('tr', {}, cols.map((c) => h('th', { scope: 'col' }, nameOf(c), unitOf(c) ? ` [${unitOf(c)}]` : '')))),
-                h('tbody', {}, crossings.map((c) => h('tr', {}, cols.map((k) => h('td', { class: typeof c[k] === 'number' ? 'num' : null }, fmt(c[k])))))))] : null);
+              h('p', { class: 'muted' }, 'Open loop cut at ', h('code', {}, r.cut), '. GM and PM at the lowest-frequency crossovers (the dissertation\u2019s tables); the smallest over all crossovers beside them.'),
+              h('div', { class: 'table-wrap' }, marginsTable(r)));
             renderBode();
-          } else {
+          } else if (kind === 'bode') {
             lastBode = r;
             renderBode();
+          } else {
+            renderDrivability(r);
           }
         } catch (e) {
           errors.append(errorBox(e));
@@ -126,6 +170,6 @@ export default {
       await Promise.all(jobs);
     }
 
-    return () => bode?.destroy();
+    return () => { bode?.destroy(); driv?.destroy(); };
   },
 };

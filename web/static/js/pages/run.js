@@ -194,8 +194,10 @@ export default {
         curves.push({ label: `measured #${other.exp.id}`, w: other.frf.w_rad_s, mag_db: other.frf.measured.mag_db, phase_deg: other.frf.measured.phase_deg, color: COLORS[1], dash: DASH.overlay });
         if (other.frf.measured.coherence) coherence.push({ label: `γ² #${other.exp.id}`, w: other.frf.w_rad_s, values: other.frf.measured.coherence, color: COLORS[1], dash: DASH.overlay });
       }
-      bodeBox.append(h('p', { class: 'muted', 'data-testid': 'bode-caption' }, `From ${frf.input} to ${frf.output}; magnitude in dB${responseUnit(frf.input, frf.output)}. Solid: measured (H1); ${frf.analytic ? 'dashed: analytic; ' : 'no analytic curve for this run; '}dotted: ideal 1/J`, h('sub', {}, 'ln'), ` = ${fmt(frf.ideal_mag_db)} dB.`));
-      bode = bodePlot(bodeBox, { curves, idealDb: frf.ideal_mag_db, idealLabel: 'ideal 1/J_ln', coherence, magLabel: responseLabel(frf.input, frf.output), testid: 'bode-plot' });
+      // jointrigd's response is G_bf = a_l / tau_l^ext, its input and output named in words.
+      const gbf = /^tau_l\^ext/.test(frf.input || '');
+      bodeBox.append(h('p', { class: 'muted', 'data-testid': 'bode-caption' }, `From ${frf.input} to ${frf.output}; magnitude in dB${gbf ? ' re 1 (rad/s²)/(N·m)' : responseUnit(frf.input, frf.output)}. Solid: measured (H1); ${frf.analytic ? `dashed: analytic${frf.analytic_model ? ` (${frf.analytic_model})` : ''}; ` : `no analytic curve for this run${frf.analytic_model ? ` (${frf.analytic_model.replace(/^none: /, '')})` : ''}; `}dotted: ideal 1/J`, h('sub', {}, 'ln'), ` = ${fmt(frf.ideal_mag_db)} dB.`));
+      bode = bodePlot(bodeBox, { curves, idealDb: frf.ideal_mag_db, idealLabel: 'ideal 1/J_ln', coherence, magLabel: gbf ? '|G_bf| [dB]' : responseLabel(frf.input, frf.output), testid: 'bode-plot' });
       if (frf.identified && Object.keys(frf.identified).length) {
         identBox.append(h('h3', {}, 'Identified from the measurement'), h('table', { class: 'kv', 'data-testid': 'frf-identified' }, h('tbody', {},
           Object.entries(frf.identified).map(([k, v]) => h('tr', {}, h('th', { scope: 'row' }, h('code', {}, k), unitOf(k) ? h('span', { class: 'unit' }, ` [${unitOf(k)}]`) : null), h('td', { class: 'num' }, fmt(v)))))));
