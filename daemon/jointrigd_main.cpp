@@ -4,6 +4,7 @@
 // SIGINT or SIGTERM. `--check` prints the effective configuration as JSON and exits.
 // Exit status: 0 success, 2 bad configuration, 1 any other failure.
 
+#include <malloc.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
@@ -44,10 +45,22 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
             {"pace", c.pace == jointrig::Pace::realtime ? "realtime" : "fast"}}}};
 }
 
+// Keeps freed memory in the heap instead of handing it back to the kernel (glibc trims the top
+// of the heap above 128 kB and serves blocks above 128 kB by fresh mappings): the HTTP threads'
+// large answers (analysis curves, samples) would otherwise map, fault in and release their pages
+// on every request, under the real-time thread's mlockall(MCL_FUTURE) faulting and locking each
+// new page. Measured on POST /api/v1/analysis/bode of 1000 points, per request: 29 page faults
+// and 1.7 to 2.3 ms of the daemon's CPU with glibc's defaults, 0.1 faults and 1.0 ms with these.
+void keep_heap() {
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "token") return jointrig::token_main(argc - 1, argv + 1);
+  keep_heap();
   CLI::App app{"jointrigd: the jointrig test-rig daemon"};
   jointrig::DaemonOptions options;
   jointrig::add_daemon_options(app, options);
