@@ -22,8 +22,8 @@ using web::ApiError;
 namespace {
 
 // What a viewer may ask of the HTTP threads: the heaviest request (drivability, 4 functions at
-// each of 8 ratios x 5000 points) takes about a quarter of a second of CPU and makes 10 MB of
-// JSON (tests/bench/analysis_document_bench.cpp).
+// each of 8 ratios x 5000 points) takes 0.1 to 0.3 s of CPU and makes 10 MB of JSON
+// (tests/bench/analysis_document_bench.cpp).
 constexpr AnalysisLimits kAnalysisLimits{5000, 8};
 
 // Runs `f`, translating the daemon's typed errors into API errors.
