@@ -1,7 +1,6 @@
 #include "rt_core/diagram.hpp"
 
 #include <algorithm>
-#include <array>
 #include <stdexcept>
 
 namespace jointrig {
@@ -195,16 +194,12 @@ StateSpace Diagram::linear_model(double period_s,
   return sys;
 }
 
-DiagramRuntime::DiagramRuntime(const Diagram& diagram, double period_s) : period_s_(period_s) {
-  if (!(period_s > 0.0)) fail("runtime period must be positive");
-  diagram.check();
-  const SignalTable table(diagram);
-  index_ = table.index;
-  signals_.assign(static_cast<std::size_t>(table.total), 0.0);
-  for (const auto& name : diagram.inputs()) input_signals_.push_back(table.at(name, "inputs"));
-  for (const auto& name : diagram.outputs()) output_signals_.push_back(table.at(name, "outputs"));
+namespace {
 
-  // Order the nodes so that every node's feedthrough inputs are computed before it (Kahn).
+// Throws if a cycle of signals passes through feedthrough only (D != 0 on every edge): such a
+// loop has no evaluation order sample by sample. ZOH leaves D as it is, so the continuous models
+// tell. Kahn's algorithm on the feedthrough edges.
+void reject_algebraic_loops(const Diagram& diagram, const SignalTable& table) {
   const auto& nodes = diagram.nodes();
   const std::size_t n = nodes.size();
   std::vector<int> producer(static_cast<std::size_t>(table.total), -1);
@@ -213,37 +208,33 @@ DiagramRuntime::DiagramRuntime(const Diagram& diagram, double period_s) : period
       producer[static_cast<std::size_t>(table.node_output_offset[i]) + k] = static_cast<int>(i);
     }
   }
-  std::vector<RtNode> built(n);
   std::vector<std::vector<int>> dependents(n);
   std::vector<int> pending(n, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    built[i].lti = DiscreteLti(discretize_zoh(nodes[i].model, period_s));
+    const Eigen::MatrixXd& d = nodes[i].model.D;
     for (std::size_t k = 0; k < nodes[i].inputs.size(); ++k) {
       const int s = table.at(nodes[i].inputs[k], "block '" + nodes[i].name + "'");
-      built[i].in.push_back(s);
       const int p = producer[static_cast<std::size_t>(s)];
-      if (p >= 0 && built[i].lti.feedthrough(static_cast<int>(k))) {
+      if (p >= 0 && (d.col(static_cast<Eigen::Index>(k)).array() != 0.0).any()) {
         dependents[static_cast<std::size_t>(p)].push_back(static_cast<int>(i));
         ++pending[i];
       }
-    }
-    for (std::size_t k = 0; k < nodes[i].outputs.size(); ++k) {
-      built[i].out.push_back(table.node_output_offset[i] + static_cast<int>(k));
     }
   }
   std::vector<int> ready;
   for (std::size_t i = 0; i < n; ++i) {
     if (pending[i] == 0) ready.push_back(static_cast<int>(i));
   }
+  std::size_t ordered = 0;
   while (!ready.empty()) {
     const int i = ready.back();
     ready.pop_back();
-    nodes_.push_back(std::move(built[static_cast<std::size_t>(i)]));
+    ++ordered;
     for (const int j : dependents[static_cast<std::size_t>(i)]) {
       if (--pending[static_cast<std::size_t>(j)] == 0) ready.push_back(j);
     }
   }
-  if (nodes_.size() != n) {
+  if (ordered != n) {
     std::string names;
     for (std::size_t i = 0; i < n; ++i) {
       if (pending[i] > 0) names += (names.empty() ? "" : ", ") + nodes[i].name;
@@ -252,36 +243,64 @@ DiagramRuntime::DiagramRuntime(const Diagram& diagram, double period_s) : period
   }
 }
 
+}  // namespace
+
+DiagramRuntime::DiagramRuntime(const Diagram& diagram, double period_s) : period_s_(period_s) {
+  if (!(period_s > 0.0)) fail("runtime period must be positive");
+  diagram.check();
+  const SignalTable table(diagram);
+  reject_algebraic_loops(diagram, table);
+  index_ = table.index;
+
+  // Every signal as an extra output, in signal-index order, for signal().
+  std::vector<std::string> names(static_cast<std::size_t>(table.total));
+  for (const auto& [name, i] : table.index) names[static_cast<std::size_t>(i)] = name;
+  const StateSpace sys = diagram.linear_model(period_s, names);
+  nx_ = sys.states();
+  ny_ = static_cast<Eigen::Index>(diagram.outputs().size());
+  const Eigen::Index nw = sys.inputs();
+
+  // z = [x; inputs some block reads; the others]: the product covers the first nz_ entries.
+  std::vector<Eigen::Index> used;
+  std::vector<Eigen::Index> unused;
+  for (Eigen::Index j = 0; j < nw; ++j) {
+    const bool read =
+        (sys.B.col(j).array() != 0.0).any() || (sys.D.col(j).topRows(ny_).array() != 0.0).any();
+    (read ? used : unused).push_back(j);
+  }
+  nz_ = nx_ + static_cast<Eigen::Index>(used.size());
+  input_slot_.assign(static_cast<std::size_t>(nw), 0);
+  Eigen::MatrixXd ab(nx_ + sys.outputs(), nx_ + nw);  // rows: x[k+1], y, signals
+  ab << sys.A, sys.B, sys.C, sys.D;
+  Eigen::MatrixXd permuted(ab.rows(), ab.cols());
+  permuted.leftCols(nx_) = ab.leftCols(nx_);
+  Eigen::Index slot = nx_;
+  for (const auto list : {&used, &unused}) {
+    for (const Eigen::Index j : *list) {
+      input_slot_[static_cast<std::size_t>(j)] = slot;
+      permuted.col(slot++) = ab.col(nx_ + j);
+    }
+  }
+  step_ = permuted.topLeftCorner(nx_ + ny_, nz_);
+  signals_ = permuted.bottomRows(sys.outputs() - ny_);
+  z_ = Eigen::VectorXd::Zero(nx_ + nw);
+  next_ = Eigen::VectorXd::Zero(nx_ + ny_);
+}
+
 void DiagramRuntime::step(std::span<const double> inputs, std::span<double> outputs) noexcept {
-  for (std::size_t i = 0; i < input_signals_.size(); ++i) {
-    signals_[static_cast<std::size_t>(input_signals_[i])] = inputs[i];
-  }
-  std::array<double, kMaxBlockPorts> u{};
-  std::array<double, kMaxBlockPorts> y{};
-  for (auto& node : nodes_) {
-    for (std::size_t k = 0; k < node.in.size(); ++k) {
-      u[k] = signals_[static_cast<std::size_t>(node.in[k])];
-    }
-    node.lti.output(std::span(u.data(), node.in.size()), std::span(y.data(), node.out.size()));
-    for (std::size_t k = 0; k < node.out.size(); ++k) {
-      signals_[static_cast<std::size_t>(node.out[k])] = y[k];
-    }
-  }
-  // States advance only after every signal of this sample is known (feedback inputs included).
-  for (auto& node : nodes_) {
-    for (std::size_t k = 0; k < node.in.size(); ++k) {
-      u[k] = signals_[static_cast<std::size_t>(node.in[k])];
-    }
-    node.lti.update(std::span(u.data(), node.in.size()));
-  }
-  for (std::size_t i = 0; i < output_signals_.size(); ++i) {
-    outputs[i] = signals_[static_cast<std::size_t>(output_signals_[i])];
-  }
+  z_.head(nx_) = next_.head(nx_);
+  for (std::size_t i = 0; i < input_slot_.size(); ++i) z_(input_slot_[i]) = inputs[i];
+  next_.noalias() = step_ * z_.head(nz_);
+  for (Eigen::Index i = 0; i < ny_; ++i) outputs[static_cast<std::size_t>(i)] = next_(nx_ + i);
 }
 
 void DiagramRuntime::reset() noexcept {
-  for (auto& node : nodes_) node.lti.reset();
-  std::fill(signals_.begin(), signals_.end(), 0.0);
+  z_.setZero();
+  next_.setZero();
+}
+
+double DiagramRuntime::signal(int index) const noexcept {
+  return signals_.row(index).dot(z_);
 }
 
 int DiagramRuntime::signal_index(const std::string& name) const {

@@ -2,7 +2,8 @@
 // A block diagram as a netlist of named signals: linear blocks (each given by its continuous-time
 // state-space model), weighted sums, external inputs and outputs. It is written once per
 // controller and used twice:
-//  - DiagramRuntime runs it in the tick, each block discretised by exact ZOH at Ts;
+//  - DiagramRuntime runs it in the tick, each block discretised by exact ZOH at Ts (compiled into
+//    one discrete state space, the interconnection solved once);
 //  - Diagram::linear_model() interconnects the same blocks into one state-space system, in
 //    continuous time or at Ts, for the linear analysis (a plant can be added as one more block).
 // So the analysis sees exactly the structure that the tick runs, with no second set of formulas.
@@ -13,7 +14,6 @@
 #include <utility>
 #include <vector>
 
-#include "rt_core/lti.hpp"
 #include "rt_core/state_space.hpp"
 
 namespace jointrig {
@@ -72,9 +72,21 @@ class Diagram {
 
 /// Runs a Diagram sample by sample. Built (and allocated) outside the tick; step() is noexcept
 /// and allocation-free.
+///
+/// The blocks are not stepped one by one: the constructor compiles the diagram into the one
+/// discrete state space that linear_model(period_s) returns (every block discretised by exact
+/// ZOH, the interconnection solved once), z = [x[k]; w[k]]:
+///   [x[k+1]; y[k]] = [[Ad Bd]; [C D]] z
+/// one dense product per sample instead of a gather, two products and a scatter per block. It is
+/// the same linear map as stepping the blocks in feedthrough order, up to rounding. Inputs that
+/// no block reads are left out of the product, so that a value there (even a NaN from a channel
+/// that a rig does not measure) cannot reach the outputs. Internal signals are rows [C_s D_s]
+/// of the same model, evaluated only when signal() asks for one.
 class DiagramRuntime {
  public:
   DiagramRuntime() = default;
+  /// Throws std::invalid_argument on undefined signals and on algebraic loops (a feedthrough
+  /// cycle), naming the blocks, as a sample-by-sample implementation could not run them.
   DiagramRuntime(const Diagram& diagram, double period_s);
 
   /// One sample: reads inputs (in Diagram::inputs() order), writes outputs, advances states.
@@ -83,22 +95,23 @@ class DiagramRuntime {
 
   /// Index of a named signal, for reading internal signals (estimates) after step(); -1 if none.
   [[nodiscard]] int signal_index(const std::string& name) const;
-  [[nodiscard]] double signal(int index) const noexcept { return signals_[index]; }
-  [[nodiscard]] std::size_t input_count() const { return input_signals_.size(); }
-  [[nodiscard]] std::size_t output_count() const { return output_signals_.size(); }
+  /// The signal's value in the last step() (0 before the first and after reset()).
+  [[nodiscard]] double signal(int index) const noexcept;
+  [[nodiscard]] std::size_t input_count() const { return input_slot_.size(); }
+  [[nodiscard]] std::size_t output_count() const { return static_cast<std::size_t>(ny_); }
+  [[nodiscard]] int states() const { return nx_; }
   [[nodiscard]] double period_s() const { return period_s_; }
 
  private:
-  struct RtNode {
-    DiscreteLti lti;
-    std::vector<int> in;   // signal indices
-    std::vector<int> out;  // signal indices
-  };
   double period_s_ = 0.0;
-  std::vector<RtNode> nodes_;  // in evaluation order
-  std::vector<double> signals_;
-  std::vector<int> input_signals_;
-  std::vector<int> output_signals_;
+  Eigen::Index nx_ = 0;                   // states
+  Eigen::Index ny_ = 0;                   // outputs
+  Eigen::Index nz_ = 0;                   // states + inputs that some block reads
+  Eigen::MatrixXd step_;                  // [[Ad Bd]; [C D]] over the first nz_ entries of z_
+  Eigen::MatrixXd signals_;               // one row [C_s D_s] per signal, over all of z_
+  Eigen::VectorXd z_;                     // [x[k]; used inputs; unused inputs] of the last sample
+  Eigen::VectorXd next_;                  // [x[k+1]; y[k]]
+  std::vector<Eigen::Index> input_slot_;  // position of each diagram input in z_
   std::map<std::string, int> index_;
 };
 

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+
 #include "rt_core/integrator.hpp"
 #include "rt_core/low_pass.hpp"
 #include "tests/support/alloc_counter.hpp"
@@ -27,7 +30,47 @@ TEST(Diagram, LinearModelOfFeedbackLoopIsFirstOrderLag) {
   EXPECT_NEAR(std::abs(h), 1.0 / std::sqrt(2.0), 1e-12);
 }
 
-TEST(Diagram, RuntimeMatchesDiscreteLinearModelExactly) {
+// The runtime against the blocks stepped by hand in feedthrough order, each by its own ZOH
+// recursion: the integrator k/s gives x+ = x + k Ts e, the low pass g/(s+g) gives
+// x+ = a x + (1 - a) u with a = exp(-g Ts); both output their state.
+TEST(Diagram, RuntimeMatchesTheBlocksSteppedOneByOne) {
+  const double ts = 125e-6;
+  const double k = 300.0;
+  const double g = 1000.0;
+  Diagram d = integrator_loop(k);
+  d.block("lp", LowPass::model({g}), {"y"}, {"y_f"});
+  d.output("y_f");
+  DiagramRuntime rt(d, ts);
+  const double a = std::exp(-g * ts);
+  double x_int = 0.0;
+  double x_lp = 0.0;
+  const int e = rt.signal_index("e");
+  ASSERT_GE(e, 0);
+  for (int n = 0; n < 200; ++n) {
+    const double r = n < 100 ? 1.0 : -0.5;
+    double out[2];
+    rt.step(std::span(&r, 1), out);
+    const double y = x_int;
+    const double y_f = x_lp;
+    const double err = r - y;
+    x_int += k * ts * err;
+    x_lp = a * x_lp + (1.0 - a) * y;
+    EXPECT_NEAR(out[0], y, 1e-13);
+    EXPECT_NEAR(out[1], y_f, 1e-13);
+    EXPECT_NEAR(rt.signal(e), err, 1e-13);
+    EXPECT_EQ(rt.signal(rt.signal_index("r")), r);
+  }
+  EXPECT_NEAR(x_lp, -0.5, 0.1);  // settled near the second reference: the run went somewhere
+  rt.reset();
+  EXPECT_EQ(rt.signal(e), 0.0);
+  const double r = 0.0;
+  double out[2];
+  rt.step(std::span(&r, 1), out);
+  EXPECT_EQ(out[0], 0.0);
+  EXPECT_EQ(out[1], 0.0);
+}
+
+TEST(Diagram, RuntimeMatchesDiscreteLinearModel) {
   const double ts = 125e-6;
   Diagram d = integrator_loop(300.0);
   d.block("lp", LowPass::model({1000.0}), {"y"}, {"y_f"});
@@ -44,6 +87,18 @@ TEST(Diagram, RuntimeMatchesDiscreteLinearModelExactly) {
     EXPECT_NEAR(out[0], y(0), 1e-13);
     EXPECT_NEAR(out[1], y(1), 1e-13);
   }
+}
+
+// A rig may leave a channel it does not measure at any value: inputs that no block reads must
+// not reach the outputs, not even as 0 * NaN.
+TEST(Diagram, UnreadInputCannotReachTheOutputs) {
+  Diagram d = integrator_loop(100.0);
+  d.input("unused");
+  DiagramRuntime rt(d, 1e-3);
+  const double in[2] = {1.0, std::numeric_limits<double>::quiet_NaN()};
+  double y = 0.0;
+  for (int k = 0; k < 3; ++k) rt.step(in, std::span(&y, 1));
+  EXPECT_NEAR(y, 1.0 - 0.9 * 0.9, 1e-12);  // y[2] of x+ = x + 0.1 (1 - x)
 }
 
 TEST(Diagram, RuntimeStepDoesNotAllocate) {
