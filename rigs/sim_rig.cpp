@@ -190,11 +190,12 @@ void SimRig::build_exponential(double h) {
                           Eigen::MatrixXd::Zero(0, kStates), Eigen::MatrixXd::Zero(0, nu));
     const StateSpace z = discretize_zoh(cont, h);
     const Eigen::MatrixXd du = d.tail(nu).asDiagonal();
-    abd_[contact] << dx_inv * z.A * dx, dx_inv * z.B * du;
+    step_[contact].ad = dx_inv * z.A * dx;
+    step_[contact].bd = dx_inv * z.B * du;
   }
 }
 
-void SimRig::exponential_step() noexcept {
+void SimRig::exponential_step(const Vector (&held)[2]) noexcept {
   const auto& e = c_.environment;
   bool contact = e.mode == EnvironmentMode::bilateral;
   if (e.mode == EnvironmentMode::unilateral) {
@@ -209,10 +210,11 @@ void SimRig::exponential_step() noexcept {
     coulomb = c_.coulomb_Nm * w / std::sqrt(w * w + eps2_);
   }
   omega_m_prev_ = x_[kWm];
-  Eigen::Matrix<double, kStates + 4, 1> xu;
-  xu << Eigen::Map<const Eigen::Matrix<double, kStates, 1>>(x_.data()), iq_cmd_, td_cmd_, -coulomb,
-      1.0;
-  Eigen::Map<Eigen::Matrix<double, kStates, 1>>(x_.data()).noalias() = abd_[contact ? 1 : 0] * xu;
+  const StepMatrices& m = step_[contact ? 1 : 0];
+  Eigen::Map<Vector> x(x_.data());
+  Vector next = held[contact ? 1 : 0] - coulomb * m.bd.col(2);
+  next.noalias() += m.ad.lazyProduct(x);  // unrolled (Eigen would call its general gemv)
+  x = next;
 }
 
 void SimRig::rk4(double h) noexcept {
@@ -240,7 +242,13 @@ RigStatus SimRig::write(const Actuation& command) noexcept {
   iq_cmd_ = saturate(command.iq_ref_A, c_.max_current_A);
   td_cmd_ = saturate(command.tau_d_cmd_Nm, c_.disturbance.max_torque_Nm);
   if (c_.integrator == SimIntegrator::exponential) {
-    for (int i = 0; i < c_.substeps; ++i) exponential_step();
+    // The inputs but the friction are held over the period: their Bd u once, not per substep.
+    Vector held[2];
+    for (int mode = 0; mode < 2; ++mode) {
+      const auto& bd = step_[mode].bd;
+      held[mode] = bd.col(0) * iq_cmd_ + bd.col(1) * td_cmd_ + bd.col(3);
+    }
+    for (int i = 0; i < c_.substeps; ++i) exponential_step(held);
   } else {
     const double h = period_s_ / c_.substeps;
     for (int i = 0; i < c_.substeps; ++i) rk4(h);

@@ -88,12 +88,17 @@ class SimRig final : public Rig, public ChannelSource {
   using State = std::array<double, kStates>;
   enum : int { kThm, kWm, kThl, kWl, kIq, kTd, kTrq, kAcc };
 
-  // [Ad Bd] over [x; u], u = [i_q, tau_d, -tau_c, 1].
-  using StepMatrix = Eigen::Matrix<double, kStates, kStates + 4>;
+  using Vector = Eigen::Matrix<double, kStates, 1>;
+  // The exact ZOH of one substep in one mode: x <- Ad x + Bd u, u = [i_q, tau_d, -tau_c, 1].
+  struct StepMatrices {
+    Eigen::Matrix<double, kStates, kStates> ad;
+    Eigen::Matrix<double, kStates, 4> bd;
+  };
 
   void derivative(const State& x, State& dx) const noexcept;
   void rk4(double h) noexcept;
-  void exponential_step() noexcept;
+  // One substep; held[mode] = Bd u over the inputs held for the period (all but the friction).
+  void exponential_step(const Vector (&held)[2]) noexcept;
   void build_exponential(double h);
   void take_sample() noexcept;
   [[nodiscard]] double environment_torque(double theta_l, double omega_l) const noexcept;
@@ -105,8 +110,8 @@ class SimRig final : public Rig, public ChannelSource {
   double inv_jm_ = 0.0;
   double inv_jl_ = 0.0;
   double inv_rg_ = 0.0;
-  double eps2_ = 0.0;  // coulomb_velocity^2
-  StepMatrix abd_[2];  // exact ZOH over one substep, [0] free, [1] in contact
+  double eps2_ = 0.0;     // coulomb_velocity^2
+  StepMatrices step_[2];  // exact ZOH over one substep, [0] free, [1] in contact
   double inv_q_motor_ = 0.0;
   double inv_q_load_ = 0.0;
   double inv_period_ = 0.0;
