@@ -64,4 +64,11 @@ void BM_SimRigWrite(benchmark::State& state) {
 }
 BENCHMARK(BM_SimRigWrite);
 
+// The sensor noise's generator alone.
+void BM_RngGaussian(benchmark::State& state) {
+  Rng rng(1);
+  for (auto _ : state) benchmark::DoNotOptimize(rng.gaussian());
+}
+BENCHMARK(BM_RngGaussian);
+
 }  // namespace

@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <numbers>
+#include <string>
 #include <vector>
 
 #include "rigs/profile.hpp"
@@ -403,6 +405,39 @@ TEST(Rng, GaussianHasUnitVarianceAndZeroMean) {
   EXPECT_NEAR(s1 / n, 0.0, 0.01);
   EXPECT_NEAR(s2 / n, 1.0, 0.01);
   EXPECT_NEAR(s4 / n, 3.0, 0.06);  // kurtosis of a normal distribution
+}
+
+// The ziggurat's three paths (boxes, wedges, tail beyond r) against the normal distribution
+// function Phi(z) = erfc(-z / sqrt 2) / 2: each empirical frequency within 5 binomial standard
+// deviations of its probability.
+TEST(Rng, GaussianFollowsTheNormalDistributionIntoTheTail) {
+  Rng rng(7);
+  const int n = 2000000;
+  const double z[] = {-3.0, -2.0, -1.0, -0.5, -0.1, 0.0, 0.3, 1.0, 1.5, 2.5, 3.0};
+  int below[std::size(z)] = {};
+  const double r = ZigguratTables::kR;  // where the ziggurat's tail starts
+  int beyond_r_high = 0;
+  int beyond_r_low = 0;
+  int beyond_4_5 = 0;
+  for (int k = 0; k < n; ++k) {
+    const double g = rng.gaussian();
+    for (std::size_t j = 0; j < std::size(z); ++j) below[j] += g <= z[j] ? 1 : 0;
+    beyond_r_high += g > r ? 1 : 0;
+    beyond_r_low += g < -r ? 1 : 0;
+    beyond_4_5 += std::abs(g) > 4.5 ? 1 : 0;
+  }
+  auto expect_frequency = [n](int count, double p, const char* what) {
+    const double sigma = std::sqrt(p * (1.0 - p) / n);
+    EXPECT_NEAR(static_cast<double>(count) / n, p, 5.0 * sigma) << what;
+  };
+  auto phi = [](double v) { return 0.5 * std::erfc(-v / std::numbers::sqrt2); };
+  for (std::size_t j = 0; j < std::size(z); ++j) {
+    expect_frequency(below[j], phi(z[j]), ("P(g <= " + std::to_string(z[j]) + ")").c_str());
+  }
+  expect_frequency(beyond_r_high, phi(-r), "P(g > r)");
+  expect_frequency(beyond_r_low, phi(-r), "P(g < -r)");
+  expect_frequency(beyond_4_5, 2.0 * phi(-4.5), "P(|g| > 4.5)");
+  EXPECT_GT(beyond_4_5, 0);
 }
 
 }  // namespace
