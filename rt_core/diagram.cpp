@@ -281,17 +281,53 @@ DiagramRuntime::DiagramRuntime(const Diagram& diagram, double period_s) : period
       permuted.col(slot++) = ab.col(nx_ + j);
     }
   }
-  step_ = permuted.topLeftCorner(nx_ + ny_, nz_);
+  // Rows padded with zeros to whole groups of kLanes: step() has a product for each such count.
+  const Eigen::Index rows = nx_ + ny_;
+  const Eigen::Index padded = (rows + kLanes - 1) / kLanes * kLanes;
+  step_ = Eigen::MatrixXd::Zero(padded, nz_);
+  step_.topRows(rows) = permuted.topLeftCorner(rows, nz_);
   signals_ = permuted.bottomRows(sys.outputs() - ny_);
   z_ = Eigen::VectorXd::Zero(nx_ + nw);
-  next_ = Eigen::VectorXd::Zero(nx_ + ny_);
+  next_ = Eigen::VectorXd::Zero(padded);
 }
 
+namespace {
+
+// out = m z for a column-major m of Rows rows (a compile-time count: the accumulators stay in
+// registers and the row loop unrolls into vector instructions). Eigen's general kernel costs more
+// than the product itself at these sizes.
+template <int Rows>
+void column_product(const double* m, const double* z, Eigen::Index cols, double* out) noexcept {
+  using Column = Eigen::Matrix<double, Rows, 1>;
+  Column acc = Column::Zero();
+  for (Eigen::Index j = 0; j < cols; ++j, m += Rows) acc += Eigen::Map<const Column>(m) * z[j];
+  Eigen::Map<Column>{out} = acc;
+}
+
+}  // namespace
+
 void DiagramRuntime::step(std::span<const double> inputs, std::span<double> outputs) noexcept {
-  z_.head(nx_) = next_.head(nx_);
-  for (std::size_t i = 0; i < input_slot_.size(); ++i) z_(input_slot_[i]) = inputs[i];
-  next_.noalias() = step_ * z_.head(nz_);
-  for (Eigen::Index i = 0; i < ny_; ++i) outputs[static_cast<std::size_t>(i)] = next_(nx_ + i);
+  double* z = z_.data();
+  double* next = next_.data();
+  std::copy_n(next, nx_, z);  // x[k]
+  for (std::size_t i = 0; i < input_slot_.size(); ++i) z[input_slot_[i]] = inputs[i];
+  switch (step_.rows()) {
+    case kLanes:
+      column_product<kLanes>(step_.data(), z, nz_, next);
+      break;
+    case 2 * kLanes:
+      column_product<2 * kLanes>(step_.data(), z, nz_, next);
+      break;
+    case 3 * kLanes:
+      column_product<3 * kLanes>(step_.data(), z, nz_, next);
+      break;
+    case 4 * kLanes:
+      column_product<4 * kLanes>(step_.data(), z, nz_, next);
+      break;
+    default:
+      next_.noalias() = step_ * z_.head(nz_);
+  }
+  std::copy_n(next + nx_, ny_, outputs.data());
 }
 
 void DiagramRuntime::reset() noexcept {

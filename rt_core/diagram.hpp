@@ -99,18 +99,19 @@ class DiagramRuntime {
   [[nodiscard]] double signal(int index) const noexcept;
   [[nodiscard]] std::size_t input_count() const { return input_slot_.size(); }
   [[nodiscard]] std::size_t output_count() const { return static_cast<std::size_t>(ny_); }
-  [[nodiscard]] int states() const { return nx_; }
+  [[nodiscard]] int states() const { return static_cast<int>(nx_); }
   [[nodiscard]] double period_s() const { return period_s_; }
 
  private:
+  static constexpr int kLanes = 4;  // step_ has a multiple of kLanes rows
   double period_s_ = 0.0;
-  Eigen::Index nx_ = 0;                   // states
-  Eigen::Index ny_ = 0;                   // outputs
-  Eigen::Index nz_ = 0;                   // states + inputs that some block reads
-  Eigen::MatrixXd step_;                  // [[Ad Bd]; [C D]] over the first nz_ entries of z_
-  Eigen::MatrixXd signals_;               // one row [C_s D_s] per signal, over all of z_
-  Eigen::VectorXd z_;                     // [x[k]; used inputs; unused inputs] of the last sample
-  Eigen::VectorXd next_;                  // [x[k+1]; y[k]]
+  Eigen::Index nx_ = 0;      // states
+  Eigen::Index ny_ = 0;      // outputs
+  Eigen::Index nz_ = 0;      // states + inputs that some block reads
+  Eigen::MatrixXd step_;     // [[Ad Bd]; [C D]] over the first nz_ entries of z_, zero-padded rows
+  Eigen::MatrixXd signals_;  // one row [C_s D_s] per signal, over all of z_
+  Eigen::VectorXd z_;        // [x[k]; used inputs; unused inputs] of the last sample
+  Eigen::VectorXd next_;     // [x[k+1]; y[k]; padding]
   std::vector<Eigen::Index> input_slot_;  // position of each diagram input in z_
   std::map<std::string, int> index_;
 };
