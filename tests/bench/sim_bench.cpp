@@ -1,5 +1,6 @@
 // The offline experiment loop on the simulated rig: 10 s at 8 kHz (80 000 ticks) of read ->
-// controller -> write -> record, RK4 with the profile's substeps, realistic sensors and noise.
+// supervisor -> controller -> supervisor -> write -> record, the profile's integrator
+// (exponential) and substeps, realistic sensors and noise, a bilateral environment.
 // Real-time factor = 10 s / (time per iteration); the goal is >= 500 (under 20 ms).
 
 #include <benchmark/benchmark.h>
