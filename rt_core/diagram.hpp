@@ -80,8 +80,10 @@ class Diagram {
 /// one dense product per sample instead of a gather, two products and a scatter per block. It is
 /// the same linear map as stepping the blocks in feedthrough order, up to rounding. Inputs that
 /// no block reads are left out of the product, so that a value there (even a NaN from a channel
-/// that a rig does not measure) cannot reach the outputs. Internal signals are rows [C_s D_s]
-/// of the same model, evaluated only when signal() asks for one.
+/// that a rig does not measure) cannot reach the outputs. A non-finite value in an input that
+/// some block reads reaches every output (0 * NaN in the product), where stepping the blocks
+/// would have kept it to the blocks downstream; the supervisor trips on the non-finite command.
+/// Internal signals are rows [C_s D_s] of the same model, evaluated only when signal() asks.
 class DiagramRuntime {
  public:
   DiagramRuntime() = default;
