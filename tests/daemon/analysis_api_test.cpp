@@ -278,7 +278,10 @@ double at(const json::value& v, const char* a, const char* b, std::size_t i) {
 // and the analytic one of its ttc_mnc agree from 1 to 50 Hz wherever the coherence is high. The
 // analytic model is the nominal linear plant: it leaves out the velocity estimate's delay and the
 // accelerometer's 1 kHz lag (together ~7 deg at 50 Hz) and the Coulomb friction, and the phase
-// falls by ~160 deg within 5 Hz at the anti-resonance, so the phase is held to 15 deg.
+// falls by ~160 deg within 5 Hz at the anti-resonance, so the phase is held to 15 deg. Within
+// 3 Hz of the anti-resonance (the analytic minimum near 34 Hz, |G_bf| ~ 1 m^-2 kg^-1) the sensor
+// noise scatters the estimate by up to ~1.7 dB from bin to bin, alternating in sign; elsewhere
+// the curves agree to 0.75 dB (measured: 0.4 dB).
 TEST_F(AnalysisApi, FrfOfADisturbanceMultisineMatchesTheAnalyticCurve) {
   const json::value f = completed_frf(R"({"type":"frf","controller":{"type":"ttc_mnc"},
     "rig":{"environment":{"mode":"none"}},"duration_s":8.5,
@@ -291,12 +294,24 @@ TEST_F(AnalysisApi, FrfOfADisturbanceMultisineMatchesTheAnalyticCurve) {
   const auto& w = f.at("w_rad_s").as_array();
   ASSERT_EQ(f.at("analytic").at("mag_db").as_array().size(), w.size());
   ASSERT_EQ(f.at("analytic").at("phase_deg").as_array().size(), w.size());
+  const auto hz_at = [&](std::size_t i) {
+    return w[i].to_number<double>() / (2.0 * std::numbers::pi);
+  };
+  std::size_t dip = 0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    if (hz_at(i) > 20.0 && hz_at(i) < 50.0 &&
+        (dip == 0 || at(f, "analytic", "mag_db", i) < at(f, "analytic", "mag_db", dip))) {
+      dip = i;
+    }
+  }
+  ASSERT_NEAR(hz_at(dip), 34.0, 2.0);
   std::size_t compared = 0;
   for (std::size_t i = 0; i < w.size(); ++i) {
-    const double hz = w[i].to_number<double>() / (2.0 * std::numbers::pi);
+    const double hz = hz_at(i);
     if (hz > 50.0 || at(f, "measured", "coherence", i) < 0.99) continue;
     ++compared;
-    EXPECT_NEAR(at(f, "measured", "mag_db", i), at(f, "analytic", "mag_db", i), 1.0) << hz;
+    const double tolerance_db = std::abs(hz - hz_at(dip)) < 3.0 ? 2.0 : 0.75;
+    EXPECT_NEAR(at(f, "measured", "mag_db", i), at(f, "analytic", "mag_db", i), tolerance_db) << hz;
     EXPECT_NEAR(at(f, "measured", "phase_deg", i), at(f, "analytic", "phase_deg", i), 15.0) << hz;
   }
   EXPECT_GT(compared, 90u);  // 0.49 Hz bins from 1.46 Hz
