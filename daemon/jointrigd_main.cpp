@@ -51,9 +51,11 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
 // on every request, under the real-time thread's mlockall(MCL_FUTURE) faulting and locking each
 // new page. Measured on POST /api/v1/analysis/bode of 1000 points, per request: 29 page faults
 // and 1.7 to 2.3 ms of the daemon's CPU with glibc's defaults, 0.1 faults and 1.0 ms with these.
+// The bounds keep what is kept small (it is locked memory): blocks above 4 MB (a long run's CSV)
+// are still mapped and returned, and each heap keeps at most 8 MB free at its top.
 void keep_heap() {
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+  mallopt(M_MMAP_THRESHOLD, 4 << 20);
+  mallopt(M_TRIM_THRESHOLD, 8 << 20);
 }
 
 }  // namespace

@@ -36,8 +36,8 @@ struct Response {
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
 
-  static Response json(const std::string& body, unsigned status = 200) {
-    return {status, "application/json", body, {}};
+  static Response json(std::string body, unsigned status = 200) {
+    return {status, "application/json", std::move(body), {}};
   }
 };
 
