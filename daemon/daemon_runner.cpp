@@ -17,19 +17,8 @@ namespace json = boost::json;
 
 namespace {
 
-json::object percentiles_us(const PercentileSummary& p) {
-  return {{"p50", p.p50_ns * 1e-3},
-          {"p99", p.p99_ns * 1e-3},
-          {"p999", p.p999_ns * 1e-3},
-          {"max", p.max_ns * 1e-3},
-          {"count", p.count}};
-}
-
 json::object timing_json(const TimingSummary& t) {
-  return {{"ticks", t.ticks},
-          {"overruns", t.overruns},
-          {"wakeup_latency_us", percentiles_us(t.wake_latency)},
-          {"compute_us", percentiles_us(t.compute)}};
+  return jointrig::timing_json(timing_record(t));
 }
 
 json::object sensors_json(const Sensors& s) {

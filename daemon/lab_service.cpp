@@ -8,6 +8,7 @@
 #include "daemon/analysis_document.hpp"
 #include "daemon/design_document.hpp"
 #include "daemon/plan.hpp"
+#include "daemon/run_records.hpp"
 #include "db/errors.hpp"
 #include "rt_core/analysis/drivability.hpp"
 #include "rt_core/analysis/frequency_response.hpp"
@@ -165,22 +166,11 @@ json::object LabService::build_experiment_json(const db::ExperimentRecord& e) {
     o["run"].as_object()["timing"] = nullptr;
     o["run"].as_object()["samples"] = nullptr;  // known when the run has ended
     if (const auto t = store_.timing(run->id)) {
-      const auto us = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-3; };
       o["run"].as_object()["samples"] = t->recorded_frames;
-      o["run"].as_object()["timing"] = {{"ticks", t->ticks},
-                                        {"overruns", t->overruns},
-                                        {"wakeup_latency_us",
-                                         {{"p50", us(t->latency_p50_ns)},
-                                          {"p99", us(t->latency_p99_ns)},
-                                          {"p999", us(t->latency_p999_ns)},
-                                          {"max", us(t->latency_max_ns)}}},
-                                        {"compute_us",
-                                         {{"p50", us(t->compute_p50_ns)},
-                                          {"p99", us(t->compute_p99_ns)},
-                                          {"p999", us(t->compute_p999_ns)},
-                                          {"max", us(t->compute_max_ns)}}},
-                                        {"recorded_frames", t->recorded_frames},
-                                        {"dropped_frames", t->dropped_frames}};
+      json::object timing = timing_json(*t);
+      timing["recorded_frames"] = t->recorded_frames;
+      timing["dropped_frames"] = t->dropped_frames;
+      o["run"].as_object()["timing"] = std::move(timing);
     }
     if (doc.is_object() && doc.as_object().contains("metrics")) {
       json::object m = doc.as_object().at("metrics").as_object();

@@ -17,6 +17,22 @@ db::TimingRecord timing_record(const TimingSummary& t) {
   return r;
 }
 
+boost::json::object timing_json(const db::TimingRecord& t) {
+  const auto us = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-3; };
+  return {{"ticks", t.ticks},
+          {"overruns", t.overruns},
+          {"wakeup_latency_us",
+           {{"p50", us(t.latency_p50_ns)},
+            {"p99", us(t.latency_p99_ns)},
+            {"p999", us(t.latency_p999_ns)},
+            {"max", us(t.latency_max_ns)}}},
+          {"compute_us",
+           {{"p50", us(t.compute_p50_ns)},
+            {"p99", us(t.compute_p99_ns)},
+            {"p999", us(t.compute_p999_ns)},
+            {"max", us(t.compute_max_ns)}}}};
+}
+
 db::TripRecord trip_record(const TripRecord& trip) {
   db::TripRecord r;
   r.reason = to_string(trip.reason);
