@@ -265,6 +265,18 @@ TEST_F(AnalysisApi, BadRequestsAre400NamingTheField) {
   EXPECT_EQ(call("POST", "/api/v1/analysis/bode", R"({"controller":"dob"})", "jtr_0").status, 401u);
 }
 
+// An frf plan: `controller` pushed by a 1 ... 300 Hz multisine of the disturbance actuator for
+// 8.5 s in `environment`, its G_bf measured from 0.5 s in 8192-sample segments.
+std::string multisine_push(const std::string& controller, const std::string& environment) {
+  return R"({"type":"frf","controller":{"type":")" + controller + R"("},"rig":{"environment":)" +
+         environment + R"(},"duration_s":8.5,
+    "reference":{"type":"constant","value":0.0},
+    "disturbance":{"type":"multisine","amplitude":1.0,"f_min_hz":1.0,"f_max_hz":300.0,
+                   "period_s":1.024,"start_s":0.0},
+    "metrics":{"input":"disturbance","start_s":0.5,"f_min_hz":2.0,"f_max_hz":200.0,
+               "segment":8192,"window":"rectangular","min_coherence":0.8}})";
+}
+
 // Wrapped difference of two angles [deg].
 double angle_diff_deg(double a, double b) {
   return std::remainder(a - b, 360.0);
@@ -283,13 +295,7 @@ double at(const json::value& v, const char* a, const char* b, std::size_t i) {
 // noise scatters the estimate by up to ~1.7 dB from bin to bin, alternating in sign; elsewhere
 // the curves agree to 0.75 dB (measured: 0.4 dB).
 TEST_F(AnalysisApi, FrfOfADisturbanceMultisineMatchesTheAnalyticCurve) {
-  const json::value f = completed_frf(R"({"type":"frf","controller":{"type":"ttc_mnc"},
-    "rig":{"environment":{"mode":"none"}},"duration_s":8.5,
-    "reference":{"type":"constant","value":0.0},
-    "disturbance":{"type":"multisine","amplitude":1.0,"f_min_hz":1.0,"f_max_hz":300.0,
-                   "period_s":1.024,"start_s":0.0},
-    "metrics":{"input":"disturbance","start_s":0.5,"f_min_hz":2.0,"f_max_hz":200.0,
-               "segment":8192,"window":"rectangular","min_coherence":0.8}})");
+  const json::value f = completed_frf(multisine_push("ttc_mnc", R"({"mode":"none"})"));
   ASSERT_TRUE(f.at("analytic").is_object()) << f;
   const auto& w = f.at("w_rad_s").as_array();
   ASSERT_EQ(f.at("analytic").at("mag_db").as_array().size(), w.size());
@@ -353,13 +359,8 @@ TEST_F(AnalysisApi, FrfOfTheBackdrivePlanMatchesTheAnalyticCurve) {
 // the loop at K_e / K_en = 2. Below ~7 Hz the load barely moves and the noise lowers the
 // coherence; above, measured and analytic agree to 0.6 dB and 4.3 deg (as run).
 TEST_F(AnalysisApi, FrfAgainstABilateralSpringUsesItsStiffnessRatio) {
-  const json::value f = completed_frf(R"({"type":"frf","controller":{"type":"errc_ltc"},
-    "rig":{"environment":{"mode":"bilateral","Ke_Nm_rad":5184.0}},"duration_s":8.5,
-    "reference":{"type":"constant","value":0.0},
-    "disturbance":{"type":"multisine","amplitude":1.0,"f_min_hz":1.0,"f_max_hz":300.0,
-                   "period_s":1.024,"start_s":0.0},
-    "metrics":{"input":"disturbance","start_s":0.5,"f_min_hz":2.0,"f_max_hz":200.0,
-               "segment":8192,"window":"rectangular","min_coherence":0.8}})");
+  const json::value f =
+      completed_frf(multisine_push("errc_ltc", R"({"mode":"bilateral","Ke_Nm_rad":5184.0})"));
   ASSERT_TRUE(f.at("analytic").is_object()) << f;
   EXPECT_NE(std::string(f.at("analytic_model").as_string()).find("2.000000 K_en"),
             std::string::npos)
