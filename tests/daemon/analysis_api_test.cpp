@@ -8,9 +8,7 @@
 
 #include <boost/json.hpp>
 #include <cmath>
-#include <fstream>
 #include <numbers>
-#include <sstream>
 #include <thread>
 
 #include "daemon/analysis_document.hpp"
@@ -18,6 +16,7 @@
 #include "daemon/token_store.hpp"
 #include "db/store.hpp"
 #include "tests/support/daemon_process.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -28,12 +27,7 @@ namespace json = boost::json;
 using test::http_request;
 using test::HttpResult;
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::read_file;
 
 // One daemon for the suite (its state is only the experiments the FRF tests add).
 class AnalysisApi : public ::testing::Test {

@@ -1,42 +1,23 @@
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <boost/json.hpp>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
+
+#include "tests/daemon/run_cli.hpp"
+#include "tests/support/files.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int status;
-  std::string out;
-};
-
-Result run_cli(const std::string& args) {
-  const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " " + args + " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int rc = pclose(p);
-  return {WEXITSTATUS(rc), out};
-}
+using jointrig::test::read_file;
+using jointrig::test::run_cli;
+using Result = jointrig::test::CliResult;
 
 std::string source(const std::string& rel) {
   return std::string(std::getenv("JOINTRIG_SOURCE_DIR")) + "/" + rel;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 fs::path fresh_dir(const std::string& name) {
@@ -60,7 +41,7 @@ TEST(CliRun, RunsAPlanAndWritesSamplesAndMetrics) {
   EXPECT_EQ(doc.at("type").as_string(), "step");
   EXPECT_EQ(doc.at("controller").as_string(), "ttc_mnc");
   EXPECT_TRUE(doc.at("metrics").at("stable").as_bool());
-  EXPECT_EQ(boost::json::parse(slurp(out / "metrics.json")), boost::json::value(doc));
+  EXPECT_EQ(boost::json::parse(read_file(out / "metrics.json")), boost::json::value(doc));
   std::ifstream csv(out / "samples.csv");
   std::string header;
   std::getline(csv, header);
@@ -78,13 +59,13 @@ TEST(CliRun, TheSamePlanGivesByteIdenticalSamples) {
   const std::string plan = source("rigs/plans/contact.json");
   ASSERT_EQ(run_cli("run " + plan + " --out " + a.string()).status, 0);
   ASSERT_EQ(run_cli("run " + plan + " --out " + b.string()).status, 0);
-  const std::string sa = slurp(a / "samples.csv");
+  const std::string sa = read_file(a / "samples.csv");
   EXPECT_GT(sa.size(), 100000u);
-  EXPECT_EQ(sa, slurp(b / "samples.csv"));
+  EXPECT_EQ(sa, read_file(b / "samples.csv"));
 }
 
 TEST(CliRun, BadPlansExitTwoNamingTheFieldAndWriteNothing) {
-  const std::string good = slurp(source("rigs/plans/step.json"));
+  const std::string good = read_file(source("rigs/plans/step.json"));
   struct Case {
     std::string name;
     std::string from;
@@ -123,7 +104,7 @@ TEST(CliRun, BadPlansExitTwoNamingTheFieldAndWriteNothing) {
 TEST(CliRun, AnExperimentStoppedByALimitExitsOne) {
   // The TTC is designed for the free joint: against a stiff wall it oscillates until the
   // supervisor stops it (the discrete linear model of the loop is unstable there too).
-  std::string text = slurp(source("rigs/plans/step.json"));
+  std::string text = read_file(source("rigs/plans/step.json"));
   text.replace(text.find(R"({"mode": "none"})"), 16, R"({"mode": "bilateral"})");
   const Result r = run_cli("run " + write_plan("unstable", text).string() + " --json");
   EXPECT_EQ(r.status, 1) << r.out;

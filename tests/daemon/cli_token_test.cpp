@@ -1,36 +1,25 @@
 // `jointrigd token ...` run as a process against a database file.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <array>
 #include <boost/json.hpp>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 #include "daemon/token_store.hpp"
+#include "tests/daemon/run_cli.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace jointrig {
 namespace {
 
-struct Result {
-  int status;
-  std::string out;
-};
+using Result = test::CliResult;
 
 // Runs `jointrigd token <args>`; stdout captured, and stderr too when `with_stderr`.
 Result run_token(const std::string& args, bool with_stderr = false) {
-  const std::string cmd =
-      std::string(JOINTRIGD_PATH) + " token " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
-  const int rc = pclose(p);
-  return {WEXITSTATUS(rc), out};
+  return test::run_command(std::string(JOINTRIGD_PATH) + " token " + args +
+                           (with_stderr ? " 2>&1" : " 2>/dev/null"));
 }
 
 bool accepted(const std::string& db_path, const std::string& token, web::Role role,

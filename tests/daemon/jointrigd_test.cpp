@@ -6,12 +6,12 @@
 #include <boost/json.hpp>
 #include <chrono>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 #include <thread>
 
 #include "db/store.hpp"
 #include "tests/support/daemon_process.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 
 namespace jointrig {
@@ -26,12 +26,7 @@ fs::path source_dir() {
   return fs::path(JOINTRIG_SOURCE_DIR_PATH);
 }
 
-std::string read_file(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using test::read_file;
 
 class JointrigdTest : public ::testing::Test {
  protected:

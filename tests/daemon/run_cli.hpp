@@ -1,6 +1,5 @@
 #pragma once
-// Runs the jointrig executable (JOINTRIG_CLI_PATH) with arguments; stdout captured, stderr
-// discarded.
+// Runs the project's executables as a user would; stdout captured.
 
 #include <sys/wait.h>
 
@@ -15,14 +14,19 @@ struct CliResult {
   std::string out;
 };
 
-inline CliResult run_cli(const std::string& args) {
-  const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " " + args + " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
+/// Runs `command` in the shell; its stdout captured (stderr goes where the command sends it).
+inline CliResult run_command(const std::string& command) {
+  FILE* p = popen(command.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf{};
   while (std::fgets(buf.data(), buf.size(), p) != nullptr) out += buf.data();
   const int rc = pclose(p);
   return {WEXITSTATUS(rc), out};
+}
+
+/// Runs the jointrig executable (JOINTRIG_CLI_PATH) with `args`; stderr discarded.
+inline CliResult run_cli(const std::string& args) {
+  return run_command(std::string(JOINTRIG_CLI_PATH) + " " + args + " 2>/dev/null");
 }
 
 }  // namespace jointrig::test

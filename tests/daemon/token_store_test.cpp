@@ -4,12 +4,11 @@
 
 #include <gtest/gtest.h>
 
-#include <fstream>
-#include <iterator>
 #include <set>
 #include <string>
 
 #include "db/errors.hpp"
+#include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 
 namespace jointrig {
@@ -27,10 +26,7 @@ std::string expect_invalid(const std::function<void()>& f) {
   return {};
 }
 
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
+using test::read_file;
 
 // FIPS 180-2, appendix B.1 and B.2 ("abc" and the 448-bit message), and the empty string.
 TEST(TokenStore, Sha256MatchesTheStandardsTestVectors) {
