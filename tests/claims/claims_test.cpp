@@ -5,14 +5,13 @@
 
 #include <cmath>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "daemon/experiment_run.hpp"
 #include "daemon/plan.hpp"
 #include "rt_core/closed_loop.hpp"
 #include "rt_core/plant_model.hpp"
 #include "tests/support/closed_loop_sim.hpp"
+#include "tests/support/files.hpp"
 
 namespace jointrig {
 namespace {
@@ -26,10 +25,7 @@ fs::path source(const std::string& rel) {
 }
 
 json::value example(const std::string& name) {
-  std::ifstream in(source("rigs/plans/" + name + ".json"));
-  std::stringstream s;
-  s << in.rdbuf();
-  return json::parse(s.str());
+  return json::parse(test::read_file(source("rigs/plans/" + name + ".json")));
 }
 
 struct Outcome {
@@ -54,11 +50,8 @@ TEST(ExamplePlans, EachRunsToCompletion) {
   for (const auto& entry : fs::directory_iterator(source("rigs/plans"))) {
     if (entry.path().extension() != ".json") continue;
     ++n;
-    std::ifstream in(entry.path());
-    std::stringstream s;
-    s << in.rdbuf();
     SCOPED_TRACE(entry.path().string());
-    const Outcome r = run(json::parse(s.str()));
+    const Outcome r = run(json::parse(test::read_file(entry.path())));
     EXPECT_FALSE(r.result.failed) << json::serialize(r.metrics());
     EXPECT_FALSE(r.metrics().contains("metrics_error"));
     for (const auto& rr : r.result.runs) {

@@ -6,11 +6,11 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <fstream>
 #include <regex>
-#include <sstream>
 #include <stdexcept>
 #include <thread>
+
+#include "tests/support/files.hpp"
 
 namespace jointrig::test {
 
@@ -55,10 +55,7 @@ DaemonProcess::~DaemonProcess() {
 }
 
 std::string DaemonProcess::log() const {
-  std::ifstream in(log_);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
+  return read_file(log_);
 }
 
 int DaemonProcess::stop() {
