@@ -4,46 +4,12 @@
 #include <map>
 
 #include "daemon/plan.hpp"
+#include "web/json_text.hpp"
 
 namespace jointrig::cli {
 
-namespace {
-
-void pretty(std::ostream& os, const boost::json::value& v, int indent) {
-  const std::string pad(static_cast<std::size_t>(indent) * 2, ' ');
-  const std::string inner(static_cast<std::size_t>(indent + 1) * 2, ' ');
-  if (const auto* o = v.if_object()) {
-    if (o->empty()) {
-      os << "{}";
-      return;
-    }
-    os << "{\n";
-    bool first = true;
-    for (const auto& [k, x] : *o) {
-      os << (first ? "" : ",\n") << inner << boost::json::serialize(boost::json::string(k)) << ": ";
-      pretty(os, x, indent + 1);
-      first = false;
-    }
-    os << "\n" << pad << "}";
-  } else if (const auto* a = v.if_array()) {
-    os << "[";
-    bool first = true;
-    for (const auto& x : *a) {
-      os << (first ? "" : ", ");
-      pretty(os, x, indent + 1);
-      first = false;
-    }
-    os << "]";
-  } else {
-    os << boost::json::serialize(v);
-  }
-}
-
-}  // namespace
-
 void print_json(const boost::json::value& v) {
-  pretty(std::cout, v, 0);
-  std::cout << "\n";
+  std::cout << json_text_pretty(v) << "\n";
 }
 
 int run(int argc, char** argv) {

@@ -11,6 +11,7 @@
 #include "daemon/cli.hpp"
 #include "daemon/experiment_run.hpp"
 #include "daemon/plan.hpp"
+#include "web/json_text.hpp"
 
 namespace jointrig::cli {
 
@@ -75,7 +76,7 @@ Verb add_run(CLI::App& app, const Common& common) {
         std::filesystem::create_directories(dir);
         write_samples_csv(dir / "samples.csv", *plan, profile, result);
         std::ofstream m(dir / "metrics.json");
-        m << boost::json::serialize(doc) << "\n";
+        m << json_text_pretty(doc) << "\n";
         if (!m) throw std::runtime_error((dir / "metrics.json").string() + ": write failed");
       } catch (const std::exception& e) {
         std::cerr << "jointrig: " << e.what() << "\n";

@@ -10,6 +10,7 @@
 #include "daemon/plan.hpp"
 #include "daemon/run_records.hpp"
 #include "db/errors.hpp"
+#include "web/json_text.hpp"
 
 namespace jointrig {
 
@@ -135,7 +136,7 @@ DaemonRunner::DaemonRunner(Options options, SafetySignals& signals)
 }
 
 void DaemonRunner::publish(const json::value& v) const {
-  if (options_.publish) options_.publish(json::serialize(v));
+  if (options_.publish) options_.publish(json_text(v));
 }
 
 bool DaemonRunner::tripped() const {
@@ -215,8 +216,8 @@ RunSetup DaemonRunner::prepare(const db::ExperimentRecord& e) {
   json::object gains;
   for (const auto& [k, v] : design.gains) gains[k] = v;
   RunSetup setup;
-  setup.run.gains_json = json::serialize(gains);
-  setup.run.profile_snapshot = json::serialize(profile_json(options_.profile));
+  setup.run.gains_json = json_text(gains);
+  setup.run.profile_snapshot = json_text(profile_json(options_.profile));
   setup.run.software_version = options_.software_version;
   setup.run.seed = sim.seed;
   const SimRig names(sim, options_.profile.period_s);
@@ -306,7 +307,7 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
     // The store gets every channel through the recorder; memory holds what the metrics need.
     const ExperimentResult result =
         run_experiment(*plan, profile, on_rt_thread, KeptChannels::metrics);
-    outcome.metrics_json = json::serialize(result_document(*plan, profile, result));
+    outcome.metrics_json = json_text(result_document(*plan, profile, result));
     if (supervisor_.tripped()) {
       outcome.kind = ExperimentOutcome::Kind::tripped;
       outcome.trip = trip_record(supervisor_.trip());

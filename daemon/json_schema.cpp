@@ -5,6 +5,8 @@
 #include <cmath>
 #include <optional>
 
+#include "web/json_text.hpp"
+
 namespace jointrig {
 
 namespace json = boost::json;
@@ -62,7 +64,7 @@ std::string show(const json::value& v) {
     const auto r = std::to_chars(buf, buf + sizeof buf, v.get_double());
     return {buf, r.ptr};
   }
-  return json::serialize(v);
+  return json_text(v);
 }
 
 // The value(s) that a schema's "type" property admits, for oneOf discrimination.

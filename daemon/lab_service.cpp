@@ -15,6 +15,7 @@
 #include "rt_core/analysis/joint_loop.hpp"
 #include "rt_core/frf.hpp"
 #include "web/api_error.hpp"
+#include "web/json_text.hpp"
 
 namespace jointrig {
 
@@ -111,7 +112,7 @@ void LabService::event(const std::string& name, std::optional<std::int64_t> id) 
   if (!publish_) return;
   json::object o{{"type", "queue"}, {"event", name}, {"queue", queue()}};
   o["id"] = id ? json::value(*id) : json::value(nullptr);
-  publish_(json::serialize(o));
+  publish_(json_text(o));
 }
 
 std::optional<db::RunRecord> LabService::last_run(std::int64_t id) {
@@ -208,7 +209,7 @@ json::value LabService::submit(const json::value& plan_value, const std::string&
     const auto plan = plan_from_json(plan_value);
     check_plan(*plan, runner_.profile());
     const std::int64_t id =
-        scheduler_.submit(std::string(to_string(plan->type)), json::serialize(plan_value), who);
+        scheduler_.submit(std::string(to_string(plan->type)), json_text(plan_value), who);
     event("submitted", id);
     return json::value(experiment_json(store_.experiment(id)));
   });
@@ -243,7 +244,7 @@ std::string LabService::list_body(const web::ListQuery& q) {
       if (c.key == key && c.revision == revision) return c.body;
     }
   }
-  std::string body = json::serialize(list(q));
+  std::string body = json_text(list(q));
   const std::lock_guard lock(cache_mutex_);
   const auto same =
       std::find_if(lists_.begin(), lists_.end(), [&](const CachedList& c) { return c.key == key; });

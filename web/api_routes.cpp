@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "web/api_error.hpp"
+#include "web/json_text.hpp"
 #include "web/openapi_embedded.hpp"  // generated: kOpenApiJson
 
 namespace jointrig::web {
@@ -17,7 +18,7 @@ namespace json = boost::json;
 namespace {
 
 Response ok(const json::value& v, unsigned status = 200) {
-  return Response::json(json::serialize(v), status);
+  return Response::json(json_text(v), status);
 }
 
 std::int64_t id_of(const Request& r) {

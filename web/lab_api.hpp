@@ -3,12 +3,13 @@
 // scheduler, store, rig and analysis. Every method may throw ApiError (400 naming the field,
 // 404, 409); values cross as JSON so that the web side knows nothing of the daemon's types.
 
-#include <boost/json/serialize.hpp>
 #include <boost/json/value.hpp>
 #include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "web/json_text.hpp"
 
 namespace jointrig::web {
 
@@ -45,9 +46,7 @@ class LabApi {
   virtual boost::json::value submit(const boost::json::value& plan, const std::string& who) = 0;
   virtual boost::json::value list(const ListQuery& query) = 0;
   /// list() as the response body; an implementation may answer from a cache of unchanged data.
-  virtual std::string list_body(const ListQuery& query) {
-    return boost::json::serialize(list(query));
-  }
+  virtual std::string list_body(const ListQuery& query) { return json_text(list(query)); }
   virtual boost::json::value get(std::int64_t id) = 0;
   virtual boost::json::value cancel(std::int64_t id, const std::string& who) = 0;
   virtual boost::json::value abort(std::int64_t id, const std::string& who) = 0;

@@ -3,6 +3,7 @@
 #include <boost/json.hpp>
 
 #include "web/api_error.hpp"
+#include "web/json_text.hpp"
 
 namespace jointrig::web {
 
@@ -33,7 +34,7 @@ Response error_response(unsigned status, const std::string& code, const std::str
                         const std::string& field) {
   boost::json::object err{{"code", code}, {"message", message}};
   err["field"] = field.empty() ? boost::json::value(nullptr) : boost::json::value(field);
-  return Response::json(boost::json::serialize(boost::json::object{{"error", err}}), status);
+  return Response::json(json_text(boost::json::object{{"error", err}}), status);
 }
 
 void Router::add(http::verb method, std::string pattern, Role min_role, Handler handler,

@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 
 #include "daemon/analysis_document.hpp"
+#include "web/json_text.hpp"
 
 namespace {
 
@@ -15,7 +16,7 @@ void run(benchmark::State& state, const AnalysisRequest& r) {
   const RigProfile profile = load_profile("default");
   std::size_t bytes = 0;
   for (auto _ : state) {
-    const std::string body = boost::json::serialize(analyze(r, profile).document);
+    const std::string body = json_text(analyze(r, profile).document);
     bytes = body.size();
     benchmark::DoNotOptimize(body.data());
   }

@@ -19,6 +19,7 @@
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 #include "tests/support/temp_dir.hpp"
+#include "web/json_text.hpp"
 
 namespace jointrig {
 namespace {
@@ -71,7 +72,7 @@ class AnalysisApi : public ::testing::Test {
   }
   // The document of the shared analysis, as the API serialises it.
   static std::string expected(const AnalysisRequest& r, const std::string& profile = "default") {
-    return json::serialize(analyze(r, load_profile(profile)).document);
+    return json_text(analyze(r, load_profile(profile)).document);
   }
   static json::value completed_frf(const std::string& plan) {
     const HttpResult s = call("POST", "/api/v1/experiments", plan, *operator_);
@@ -215,7 +216,7 @@ TEST_F(AnalysisApi, DesignIsTheDesignDocument) {
   spec.options["Ken_Nm_rad"] = 5184.0;
   const RigProfile profile = load_profile("default");
   EXPECT_EQ(r.body,
-            json::serialize(design_document(design_controller(spec, profile.plant), profile)));
+            json_text(design_document(design_controller(spec, profile.plant), profile)));
   expect_bad("design", R"({"controller":"dob","options":{"g_dm_rad_s":-1}})", "options.g_dm_rad_s");
   expect_bad("design", R"({"controller":"ttc_mnc","poles_rad_s":[1]})", "poles_rad_s");
 }
