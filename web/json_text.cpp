@@ -1,5 +1,6 @@
 #include "web/json_text.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 
@@ -12,7 +13,13 @@ namespace json = boost::json;
 void append_string(std::string& out, json::string_view s) {
   static constexpr char kHex[] = "0123456789abcdef";
   out += '"';
-  for (const char c : s) {
+  const char* run = s.data();  // start of the characters not yet appended
+  const char* const end = s.data() + s.size();
+  for (const char* p = run; p != end; ++p) {
+    const auto c = static_cast<unsigned char>(*p);
+    if (c >= 0x20 && c != '"' && c != '\\') continue;
+    out.append(run, p);
+    run = p + 1;
     switch (c) {
       case '"':
         out += "\\\"";
@@ -36,15 +43,12 @@ void append_string(std::string& out, json::string_view s) {
         out += "\\t";
         break;
       default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          out += "\\u00";
-          out += kHex[(c >> 4) & 0xf];
-          out += kHex[c & 0xf];
-        } else {
-          out += c;
-        }
+        out += "\\u00";
+        out += kHex[c >> 4];
+        out += kHex[c & 0xf];
     }
   }
+  out.append(run, end);
   out += '"';
 }
 
@@ -60,13 +64,13 @@ void append_double(std::string& out, double x) {
     out += "null";
     return;
   }
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  out.append(buf, r.ptr);
-  if (std::string_view(buf, static_cast<std::size_t>(r.ptr - buf)).find_first_of(".e") ==
-      std::string_view::npos) {
-    out += ".0";  // still a double when read back
+  char buf[40];
+  char* end = std::to_chars(buf, buf + 32, x).ptr;
+  if (std::find_if(buf, end, [](char c) { return c == '.' || c == 'e'; }) == end) {
+    *end++ = '.';  // still a double when read back
+    *end++ = '0';
   }
+  out.append(buf, end);
 }
 
 // indent < 0: compact.
