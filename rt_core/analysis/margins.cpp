@@ -4,6 +4,7 @@
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <utility>
 
 #include "rt_core/analysis/frequency_response.hpp"
 
@@ -24,9 +25,15 @@ double phase_near(std::complex<double> h, double near) {
   return p + 360.0 * std::round((near - p) / 360.0);
 }
 
-// Bisection in log omega for the root of f between a and b (f(a), f(b) of opposite sign).
+struct Bracket {
+  double lo, hi;
+  [[nodiscard]] double mid() const { return std::sqrt(lo * hi); }
+};
+
+// Bisection in log omega for the root of f between a and b (f(a), f(b) of opposite sign); the
+// final bracket, which holds the sign change.
 template <typename F>
-double bisect(double a, double b, double fa, F f) {
+Bracket bisect(double a, double b, double fa, F f) {
   for (int i = 0; i < kBisections; ++i) {
     const double m = std::sqrt(a * b);
     const double fm = f(m);
@@ -37,7 +44,32 @@ double bisect(double a, double b, double fa, F f) {
       b = m;
     }
   }
-  return std::sqrt(a * b);
+  return {a, b};
+}
+
+// Golden-section search for the maximum of f over [a, b] in log omega; the best point seen.
+template <typename F>
+std::pair<double, double> golden_max(double a, double b, F f) {
+  constexpr double kInvPhi = 0.6180339887498949;
+  double la = std::log(a), lb = std::log(b);
+  double l1 = lb - kInvPhi * (lb - la), l2 = la + kInvPhi * (lb - la);
+  double f1 = f(std::exp(l1)), f2 = f(std::exp(l2));
+  for (int i = 0; i < 80 && lb - la > 1e-14 * std::max(1.0, std::abs(la)); ++i) {
+    if (f1 < f2) {
+      la = l1;
+      l1 = l2;
+      f1 = f2;
+      l2 = la + kInvPhi * (lb - la);
+      f2 = f(std::exp(l2));
+    } else {
+      lb = l2;
+      l2 = l1;
+      f2 = f1;
+      l1 = lb - kInvPhi * (lb - la);
+      f1 = f(std::exp(l1));
+    }
+  }
+  return f1 >= f2 ? std::pair{std::exp(l1), f1} : std::pair{std::exp(l2), f2};
 }
 
 std::optional<Crossover> smallest(const std::vector<Crossover>& c) {
@@ -70,16 +102,31 @@ std::vector<std::complex<double>> siso_zeros(const StateSpace& sys) {
   return z;
 }
 
+namespace {
+
+// Poles and zeros of `sys` in the s-plane [rad/s] (z -> log(z) / Ts if discrete).
+std::vector<std::complex<double>> features(const StateSpace& sys) {
+  std::vector<std::complex<double>> f = siso_zeros(sys);
+  const Eigen::VectorXcd p = sys.poles();
+  for (Eigen::Index i = 0; i < p.size(); ++i) f.push_back(p(i));
+  if (sys.is_discrete()) {
+    for (auto& x : f) x = std::log(x) / sys.period_s;
+  }
+  return f;
+}
+
+// A zero or pole this close to the imaginary axis (damping ratio) is taken as on it: the phase
+// jumps by 180 deg there (the ERRC's +-j omega_ae come out with |Re| / |s| ~ 1e-13).
+constexpr double kUndamped = 1e-6;
+
+}  // namespace
+
 std::vector<double> refined_grid(const StateSpace& sys, std::span<const double> grid) {
   std::vector<double> w(grid.begin(), grid.end());
   if (grid.empty()) return w;
   const double lo = grid.front();
   const double hi = grid.back();
-  std::vector<std::complex<double>> features = siso_zeros(sys);
-  const Eigen::VectorXcd p = sys.poles();
-  for (Eigen::Index i = 0; i < p.size(); ++i) features.push_back(p(i));
-  for (auto f : features) {
-    if (sys.is_discrete()) f = std::log(f) / sys.period_s;  // z -> s
+  for (const auto f : features(sys)) {
     const double w0 = std::abs(f);
     if (!std::isfinite(w0) || w0 < lo || w0 > hi) continue;
     const double zeta = std::max(std::abs(f.real()) / w0, 1e-9);
@@ -105,7 +152,20 @@ LoopMargins margins(const StateSpace& loop, std::span<const double> grid) {
   const FrequencyResponse fr(loop);
   const auto h = fr.siso(w);
   const std::vector<double> ph = unwrapped_phase_deg(h);
-
+  // The zeros and poles on the imaginary axis: the phase jumps by 180 deg at each, over a
+  // relative width of about its damping ratio zeta (numerically ~1e-11 rather than 0), so a
+  // "crossing" within 1000 zeta (at least 1e-9) of one is that jump, not a crossover.
+  std::vector<std::pair<double, double>> jumps;  // omega, half-width
+  for (const auto f : features(loop)) {
+    const double w0 = std::abs(f);
+    if (std::isfinite(w0) && w0 > 0.0 && std::abs(f.real()) < kUndamped * w0) {
+      jumps.emplace_back(w0, 1e3 * std::max(std::abs(f.real()) / w0, 1e-9) * w0);
+    }
+  }
+  const auto at_jump = [&](double x) {
+    return std::any_of(jumps.begin(), jumps.end(),
+                       [&](const auto& j) { return std::abs(x - j.first) <= j.second; });
+  };
   LoopMargins m;
   for (std::size_t i = 0; i + 1 < h.size(); ++i) {
     const double a = w[i];
@@ -114,7 +174,7 @@ LoopMargins margins(const StateSpace& loop, std::span<const double> grid) {
     const double ga = db(h[i]);
     const double gb = db(h[i + 1]);
     if ((ga < 0.0) != (gb < 0.0) && std::isfinite(ga) && std::isfinite(gb)) {
-      const double wc = bisect(a, b, ga, [&](double x) { return db(fr.siso_at(x)); });
+      const double wc = bisect(a, b, ga, [&](double x) { return db(fr.siso_at(x)); }).mid();
       const double p = std::arg(fr.siso_at(wc)) * kDeg + 180.0;
       const double pm = p - 360.0 * std::ceil((p - 180.0) / 360.0);  // into (-180, 180]
       m.gain_crossovers.push_back({wc, pm});
@@ -132,10 +192,16 @@ LoopMargins margins(const StateSpace& loop, std::span<const double> grid) {
         const double near = pa + (pb - pa) * (std::log(x) - la) / (lb - la);
         return phase_near(fr.siso_at(x), near) - target;
       };
-      const double wp = bisect(a, b, pa - target, f);
+      const Bracket br = bisect(a, b, pa - target, f);
+      const double wp = br.mid();
       const std::complex<double> hp = fr.siso_at(wp);
-      // A continuous crossing ends on the target phase; a jump (|L| = 0 or inf) does not.
-      if (std::abs(phase_near(hp, target) - target) < 1.0) {
+      // A continuous crossing ends on the target phase, and the phase barely moves across the
+      // final bracket (a relative width of about 2^-60 of the grid step). At a jump (an
+      // undamped zero or pole, |L| = 0 or inf there, e.g. the ERRC's +-j omega_ae) the
+      // bracket's ends differ by about 180 deg, and the midpoint's phase is rounding noise.
+      const double across =
+          std::abs(phase_near(fr.siso_at(br.hi), target) - phase_near(fr.siso_at(br.lo), target));
+      if (std::abs(phase_near(hp, target) - target) < 1.0 && across < 1.0 && !at_jump(wp)) {
         m.phase_crossovers.push_back({wp, -db(hp)});
       }
     }
@@ -145,6 +211,32 @@ LoopMargins margins(const StateSpace& loop, std::span<const double> grid) {
   m.smallest_gain_margin = smallest(m.phase_crossovers);
   m.smallest_phase_margin = smallest(m.gain_crossovers);
   return m;
+}
+
+Peak peak_gain(const StateSpace& sys, std::span<const double> grid) {
+  if (sys.inputs() != 1 || sys.outputs() != 1) {
+    throw std::invalid_argument("peak gain: the system must be SISO");
+  }
+  if (grid.size() < 2) throw std::invalid_argument("peak gain: points must be at least 2");
+  const std::vector<double> w = refined_grid(sys, grid);
+  const FrequencyResponse fr(sys);
+  const auto h = fr.siso(w);
+  std::vector<double> mag(h.size());
+  for (std::size_t i = 0; i < h.size(); ++i) mag[i] = std::abs(h[i]);
+  const auto top = std::max_element(mag.begin(), mag.end());
+  const auto i_top = static_cast<std::size_t>(top - mag.begin());
+  Peak best{w[i_top], *top, i_top == 0 || i_top + 1 == w.size()};
+  if (!std::isfinite(*top) || *top == 0.0) return best;
+  const auto f = [&](double x) { return std::abs(fr.siso_at(x)); };
+  // Every interior local maximum within a factor 2 of the sampled top: the refined grid puts
+  // points within a fraction of the damping ratio of every resonance, so the sampled value of
+  // the true peak is close to it, and the bracket [w_{i-1}, w_{i+1}] holds it.
+  for (std::size_t i = 1; i + 1 < w.size(); ++i) {
+    if (!(mag[i] > mag[i - 1] && mag[i] >= mag[i + 1] && mag[i] >= 0.5 * *top)) continue;
+    const auto [x, v] = golden_max(w[i - 1], w[i + 1], f);
+    if (v > best.magnitude) best = {x, v, false};
+  }
+  return best;
 }
 
 }  // namespace jointrig::analysis

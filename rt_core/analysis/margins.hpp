@@ -49,6 +49,18 @@ std::vector<std::complex<double>> siso_zeros(const StateSpace& sys);
 /// |p| (1 + k zeta) for a ladder of k, zeta = |Re p| / |p| (at least 1e-9): sorted, unique.
 std::vector<double> refined_grid(const StateSpace& sys, std::span<const double> grid);
 
+struct Peak {
+  double omega_rad_s = 0.0;
+  double magnitude = 0.0;  ///< |G(j omega)| (not dB)
+  bool at_edge = false;    ///< the maximum is at the grid's first or last frequency
+};
+
+/// max |G| of a SISO system over [grid.front(), grid.back()], independent of the grid's density:
+/// sampled on refined_grid(), then a golden-section search in log omega around each sampled
+/// local maximum (to a relative 1e-14 in omega). At the grid's edge it is the edge's value,
+/// flagged: the system may grow beyond the band.
+Peak peak_gain(const StateSpace& sys, std::span<const double> grid);
+
 /// Margins of `loop` (SISO, continuous or discrete) over the grid `omegas_rad_s` (increasing).
 LoopMargins margins(const StateSpace& loop, std::span<const double> omegas_rad_s);
 

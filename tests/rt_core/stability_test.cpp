@@ -84,10 +84,15 @@ TEST(SmallGain, DoubledLoopGainHasDeltaOne) {
     const auto l = k / (s * (s + 1.0));
     peak = std::max(peak, std::abs(l / (1.0 + l)));
   }
-  EXPECT_NEAR(g.worst_ratio, peak, 1e-12);
+  // The exact resonant peak of T = k / (s^2 + s + k), zeta = 1 / (2 sqrt(k)) = 0.25:
+  // M_r = 1 / (2 zeta sqrt(1 - zeta^2)) at omega_r = sqrt(k) sqrt(1 - 2 zeta^2), found between the
+  // grid points, so at least the sampled maximum.
+  EXPECT_NEAR(g.worst_ratio, 1.0 / (0.5 * std::sqrt(1.0 - 0.0625)), 1e-12);
+  EXPECT_NEAR(g.worst_omega_rad_s, 2.0 * std::sqrt(1.0 - 2.0 * 0.0625), 1e-6);
+  EXPECT_GE(g.worst_ratio, peak);
+  EXPECT_FALSE(g.worst_at_edge);
   EXPECT_FALSE(g.holds);  // the resonant peak of T exceeds 1
   for (const double x : g.inv_delta_dB) EXPECT_NEAR(x, 0.0, 1e-9);
-  EXPECT_NEAR(g.worst_ratio, 1.0 / (0.5 * std::sqrt(1.0 - 0.0625)), 1e-4);
   // A quarter of the change (L = 1.25 L_n, Delta = 0.25) passes: 0.25 * 2.07 < 1.
   lp.C = ln.C * 1.25;
   EXPECT_TRUE(small_gain(ln, lp, w).holds);

@@ -4,6 +4,9 @@
 
 #include <gtest/gtest.h>
 
+#include <complex>
+#include <numbers>
+
 #include "rigs/profile.hpp"
 #include "rt_core/analysis/frequency_response.hpp"
 #include "rt_core/analysis/joint_loop.hpp"
@@ -14,6 +17,8 @@
 
 namespace jointrig::analysis {
 namespace {
+
+using cd = std::complex<double>;
 
 const RigProfile& profile() {
   static const RigProfile p = load_profile("default");
@@ -36,15 +41,26 @@ bool stable(const ControllerSpec& spec, double ke_ratio) {
 
 struct Row {
   double ke_ratio, gm_dB, pm_deg;
+  std::size_t phase_crossovers, gain_crossovers;  // counted over 1 ... 1e5 rad/s
 };
 
-// Table 2.1 and Table 4.2 as printed.
-constexpr Row kTable2_1[] = {{0.5, 12.249, 52.796}, {1.0, 11.789, 66.937}, {2.0, 10.647, 76.301},
-                             {3.0, 9.032, 79.585},  {4.0, 6.469, 81.227},  {5.0, 1.217, 82.209},
-                             {5.5, -5.508, 82.565}};
-constexpr Row kTable4_2[] = {{0.5, 52.339, 61.594}, {1.0, 46.700, 72.670}, {2.0, 41.465, 79.369},
-                             {3.0, 38.748, 81.708}, {4.0, 37.063, 82.888}, {5.0, 35.937, 83.597},
-                             {5.5, 35.511, 83.856}};
+// Table 2.1 and Table 4.2 as printed, with the number of crossovers of each loop: rrc_ltc has
+// one phase crossover, and from 5.0 K_en three gain crossovers (the resonance lifts |L| above
+// 0 dB again); errc_ltc has two phase crossovers (just below omega_ae and near 1150 rad/s; the
+// phase jump at its undamped zeros +-j omega_ae is none) and one gain crossover.
+constexpr Row kTable2_1[] = {{0.5, 12.249, 52.796, 1, 1}, {1.0, 11.789, 66.937, 1, 1},
+                             {2.0, 10.647, 76.301, 1, 1}, {3.0, 9.032, 79.585, 1, 1},
+                             {4.0, 6.469, 81.227, 1, 1},  {5.0, 1.217, 82.209, 1, 3},
+                             {5.5, -5.508, 82.565, 1, 3}};
+constexpr Row kTable4_2[] = {{0.5, 52.339, 61.594, 2, 1}, {1.0, 46.700, 72.670, 2, 1},
+                             {2.0, 41.465, 79.369, 2, 1}, {3.0, 38.748, 81.708, 2, 1},
+                             {4.0, 37.063, 82.888, 2, 1}, {5.0, 35.937, 83.597, 2, 1},
+                             {5.5, 35.511, 83.856, 2, 1}};
+
+void expect_crossover_counts(const LoopMargins& m, const Row& row, const char* what) {
+  EXPECT_EQ(m.phase_crossovers.size(), row.phase_crossovers) << what << " " << row.ke_ratio;
+  EXPECT_EQ(m.gain_crossovers.size(), row.gain_crossovers) << what << " " << row.ke_ratio;
+}
 
 void expect_table(const ControllerSpec& spec, std::span<const Row> table) {
   const auto grid = logspace(1.0, 1e5, 1000);
@@ -53,6 +69,7 @@ void expect_table(const ControllerSpec& spec, std::span<const Row> table) {
     ASSERT_TRUE(m.gain_margin && m.phase_margin) << row.ke_ratio;
     EXPECT_NEAR(m.gain_margin->margin, row.gm_dB, 0.3) << "K_e = " << row.ke_ratio << " K_en";
     EXPECT_NEAR(m.phase_margin->margin, row.pm_deg, 1.0) << "K_e = " << row.ke_ratio << " K_en";
+    expect_crossover_counts(m, row, "continuous");
     // The sign of the gain margin is the closed loop's stability (one phase crossover here).
     EXPECT_EQ(stable(spec, row.ke_ratio), m.gain_margin->margin > 0.0) << row.ke_ratio;
   }
@@ -93,6 +110,18 @@ TEST(Table4_2, ErrcLtcMarginsUnderKeVariation) {
     EXPECT_NEAR(m.phase_margin->margin, row.pm_deg, 1.0) << "K_e = " << row.ke_ratio << " K_en";
     EXPECT_LT(m.gain_margin->omega_rad_s, std::sqrt(row.ke_ratio) * profile().plant.omega_ae());
     EXPECT_GT(m.smallest_gain_margin->margin, 30.0);
+    expect_crossover_counts(m, row, "continuous");
+    for (const auto& c : m.phase_crossovers) {
+      EXPECT_GT(
+          std::abs(c.omega_rad_s / (std::sqrt(row.ke_ratio) * profile().plant.omega_ae()) - 1.0),
+          1e-3)
+          << "a crossover at the phase jump of +-j omega_ae, K_e = " << row.ke_ratio << " K_en";
+    }
+    // The ZOH-discretised loop has its zeros on the unit circle at exp(+-j omega_ae Ts) too.
+    const LoopMargins md =
+        margins(open_loop(loop(spec, row.ke_ratio), kLoopFeedback, profile().period_s),
+                logspace(1.0, 0.9 * std::numbers::pi / profile().period_s, 1000));
+    expect_crossover_counts(md, row, "discrete");
     EXPECT_TRUE(stable(spec, row.ke_ratio));
   }
 }
@@ -152,6 +181,41 @@ TEST(SmallGainTheorem, FailsForRrcAt5_5HoldsForErrcOverTheSweep) {
     const SmallGain e = small_gain(nominal, open(errc, row.ke_ratio), grid);
     EXPECT_TRUE(e.holds) << row.ke_ratio;
     EXPECT_LT(e.worst_ratio, 0.5) << row.ke_ratio;
+  }
+}
+
+// The small-gain verdict and the peak of |T Delta| do not depend on the grid's density: the same
+// (to a relative 1e-6 in the peak, 1e-4 in its frequency) for 20 ... 5000 points over 1 ... 1e5
+// rad/s, continuous and discrete at the profile's period (up to 0.9 times Nyquist).
+TEST(SmallGainTheorem, VerdictAndPeakIndependentOfTheGrid) {
+  const double nyquist = std::numbers::pi / profile().period_s;
+  for (const double period : {0.0, profile().period_s}) {
+    const double w_max = period > 0.0 ? 0.9 * nyquist : 1e5;
+    const struct {
+      const char* type;
+      double ke_ratio;
+      bool holds;
+    } cases[] = {{"rrc_ltc", 5.5, false}, {"errc_ltc", 5.5, true}, {"errc_ltc", 0.5, true}};
+    for (const auto& c : cases) {
+      const ControllerSpec spec{c.type, {}, {}};
+      const StateSpace nominal = open_loop(loop(spec, 1.0), kLoopFeedback, period);
+      const StateSpace perturbed = open_loop(loop(spec, c.ke_ratio), kLoopFeedback, period);
+      const SmallGain ref = small_gain(nominal, perturbed, logspace(1.0, w_max, 5000));
+      EXPECT_EQ(ref.holds, c.holds) << c.type << " Ts = " << period;
+      for (const int points : {20, 50, 100, 1000}) {
+        const SmallGain g = small_gain(nominal, perturbed, logspace(1.0, w_max, points));
+        EXPECT_EQ(g.holds, c.holds) << c.type << " " << points << " points, Ts = " << period;
+        EXPECT_NEAR(g.worst_ratio, ref.worst_ratio, 1e-6 * ref.worst_ratio)
+            << c.type << " " << points << " points, Ts = " << period;
+        EXPECT_NEAR(g.worst_omega_rad_s, ref.worst_omega_rad_s, 1e-4 * ref.worst_omega_rad_s)
+            << c.type << " " << points << " points, Ts = " << period;
+      }
+      // The peak is |T Delta| at its frequency, computed from the two loops directly.
+      const cd ln = FrequencyResponse(nominal).siso_at(ref.worst_omega_rad_s);
+      const cd lp = FrequencyResponse(perturbed).siso_at(ref.worst_omega_rad_s);
+      EXPECT_NEAR(std::abs(ln / (1.0 + ln) * (lp - ln) / ln), ref.worst_ratio,
+                  1e-6 * ref.worst_ratio);
+    }
   }
 }
 
