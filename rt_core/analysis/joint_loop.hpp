@@ -40,6 +40,15 @@ double nominal_ke(const ControllerSpec& spec, const PlantParams& plant);
 Diagram joint_loop(const ControllerSpec& spec, const PlantParams& plant, double period_s,
                    const JointLoopOptions& options);
 
+/// The closed-loop response from the external input `input` (one of loop.inputs(), e.g. "ref",
+/// "tau_ext_in_Nm", "tau_m_Nm") to any signal `output` of the loop (e.g. "plant.tau_s_true_Nm",
+/// "ctrl.omega_l_hat_rad_s"), continuous if period_s == 0, else ZOH-discretised at period_s:
+/// the command responses of (2.33), (3.12), (4.16), (5.8) and the drivability functions are
+/// such responses. Throws std::invalid_argument "input: ..." or "output: ..." for a name the
+/// loop does not have.
+StateSpace response(const Diagram& loop, const std::string& input, const std::string& output,
+                    double period_s = 0.0);
+
 /// The same for a controller diagram built elsewhere, around the plant with K_e = Ke_Nm_rad
 /// (model.Ke_Nm_rad is ignored).
 Diagram joint_loop(const Diagram& controller, const PlantParams& plant, double Ke_Nm_rad,

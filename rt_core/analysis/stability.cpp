@@ -39,10 +39,7 @@ KeBoundary ke_boundary(const std::function<bool(double)>& stable_at, double min_
     throw std::invalid_argument("ke_boundary: max_ratio must be finite and greater than 1");
   }
   if (!(rel_tol > 0.0)) throw std::invalid_argument("ke_boundary: rel_tol must be positive");
-  if (!stable_at(1.0)) {
-    throw std::invalid_argument("ke_boundary: the loop is unstable at K_e = K_en");
-  }
-  KeBoundary b{std::nullopt, std::nullopt, min_ratio, max_ratio};
+  KeBoundary b{std::nullopt, std::nullopt, min_ratio, max_ratio, stable_at(1.0), std::nullopt};
   // stable at `good`, unstable at `bad`: bisect in log until they agree to rel_tol.
   const auto refine = [&](double good, double bad) {
     while (std::abs(bad / good - 1.0) > rel_tol) {
@@ -51,7 +48,22 @@ KeBoundary ke_boundary(const std::function<bool(double)>& stable_at, double min_
     }
     return bad;
   };
-  for (double r = 1.0; r < max_ratio;) {
+  double anchor = 1.0;
+  double below = 0.0;  // a known unstable ratio below the anchor (0: none scanned)
+  if (!b.nominal_stable) {
+    for (double r = min_ratio;; r = std::min(2.0 * r, max_ratio)) {
+      if (stable_at(r)) {
+        b.anchor = r;
+        break;
+      }
+      if (r >= max_ratio) return b;  // no stable ratio on the scan
+      below = r;
+    }
+    anchor = *b.anchor;
+  } else {
+    b.anchor = 1.0;
+  }
+  for (double r = anchor; r < max_ratio;) {
     const double next = std::min(2.0 * r, max_ratio);
     if (!stable_at(next)) {
       b.upper = refine(r, next);
@@ -59,7 +71,11 @@ KeBoundary ke_boundary(const std::function<bool(double)>& stable_at, double min_
     }
     r = next;
   }
-  for (double r = 1.0; r > min_ratio;) {
+  if (below > 0.0) {
+    b.lower = refine(anchor, below);
+    return b;
+  }
+  for (double r = anchor; r > min_ratio;) {
     const double next = std::max(0.5 * r, min_ratio);
     if (!stable_at(next)) {
       b.lower = refine(r, next);

@@ -30,20 +30,28 @@ struct PoleReport {
 PoleReport pole_report(const StateSpace& closed_loop);
 
 struct KeBoundary {
-  /// Smallest K_e / K_en above 1 at which the loop is no longer stable; empty if it stays
-  /// stable up to max_ratio.
+  /// Smallest K_e / K_en above the anchor at which the loop is no longer stable; empty if it
+  /// stays stable up to max_ratio (or no anchor was found).
   std::optional<double> upper;
-  /// Largest K_e / K_en below 1 at which it is no longer stable; empty if stable down to
-  /// min_ratio.
+  /// Largest K_e / K_en below the anchor at which it is no longer stable; empty if stable down
+  /// to min_ratio (or no anchor was found).
   std::optional<double> lower;
   double min_ratio = 0.0;
   double max_ratio = 0.0;
+  /// Whether the loop is stable at K_e = K_en (ratio 1).
+  bool nominal_stable = false;
+  /// The stable ratio the range is searched around: 1 if the nominal loop is stable, else the
+  /// lowest of min_ratio * 2^k (k = 0, 1, ...; and max_ratio) at which it is (a controller
+  /// designed for the free load); empty if none is: no stable range found.
+  std::optional<double> anchor;
 };
 
-/// Searches the K_e / K_en stability boundaries of `stable_at(ratio)` outward from ratio 1 (which
-/// must be stable): a geometric scan by factors of 2 up to max_ratio and down to min_ratio, then
-/// bisection in log ratio to relative precision rel_tol. Only the first boundary on each side is
-/// found. Throws std::invalid_argument if the nominal loop is unstable or a bound is bad.
+/// Searches the K_e / K_en stability range of `stable_at(ratio)` around an anchor (1 if stable
+/// there, else the first stable ratio of a scan from min_ratio upward by factors of 2; a stable
+/// range narrower than a factor of 2 can be missed by that scan): a geometric scan by factors of
+/// 2 from the anchor up to max_ratio and down to min_ratio, then bisection in log ratio to
+/// relative precision rel_tol. Only the first boundary on each side of the anchor is found.
+/// Throws std::invalid_argument only for a bad bound.
 KeBoundary ke_boundary(const std::function<bool(double)>& stable_at, double min_ratio = 1e-4,
                        double max_ratio = 1e4, double rel_tol = 1e-6);
 

@@ -95,10 +95,7 @@ Diagram velocity_source_loop(const Diagram& controller, const PlantParams& p, do
 }
 
 StateSpace io(const Diagram& d, const std::string& input, const std::string& output) {
-  const StateSpace sys = d.linear_model(0.0, {output});
-  const auto& in = d.inputs();
-  const auto col = static_cast<int>(std::find(in.begin(), in.end(), input) - in.begin());
-  return sys.siso(sys.outputs() - 1, col);
+  return response(d, input, output);
 }
 
 // (2.10)-(2.11): back-forward drivability of the two-inertia system with a DOB (Fig. 2.6).

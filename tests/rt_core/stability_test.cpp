@@ -59,8 +59,32 @@ TEST(KeBoundary, BisectsBothSides) {
   const KeBoundary none = ke_boundary([](double) { return true; }, 1e-3, 1e3);
   EXPECT_FALSE(none.upper);
   EXPECT_FALSE(none.lower);
-  EXPECT_THROW((void)ke_boundary([](double) { return false; }), std::invalid_argument);
+  EXPECT_TRUE(none.nominal_stable);
+  EXPECT_EQ(none.anchor, 1.0);
   EXPECT_THROW((void)ke_boundary(stable, 2.0, 1e4), std::invalid_argument);
+}
+
+// A loop unstable at K_en is a result, not an error: never stable -> no anchor; stable only
+// below K_en (a controller designed for the free load) -> the range found from below.
+TEST(KeBoundary, UnstableAtNominalSearchesFromBelow) {
+  const KeBoundary never = ke_boundary([](double) { return false; }, 1e-4, 1e4);
+  EXPECT_FALSE(never.nominal_stable);
+  EXPECT_FALSE(never.anchor);
+  EXPECT_FALSE(never.upper);
+  EXPECT_FALSE(never.lower);
+  const KeBoundary low = ke_boundary([](double r) { return r < 0.37; }, 1e-4, 1e4, 1e-9);
+  EXPECT_FALSE(low.nominal_stable);
+  EXPECT_EQ(low.anchor, 1e-4);  // stable at the scan's first ratio
+  EXPECT_FALSE(low.lower);      // down to min_ratio
+  ASSERT_TRUE(low.upper);
+  EXPECT_NEAR(*low.upper, 0.37, 1e-8);
+  const KeBoundary band =
+      ke_boundary([](double r) { return r > 0.01 && r < 0.2; }, 1e-4, 1e4, 1e-9);
+  ASSERT_TRUE(band.anchor && band.lower && band.upper);
+  EXPECT_GT(*band.anchor, 0.01);
+  EXPECT_LT(*band.anchor, 0.2);
+  EXPECT_NEAR(*band.lower, 0.01, 1e-9);
+  EXPECT_NEAR(*band.upper, 0.2, 1e-8);
 }
 
 // L_n = k / (s (s + 1)) and L = 2 L_n: Delta = 1 at every frequency, so the small-gain ratio is
