@@ -1,6 +1,7 @@
 #pragma once
 // The one linear analysis of a controller on a rig profile, printed by `jointrig analyze` and
-// returned by POST /api/v1/analysis/{bode,margins,poles,drivability,robustness,ke-boundary}:
+// returned by POST /api/v1/analysis/{bode,margins,poles,drivability,robustness,ke-boundary,
+// response}:
 // the request, its validation (an error names the request's field), and the JSON document, with
 // the command line's text and CSV forms beside it. The controller is designed for the profile's
 // nominal parameters and closed around the linear plant with K_e = ratio * K_en
@@ -10,6 +11,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -19,26 +21,38 @@
 
 namespace jointrig {
 
-/// bode, margins, poles, drivability, robustness, ke-boundary.
+/// bode, margins, poles, drivability, robustness, ke-boundary, response.
 const std::vector<std::string>& analysis_kinds();
 
-/// Field names are those of the API's request body; the CLI's options are in brackets.
+/// Field names are those of the API's request body; the CLI's options are in brackets. An
+/// optional field that is empty takes its default; a given value is always checked (0 is not
+/// "unset").
 struct AnalysisRequest {
   std::string what;           ///< one of analysis_kinds() (--what)
   ControllerSpec controller;  ///< type, options, poles_rad_s (--controller, --option, --poles)
   /// K_e / K_en of the plant (--ke-ratio); empty: 1, drivability: a free load (0), robustness:
-  /// the sweep of Tables 2.1 and 4.2 (0.5 1 2 3 4 5 5.5).
+  /// the sweep of Tables 2.1 and 4.2 (0.5 1 2 3 4 5 5.5). The API's [] is a bad request.
   std::vector<double> ke_ratios;
   double w_min_rad_s = 1.0;  ///< lowest frequency (--w-min)
-  double w_max_rad_s = 0.0;  ///< highest (--w-max); 0: 1e5, or the Nyquist frequency if discrete
+  /// Highest frequency (--w-max); empty: 1e5, or the Nyquist frequency if discrete.
+  std::optional<double> w_max_rad_s;
   int points = 1000;         ///< log-spaced frequencies (--points)
   bool discrete = false;     ///< the ZOH-discretised loop at the profile's period (--discrete)
-  bool sensor_lags = false;  ///< torque-sensor and accelerometer first-order lags (--sensor-lags)
-  bool free_load = false;    ///< K_e = 0 instead of ke_ratios (--free-load)
-  std::string cut;           ///< signal to open the loop at (--cut); empty: ctrl.loop_feedback,
-                             ///< else iq_ref_A
-  double ke_min = 1e-4;      ///< ke-boundary: lowest K_e / K_en searched (--ke-min)
-  double ke_max = 1e4;       ///< ke-boundary: highest K_e / K_en searched (--ke-max)
+  bool sensor_lags = false;  ///< both sensor lags below (--sensor-lags)
+  bool torque_sensor_lag =
+      false;  ///< tau_s measured through g_trq/(s + g_trq) (--torque-sensor-lag)
+  bool accelerometer_lag = false;  ///< a_l measured through g_acc/(s + g_acc) (--accelerometer-lag)
+  /// First-order current loop i_q = w_c / (s + w_c) i_q^ref (--current-bandwidth); empty: ideal.
+  std::optional<double> current_bandwidth_rad_s;
+  bool free_load = false;  ///< K_e = 0 instead of ke_ratios (--free-load)
+  /// Signal to open the loop at (--cut); empty: ctrl.loop_feedback, else iq_ref_A.
+  std::optional<std::string> cut;
+  /// response: the loop's input (--input; empty: "ref") and any signal of the loop (--output;
+  /// empty: "plant.tau_s_true_Nm"); only for response.
+  std::optional<std::string> input;
+  std::optional<std::string> output;
+  double ke_min = 1e-4;  ///< ke-boundary: lowest K_e / K_en searched (--ke-min)
+  double ke_max = 1e4;   ///< ke-boundary: highest K_e / K_en searched (--ke-max)
 };
 
 /// Upper bounds for a caller that must not compute for long (the HTTP API); 0: no bound.
@@ -73,7 +87,7 @@ class AnalysisError : public std::invalid_argument {
 struct AnalysisResult {
   boost::json::object document;  ///< `jointrig analyze --json`, the API's response
   std::string text;              ///< the command line's summary
-  std::string csv;  ///< the curves of bode, drivability and robustness, if asked for, else empty
+  std::string csv;  ///< the curves of bode, drivability, robustness and response, if asked for
 };
 
 /// The CSV of the curves costs more than the analysis (text for every point), so only the
@@ -82,15 +96,18 @@ enum class AnalysisCsv : std::uint8_t { no, yes };
 
 /// The request of a JSON body (the API's): {"controller": str (required), "options": {name:
 /// number}, "poles_rad_s": [number], "ke_ratios": [number], "w_min_rad_s", "w_max_rad_s":
-/// number, "points": integer, "discrete", "sensor_lags", "free_load": bool, "cut": str,
-/// "ke_min", "ke_max": number, "profile": str (read by the caller)}, what = `what`. Throws
+/// number, "points": integer, "discrete", "sensor_lags", "torque_sensor_lag",
+/// "accelerometer_lag", "free_load": bool, "current_bandwidth_rad_s": number, "cut", "input",
+/// "output": str, "ke_min", "ke_max": number, "profile": str (read by the caller)}, what =
+/// `what`. Throws
 /// AnalysisError naming a missing, mistyped or unknown field; the values are checked by
 /// analyze().
 AnalysisRequest analysis_request(const std::string& what, const boost::json::object& body);
 
 /// Validates `request` against `profile` and `limits`, then runs it. Throws AnalysisError before
 /// computing anything for a bad request field, and for a controller that cannot be analysed
-/// (a design error, an unknown cut signal, ke-boundary of a loop unstable at K_en).
+/// (a design error, an unknown cut, input or output signal). A loop unstable at K_en is a result
+/// of ke-boundary, not an error.
 AnalysisResult analyze(const AnalysisRequest& request, const RigProfile& profile,
                        const AnalysisLimits& limits = {}, AnalysisCsv csv = AnalysisCsv::no);
 

@@ -1,6 +1,8 @@
 // jointrig analyze --profile P --controller C --what bode|margins|poles|drivability|robustness|
-//                  ke-boundary [--ke-ratio R ...] [--w-min W --w-max W --points N] [--discrete]
-//                  [--free-load] [--cut SIGNAL] [--sensor-lags] [--ke-min R --ke-max R] [--csv]
+//                  ke-boundary|response [--ke-ratio R ...] [--w-min W --w-max W --points N]
+//                  [--discrete] [--free-load] [--cut SIGNAL] [--input IN --output SIGNAL]
+//                  [--sensor-lags | --torque-sensor-lag --accelerometer-lag]
+//                  [--current-bandwidth W] [--ke-min R --ke-max R] [--csv]
 //                  [--poles ..] [--ken K] [--option key=value]...
 // Linear analysis of one controller, designed for the profile's nominal parameters, closed
 // around the linear plant with K_e = ratio * K_en (daemon/analysis_document.hpp, shared with
@@ -23,21 +25,34 @@ struct AnalyzeArgs {
   SpecArgs spec;
   AnalysisRequest request;
   bool csv = false;
+  // Options whose absence is the request's default (an empty std::optional), read after parsing.
+  double w_max_rad_s = 0.0;
+  double current_bandwidth_rad_s = 0.0;
+  std::string cut, input, output;
+  CLI::Option* w_max_opt = nullptr;
+  CLI::Option* current_bandwidth_opt = nullptr;
+  CLI::Option* cut_opt = nullptr;
+  CLI::Option* input_opt = nullptr;
+  CLI::Option* output_opt = nullptr;
 };
 
 // The option of each request field, for messages.
 std::string option_of(const std::string& field) {
-  static const std::map<std::string, std::string> options = {{"what", "--what"},
-                                                             {"ke_ratios", "--ke-ratio"},
-                                                             {"free_load", "--free-load"},
-                                                             {"w_min_rad_s", "--w-min"},
-                                                             {"w_max_rad_s", "--w-max"},
-                                                             {"points", "--points"},
-                                                             {"ke_min", "--ke-min"},
-                                                             {"ke_max", "--ke-max"},
-                                                             {"cut", "--cut"},
-                                                             {"controller", "--controller"},
-                                                             {"discrete", "--discrete"}};
+  static const std::map<std::string, std::string> options = {
+      {"what", "--what"},
+      {"ke_ratios", "--ke-ratio"},
+      {"free_load", "--free-load"},
+      {"w_min_rad_s", "--w-min"},
+      {"w_max_rad_s", "--w-max"},
+      {"points", "--points"},
+      {"ke_min", "--ke-min"},
+      {"ke_max", "--ke-max"},
+      {"cut", "--cut"},
+      {"controller", "--controller"},
+      {"discrete", "--discrete"},
+      {"input", "--input"},
+      {"output", "--output"},
+      {"current_bandwidth_rad_s", "--current-bandwidth"}};
   const auto it = options.find(field);
   return it == options.end() ? field : it->second;
 }
@@ -45,11 +60,19 @@ std::string option_of(const std::string& field) {
 int analyze_verb(AnalyzeArgs& a, const Common& common) {
   const RigProfile profile = load_profile(a.spec.profile);
   a.request.controller = spec_from(a.spec);
+  if (a.w_max_opt->count() > 0) a.request.w_max_rad_s = a.w_max_rad_s;
+  if (a.current_bandwidth_opt->count() > 0) {
+    a.request.current_bandwidth_rad_s = a.current_bandwidth_rad_s;
+  }
+  if (a.cut_opt->count() > 0) a.request.cut = a.cut;
+  if (a.input_opt->count() > 0) a.request.input = a.input;
+  if (a.output_opt->count() > 0) a.request.output = a.output;
   const auto& kinds = analysis_kinds();
   const bool known = std::find(kinds.begin(), kinds.end(), a.request.what) != kinds.end();
   const std::string& what = a.request.what;
-  if (a.csv && known && what != "bode" && what != "drivability" && what != "robustness") {
-    throw BadInput("--csv: only bode, drivability and robustness have curves");
+  if (a.csv && known && what != "bode" && what != "drivability" && what != "robustness" &&
+      what != "response") {
+    throw BadInput("--csv: only bode, drivability, robustness and response have curves");
   }
   AnalysisResult result;
   try {
@@ -76,22 +99,39 @@ Verb add_analyze(CLI::App& app, const Common& common) {
   auto* cmd = app.add_subcommand("analyze", "Linear analysis of a controller on a rig profile");
   add_spec_options(*cmd, args->spec);
   cmd->add_option("--what", r.what,
-                  "bode | margins | poles | drivability | robustness | ke-boundary")
+                  "bode | margins | poles | drivability | robustness | ke-boundary | response")
       ->required();
   cmd->add_option("--ke-ratio", r.ke_ratios,
                   "K_e / K_en of the plant (several allowed; default 1, drivability: free load, "
                   "robustness: 0.5 1 2 3 4 5 5.5)");
   cmd->add_option("--w-min", r.w_min_rad_s, "Lowest frequency [rad/s]")->capture_default_str();
-  cmd->add_option("--w-max", r.w_max_rad_s,
-                  "Highest frequency [rad/s] (default 1e5, or Nyquist with --discrete)");
+  args->w_max_opt =
+      cmd->add_option("--w-max", args->w_max_rad_s,
+                      "Highest frequency [rad/s] (default 1e5, or Nyquist with --discrete)");
   cmd->add_option("--points", r.points, "Number of log-spaced frequencies")->capture_default_str();
   cmd->add_flag("--discrete", r.discrete, "Analyse the ZOH-discretised loop at the period");
   cmd->add_flag("--csv", args->csv, "Print the curves as CSV");
   cmd->add_flag("--sensor-lags", r.sensor_lags,
-                "Include the torque-sensor and accelerometer first-order lags");
+                "Both sensor lags (--torque-sensor-lag and --accelerometer-lag)");
+  cmd->add_flag("--torque-sensor-lag", r.torque_sensor_lag,
+                "Measure tau_s through the first-order lag g_trq / (s + g_trq) of the profile");
+  cmd->add_flag("--accelerometer-lag", r.accelerometer_lag,
+                "Measure a_l through the first-order lag g_acc / (s + g_acc) of the profile");
+  args->current_bandwidth_opt = cmd->add_option(
+      "--current-bandwidth", args->current_bandwidth_rad_s,
+      "First-order current loop i_q = w / (s + w) i_q^ref [rad/s] (default: ideal, i_q = "
+      "i_q^ref)");
   cmd->add_flag("--free-load", r.free_load, "No environment (K_e = 0) instead of --ke-ratio");
-  cmd->add_option("--cut", r.cut,
-                  "Signal to open the loop at (default ctrl.loop_feedback, else iq_ref_A)");
+  args->cut_opt = cmd->add_option(
+      "--cut", args->cut, "Signal to open the loop at (default ctrl.loop_feedback, else iq_ref_A)");
+  args->input_opt = cmd->add_option(
+      "--input", args->input,
+      "response: input of the joint loop, ref (the controller's reference, default), "
+      "tau_ext_in_Nm (external torque on the load) or tau_m_Nm (motor torque disturbance)");
+  args->output_opt = cmd->add_option(
+      "--output", args->output,
+      "response: any signal of the loop, plant.<plant output> (e.g. plant.tau_s_true_Nm, the "
+      "default, plant.a_l_true_rad_s2, plant.theta_l_rad) or ctrl.<controller signal>");
   cmd->add_option("--ke-min", r.ke_min, "ke-boundary: lowest K_e / K_en searched")
       ->capture_default_str();
   cmd->add_option("--ke-max", r.ke_max, "ke-boundary: highest K_e / K_en searched")

@@ -239,4 +239,21 @@ Peak peak_gain(const StateSpace& sys, std::span<const double> grid) {
   return best;
 }
 
+std::optional<double> first_fall_below(const StateSpace& sys, std::span<const double> grid,
+                                       double level) {
+  if (sys.inputs() != 1 || sys.outputs() != 1) {
+    throw std::invalid_argument("bandwidth: the system must be SISO");
+  }
+  if (grid.size() < 2) throw std::invalid_argument("bandwidth: points must be at least 2");
+  const std::vector<double> w = refined_grid(sys, grid);
+  const FrequencyResponse fr(sys);
+  const auto h = fr.siso(w);
+  const auto f = [&](double x) { return std::abs(fr.siso_at(x)) - level; };
+  for (std::size_t i = 0; i + 1 < w.size(); ++i) {
+    const double fa = std::abs(h[i]) - level;
+    if (fa >= 0.0 && std::abs(h[i + 1]) - level < 0.0) return bisect(w[i], w[i + 1], fa, f).mid();
+  }
+  return std::nullopt;
+}
+
 }  // namespace jointrig::analysis

@@ -61,6 +61,12 @@ struct Peak {
 /// flagged: the system may grow beyond the band.
 Peak peak_gain(const StateSpace& sys, std::span<const double> grid);
 
+/// The lowest frequency in [grid.front(), grid.back()] at which |G| of a SISO system passes from
+/// at least `level` to below it (on refined_grid(), then bisection in log omega): e.g. the
+/// -3 dB bandwidth with level = |G(0)| / sqrt(2). Empty if it does not within the band.
+std::optional<double> first_fall_below(const StateSpace& sys, std::span<const double> grid,
+                                       double level);
+
 /// Margins of `loop` (SISO, continuous or discrete) over the grid `omegas_rad_s` (increasing).
 LoopMargins margins(const StateSpace& loop, std::span<const double> omegas_rad_s);
 
