@@ -8,6 +8,7 @@
 
 #include <boost/json.hpp>
 #include <cmath>
+#include <complex>
 #include <numbers>
 #include <thread>
 
@@ -15,6 +16,7 @@
 #include "daemon/design_document.hpp"
 #include "daemon/token_store.hpp"
 #include "db/store.hpp"
+#include "tests/daemon/run_cli.hpp"
 #include "tests/support/daemon_process.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
@@ -206,6 +208,103 @@ TEST_F(AnalysisApi, PolesAndRobustnessAreTheSharedDocument) {
   for (const auto& x : res) EXPECT_TRUE(x.at("holds").as_bool()) << x;
 }
 
+// A loop not stable at K_en is a result of ke-boundary (200), not a bad request.
+TEST_F(AnalysisApi, KeBoundaryOfAMarginalLoopIsAResult) {
+  const HttpResult r = analysis("ke-boundary", R"({"controller":"dob"})");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  EXPECT_EQ(r.body, expected(request("ke-boundary", "dob")));
+  const auto v = json::parse(r.body);
+  EXPECT_EQ(v.at("closed_loop_at_nominal").as_string(), "marginal");
+  EXPECT_FALSE(v.at("stable_range_found").as_bool());
+}
+
+// |G(j w)| e^(j phase) of a response document's curve i.
+std::complex<double> point(const json::value& curve, std::size_t i) {
+  const double db = curve.at("magnitude_dB").at(i).to_number<double>();
+  const double ph = curve.at("phase_deg").at(i).to_number<double>() * std::numbers::pi / 180.0;
+  return std::polar(std::pow(10.0, db / 20.0), ph);
+}
+
+// The command response of the uncontrolled joint ("none": ref = i_q^ref) against K_e = K_en,
+// from (2.9) and (2.65) with the environment spring:
+//   tau_s / i_q = K_t K_s / R_g (J_l s^2 + K_e) /
+//                 ((J_m s^2 + D_m s)(J_l s^2 + K_s + K_e) + K_s / R_g^2 (J_l s^2 + K_e)),
+// DC gain K_t R_g; with the current loop w_c / (s + w_c) the same times that lag.
+TEST_F(AnalysisApi, ResponseOfThePlantIsItsClosedFormWithAndWithoutTheCurrentLag) {
+  const PlantParams p = load_profile("default").plant;
+  const double ke = p.Ke_Nm_rad, wc = 2000.0;
+  const auto closed_form = [&](std::complex<double> s) {
+    return p.Kt_Nm_A * p.Ks_Nm_rad / p.Rg * (p.Jl_kgm2 * s * s + ke) /
+           ((p.Jm_kgm2 * s * s + p.Dm_Nms_rad * s) * (p.Jl_kgm2 * s * s + p.Ks_Nm_rad + ke) +
+            p.Ks_Nm_rad / (p.Rg * p.Rg) * (p.Jl_kgm2 * s * s + ke));
+  };
+  for (const bool lag : {false, true}) {
+    const std::string body =
+        std::string(R"({"controller":"none","w_max_rad_s":10000,"points":24)") +
+        (lag ? R"(,"current_bandwidth_rad_s":2000})" : "}");
+    const HttpResult r = analysis("response", body);
+    ASSERT_EQ(r.status, 200u) << r.body;
+    AnalysisRequest want = request("response", "none");
+    want.w_max_rad_s = 10000.0;
+    want.points = 24;
+    if (lag) want.current_bandwidth_rad_s = wc;
+    EXPECT_EQ(r.body, expected(want));
+    const auto v = json::parse(r.body);
+    EXPECT_EQ(v.at("input").as_string(), "ref");
+    EXPECT_EQ(v.at("output").as_string(), "plant.tau_s_true_Nm");
+    const auto& c = v.at("results").at(0);
+    EXPECT_NEAR(c.at("dc_gain").to_number<double>(), p.Kt_Nm_A * p.Rg, 1e-9 * p.Kt_Nm_A * p.Rg);
+    const auto& w = c.at("omega_rad_s").as_array();
+    ASSERT_EQ(w.size(), 24u);
+    for (std::size_t i = 0; i < w.size(); ++i) {
+      const std::complex<double> s(0.0, w[i].to_number<double>());
+      const std::complex<double> expected_h = closed_form(s) * (lag ? wc / (s + wc) : 1.0);
+      EXPECT_LT(std::abs(point(c, i) - expected_h), 1e-6 * std::abs(expected_h))
+          << (lag ? "with" : "without") << " the current lag at " << s.imag() << " rad/s";
+    }
+  }
+}
+
+// (2.10)-(2.11) through the response kind: tau_l^ext -> a_l of the DOB on a free load.
+TEST_F(AnalysisApi, ResponseReproducesTheDobBackForwardDrivability_2_10) {
+  const HttpResult r = analysis("response", R"({"controller":"dob","options":{"g_dm_rad_s":500},
+      "free_load":true,"input":"tau_ext_in_Nm","output":"plant.a_l_true_rad_s2",
+      "w_max_rad_s":10000,"points":24})");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  const PlantParams p = load_profile("default").plant;
+  const double g = 500.0, Jm = p.Jm_kgm2, Jl = p.Jl_kgm2, Ks = p.Ks_Nm_rad, Rg = p.Rg,
+               Dm = p.Dm_Nms_rad;
+  const json::value doc = json::parse(r.body);
+  const auto& c = doc.at("results").at(0);
+  const auto& w = c.at("omega_rad_s").as_array();
+  ASSERT_EQ(w.size(), 24u);
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const std::complex<double> s(0.0, w[i].to_number<double>());
+    const std::complex<double> den = s * s * s + (g + Dm / Jm) * s * s +
+                                     Ks * (1.0 / (Jm * Rg * Rg) + 1.0 / Jl) * s +
+                                     Ks / Jl * (g + Dm / Jm);  // (2.11)
+    const std::complex<double> gbf =
+        -s / Jl * (s * s + (g + Dm / Jm) * s + Ks / (Jm * Rg * Rg)) / den;  // (2.10)
+    EXPECT_LT(std::abs(point(c, i) - gbf), 1e-6 * std::abs(gbf)) << s.imag() << " rad/s";
+  }
+}
+
+// The ERRC's command response tau_l^cmd -> tau_s through the API and the command line: the same
+// document; the integral action makes the DC gain exactly 1 (as (4.16) at s = 0).
+TEST_F(AnalysisApi, ErrcLtcCommandResponseIsTheCliDocument) {
+  const HttpResult r = analysis("response", R"({"controller":"errc_ltc","points":200})");
+  ASSERT_EQ(r.status, 200u) << r.body;
+  const auto cli = test::run_command(std::string(JOINTRIG_CLI_PATH) +
+                                     " --json analyze --controller errc_ltc --what response "
+                                     "--points 200 2>/dev/null");
+  ASSERT_EQ(cli.status, 0) << cli.out;
+  EXPECT_EQ(json::parse(cli.out), json::parse(r.body));
+  const json::value doc = json::parse(r.body);
+  const auto& c = doc.at("results").at(0);
+  EXPECT_NEAR(c.at("dc_gain").to_number<double>(), 1.0, 1e-9);
+  EXPECT_FALSE(c.at("bandwidth_rad_s").is_null());
+}
+
 TEST_F(AnalysisApi, DesignIsTheDesignDocument) {
   const HttpResult r =
       analysis("design", R"({"controller":"errc_ltc","options":{"Ken_Nm_rad":5184}})");
@@ -245,7 +344,20 @@ TEST_F(AnalysisApi, BadRequestsAre400NamingTheField) {
   expect_bad("bode", R"({"controller":"dob","options":{"g_dm_rad_s":"fast"}})",
              "options.g_dm_rad_s");
   expect_bad("bode", R"({"controller":"dob","pionts":10})", "pionts");
-  expect_bad("ke-boundary", R"({"controller":"dob"})", "controller");  // only marginal at K_en
+  // 0 or empty is a value, not "unset" (the default is the field left out).
+  expect_bad("bode", R"({"controller":"dob","w_max_rad_s":0})", "w_max_rad_s");
+  expect_bad("bode", R"({"controller":"dob","w_max_rad_s":-10})", "w_max_rad_s");
+  expect_bad("bode", R"({"controller":"dob","current_bandwidth_rad_s":0})",
+             "current_bandwidth_rad_s");
+  expect_bad("bode", R"({"controller":"dob","current_bandwidth_rad_s":true})",
+             "current_bandwidth_rad_s");
+  expect_bad("bode", R"({"controller":"dob","torque_sensor_lag":1})", "torque_sensor_lag");
+  expect_bad("bode", R"({"controller":"dob","ke_ratios":[]})", "ke_ratios");
+  expect_bad("bode", R"({"controller":"dob","cut":""})", "cut");
+  expect_bad("response", R"({"controller":"dob","input":"nowhere"})", "input");
+  expect_bad("response", R"({"controller":"dob","output":"plant.nowhere"})", "output");
+  expect_bad("response", R"({"controller":"dob","output":7})", "output");
+  expect_bad("margins", R"({"controller":"dob","output":"plant.tau_s_Nm"})", "output");
   expect_bad("ke-boundary", R"({"controller":"rrc_ltc","ke_min":2})", "ke_min");
   expect_bad("ke-boundary", R"({"controller":"rrc_ltc","ke_max":1e999})", "ke_max");
 

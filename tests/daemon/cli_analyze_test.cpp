@@ -2,6 +2,7 @@
 
 #include <boost/json.hpp>
 #include <sstream>
+#include <vector>
 
 #include "tests/daemon/run_cli.hpp"
 
@@ -29,8 +30,74 @@ TEST(CliAnalyze, BadInputExitsTwoNamingTheOption) {
   expect_bad_input("--what bode --cut nowhere", "--cut");
   expect_bad_input("--what bode --option g_dm_rad_s=-1", "g_dm_rad_s");
   expect_bad_input("--what poles --free-load --ke-ratio 2", "--free-load");
-  expect_bad_input("--what ke-boundary", "unstable at K_e = K_en");  // dob is only marginal
-  EXPECT_EQ(run_cli("analyze --controller dob").status, 2);          // --what is required
+  // 0 is a value, not "unset": the default is the option left out.
+  expect_bad_input("--what bode --w-max 0", "--w-max");
+  expect_bad_input("--what bode --w-max -1e3", "--w-max");
+  expect_bad_input("--what bode --current-bandwidth 0", "--current-bandwidth");
+  expect_bad_input("--what bode --current-bandwidth -5", "--current-bandwidth");
+  expect_bad_input("--what bode --cut ''", "--cut");
+  expect_bad_input("--what response --input nowhere", "--input");
+  expect_bad_input("--what response --output plant.nowhere", "--output");
+  expect_bad_input("--what response --output ''", "--output");
+  expect_bad_input("--what bode --input ref", "--input");    // only for response
+  EXPECT_EQ(run_cli("analyze --controller dob").status, 2);  // --what is required
+}
+
+// A loop that is not stable at K_en is a result of ke-boundary, not bad input: dob is marginal
+// everywhere (its estimate integrates), ttc_mnc (designed for the free load) unstable for every
+// K_e > 0 of the scan and marginal on the free load.
+TEST(CliAnalyze, KeBoundaryOfLoopsNotStableAtKenIsAResult) {
+  auto r = run_cli("--json analyze --controller dob --what ke-boundary");
+  ASSERT_EQ(r.status, 0) << r.out;
+  auto v = boost::json::parse(r.out).as_object();
+  EXPECT_EQ(v.at("closed_loop_at_nominal").as_string(), "marginal");
+  EXPECT_FALSE(v.at("stable_range_found").as_bool());
+  EXPECT_TRUE(v.at("upper_ke_ratio").is_null());
+  r = run_cli("analyze --controller ttc_mnc --what ke-boundary");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("unstable at K_e = K_en, and not stable at any K_e of the scan"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("marginal with a free load"), std::string::npos) << r.out;
+  r = run_cli("--json analyze --controller rrc_ltc --what ke-boundary");
+  ASSERT_EQ(r.status, 0) << r.out;
+  v = boost::json::parse(r.out).as_object();
+  EXPECT_EQ(v.at("closed_loop_at_nominal").as_string(), "stable");
+  EXPECT_DOUBLE_EQ(v.at("searched_from").to_number<double>(), 1.0);
+}
+
+// The text of margins lists every crossover and marks the headline: errc_ltc at K_en has two
+// phase crossovers (none at the phase jump of +-j omega_ae = 129.23 rad/s) and one gain
+// crossover.
+TEST(CliAnalyze, MarginsTextListsEveryCrossover) {
+  const auto r = run_cli("analyze --controller errc_ltc --what margins");
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::istringstream in(r.out);
+  std::string line;
+  std::vector<std::string> lines;
+  while (std::getline(in, line)) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 6u) << r.out;
+  EXPECT_EQ(lines[1], "  phase crossovers (GM):");
+  EXPECT_EQ(lines[2].rfind("    128.", 0), 0u) << lines[2];
+  EXPECT_NE(lines[2].find("[headline]"), std::string::npos) << lines[2];
+  EXPECT_EQ(lines[3].rfind("    1149.", 0), 0u) << lines[3];
+  EXPECT_NE(lines[3].find("[smallest]"), std::string::npos) << lines[3];
+  EXPECT_EQ(lines[4], "  gain crossovers (PM):");
+  EXPECT_NE(lines[5].find("[headline, smallest]"), std::string::npos) << lines[5];
+  EXPECT_EQ(r.out.find("129.23"), std::string::npos) << r.out;
+}
+
+// CSV numbers are the shortest text that reads back as the same double, not 6 fixed decimals.
+TEST(CliAnalyze, CsvNumbersRoundTrip) {
+  const auto r = run_cli("analyze --controller dob --what bode --csv --points 3 --w-min 1e-7");
+  ASSERT_EQ(r.status, 0) << r.out;
+  std::istringstream in(r.out);
+  std::string line;
+  std::getline(in, line);
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("1,1e-07,", 0), 0u) << line;
+  std::getline(in, line);
+  EXPECT_EQ(line.rfind("1,0.1,", 0), 0u) << line;
 }
 
 TEST(CliAnalyze, DrivabilityJsonHasTheFourFunctionsAndTheIdeal) {
