@@ -126,11 +126,15 @@ TEST(Table4_2, ErrcLtcMarginsUnderKeVariation) {
   }
 }
 
-// Section 4.5: stable from 0.014 to 394.8 K_en, both with the profile's K_en and with the
-// nominal stiffnesses of the experiments (K_en = 13000, 200, 20 N m/rad against the sponge,
-// 186, and the aluminium block, 7896). The gain margins stay large (> 20 dB at every
-// crossover); the phase margin falls to about 12 deg at 0.014 K_en.
-TEST(ErrcLtcKeRange, StableWithLargeGainMarginsFrom0_014To394_8Ken) {
+// Section 4.5 / Fig. 4.20 claim stability (experimentally, no margins are given) from 0.014 to
+// 394.8 K_en, with the nominal stiffnesses of the experiments (K_en = 13000, 200, 20 N m/rad)
+// besides the profile's. That is asserted at every case. The margins are this analysis' own
+// figures, asserted with slack rather than at their minima: the smallest gain margin of all
+// cases is 20.0 dB (K_en = 200 at 39.48 K_en, near 184 rad/s), asserted > 15 dB; the phase
+// margin is smallest at the soft end, 12.1 deg at 0.014 K_en, asserted > 10 deg. "Large
+// margins" do not hold towards a free load: the phase margin keeps falling as K_e -> 0
+// (3.2 deg at 1e-3 K_en, 1.0 deg at 1e-4 K_en), though the loop stays stable.
+TEST(ErrcLtcKeRange, StableFrom0_014To394_8KenAsFig4_20) {
   const auto grid = logspace(0.1, 1e6, 1500);
   const struct {
     double ken, ratio;
@@ -141,9 +145,20 @@ TEST(ErrcLtcKeRange, StableWithLargeGainMarginsFrom0_014To394_8Ken) {
     EXPECT_TRUE(stable(spec, c.ratio)) << c.ken << " x " << c.ratio;
     const LoopMargins m = margins(open(spec, c.ratio), grid);
     ASSERT_TRUE(m.smallest_gain_margin && m.phase_margin);
-    EXPECT_GT(m.smallest_gain_margin->margin, 20.0) << c.ken << " x " << c.ratio;
-    EXPECT_GT(m.phase_margin->margin, 10.0) << c.ken << " x " << c.ratio;
+    EXPECT_GT(m.smallest_gain_margin->margin, 15.0) << c.ken << " x " << c.ratio;
+    EXPECT_GT(m.smallest_phase_margin->margin, 10.0) << c.ken << " x " << c.ratio;
   }
+  // Towards a free load the phase margin falls below 5 deg, lower the softer the environment,
+  // while the loop stays stable.
+  const ControllerSpec spec{"errc_ltc", {}, {}};
+  const auto pm = [&](double ratio) {
+    return margins(open(spec, ratio), grid).smallest_phase_margin->margin;
+  };
+  EXPECT_LT(pm(1e-3), 5.0);
+  EXPECT_LT(pm(1e-4), pm(1e-3));
+  EXPECT_LT(pm(1e-3), pm(0.014));
+  EXPECT_TRUE(stable(spec, 1e-3));
+  EXPECT_TRUE(stable(spec, 1e-4));
 }
 
 // K_e boundary by bisection: rrc_ltc loses stability between 5.0 and 5.5 K_en (Table 2.1,
