@@ -182,4 +182,23 @@ TEST(CliAnalyze, ErrcLtcRobustnessHoldsOverTheDefaultSweep) {
   for (const auto& x : res) EXPECT_TRUE(x.at("holds").as_bool()) << x;
 }
 
+// The small-gain verdict and max |T Delta| do not depend on --points (Fig. 2.18: fails for
+// rrc_ltc at 5.5 K_en).
+TEST(CliAnalyze, RobustnessVerdictIndependentOfPoints) {
+  double first = 0.0;
+  for (const char* points : {"20", "50", "100", "1000"}) {
+    const auto r =
+        run_cli(std::string("--json analyze --controller rrc_ltc --what robustness --ke-ratio 5.5 "
+                            "--points ") +
+                points);
+    ASSERT_EQ(r.status, 0) << r.out;
+    const auto v = boost::json::parse(r.out);
+    const auto& res = v.at("results").at(0);
+    EXPECT_FALSE(res.at("holds").as_bool()) << points;
+    const double worst = res.at("worst_ratio").to_number<double>();
+    if (first == 0.0) first = worst;
+    EXPECT_NEAR(worst, first, 1e-6 * first) << points;
+  }
+}
+
 }  // namespace

@@ -236,3 +236,28 @@ TEST(SmallGainTheorem, VerdictAndPeakIndependentOfTheGrid) {
 
 }  // namespace
 }  // namespace jointrig::analysis
+
+namespace jointrig::analysis {
+namespace {
+
+// The current loop lag (PlantModelOptions::current_bandwidth_rad_s, --current-bandwidth): the
+// whole plant sees i_q = w_c / (s + w_c) i_q^ref, so the loop of errc_ltc cut at the plant input
+// is the loop without the lag times w_c / (s + w_c), at every frequency (to 1e-6 relative).
+TEST(CurrentLoopLag, LoopCutAtThePlantInputIsMultipliedByTheLag) {
+  const double wc = 3000.0;
+  JointLoopOptions with;
+  with.model.current_bandwidth_rad_s = wc;
+  const ControllerSpec spec{"errc_ltc", {}, {}};
+  const StateSpace l0 = open_loop(loop(spec, 1.0), "iq_ref_A");
+  const StateSpace l1 =
+      open_loop(joint_loop(spec, profile().plant, profile().period_s, with), "iq_ref_A");
+  EXPECT_EQ(l1.states(), l0.states() + 1);
+  const FrequencyResponse f0(l0), f1(l1);
+  for (const double w : logspace(1.0, 1e4, 24)) {
+    const cd expected = f0.siso_at(w) * wc / (cd(0.0, w) + wc);
+    EXPECT_LT(std::abs(f1.siso_at(w) - expected), 1e-6 * std::abs(expected)) << w << " rad/s";
+  }
+}
+
+}  // namespace
+}  // namespace jointrig::analysis
