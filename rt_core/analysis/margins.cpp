@@ -116,7 +116,7 @@ std::vector<std::complex<double>> features(const StateSpace& sys) {
 }
 
 // A zero or pole this close to the imaginary axis (damping ratio) is taken as on it: the phase
-// jumps by 180 deg there (the ERRC's +-j omega_ae come out with |Re| / |s| ~ 1e-13).
+// jumps by 180 deg there (the ERRC's +-j omega_ae come out with |Re| / |s| ~ 1e-11).
 constexpr double kUndamped = 1e-6;
 
 }  // namespace

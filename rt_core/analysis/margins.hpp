@@ -17,7 +17,9 @@
 // zeros (so that a narrow resonance or anti-resonance between two grid points is not missed),
 // and refined by bisection on the exact response. A phase "crossover" at a discontinuity of the
 // phase (an undamped zero or pole on the imaginary axis, where |L| is 0 or infinite) is not one,
-// and is dropped.
+// and is dropped: a zero or pole with damping ratio zeta < 1e-6 counts as on the axis (rounding
+// leaves the ERRC's +-j omega_ae at zeta ~ 1e-11), and a crossing within 1000 zeta (at least
+// 1e-9, relative) of its frequency is its phase jump.
 
 #include <optional>
 #include <span>

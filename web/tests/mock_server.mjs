@@ -278,8 +278,9 @@ export function startMock(options = {}) {
   // POST /analysis/{kind}: the daemon's request validation and document shapes (web/API.md),
   // with made-up loops; poles, robustness and ke-boundary are not in the mock.
   const ANALYSIS_FIELDS = ['profile', 'controller', 'options', 'poles_rad_s', 'ke_ratios', 'w_min_rad_s',
-    'w_max_rad_s', 'points', 'discrete', 'sensor_lags', 'free_load', 'cut', 'ke_min', 'ke_max'];
-  const ANALYSIS_KINDS = ['design', 'bode', 'margins', 'poles', 'drivability', 'robustness', 'ke-boundary'];
+    'w_max_rad_s', 'points', 'discrete', 'sensor_lags', 'torque_sensor_lag', 'accelerometer_lag',
+    'current_bandwidth_rad_s', 'free_load', 'cut', 'input', 'output', 'ke_min', 'ke_max'];
+  const ANALYSIS_KINDS = ['design', 'bode', 'margins', 'poles', 'drivability', 'robustness', 'ke-boundary', 'response'];
   function analysis(kind, body) {
     if (!ANALYSIS_KINDS.includes(kind)) throw notFound(`no analysis '${kind}' (known: ${ANALYSIS_KINDS.join(', ')})`);
     if (!['design', 'bode', 'margins', 'drivability'].includes(kind)) throw notFound(`analysis '${kind}' is not in the mock (design, bode, margins, drivability)`);
@@ -309,7 +310,8 @@ export function startMock(options = {}) {
     const { plant, period_s: Ts } = PROFILES[prof];
     const discrete = body.discrete ?? false;
     const lo = body.w_min_rad_s ?? 1;
-    const hi = body.w_max_rad_s || (discrete ? Math.PI / Ts : 1e5);
+    if (body.w_max_rad_s !== undefined && !(body.w_max_rad_s > 0)) throw badRequest('w_max_rad_s: must be positive (leave it out for the default)', 'w_max_rad_s');
+    const hi = body.w_max_rad_s ?? (discrete ? Math.PI / Ts : 1e5);
     const n = body.points ?? 1000;
     if (!(lo > 0)) throw badRequest('w_min_rad_s: must be positive and finite', 'w_min_rad_s');
     if (!(hi > lo) || (discrete && hi > Math.PI / Ts)) throw badRequest('w_max_rad_s: must be finite and greater than w_min_rad_s', 'w_max_rad_s');
@@ -317,7 +319,8 @@ export function startMock(options = {}) {
     const w = logspace(lo, hi, n);
     const use = body.free_load ? [0] : ratios.length ? ratios : [kind === 'drivability' ? 0 : 1];
     const head = { what: kind, controller: ctrl, profile: prof, discrete, period_s: discrete ? Ts : 0, Ken_Nm_rad: opt.Ken_Nm_rad ?? plant.Ke_Nm_rad };
-    const cut = body.cut || (['none', 'dob', 'ltc_dob'].includes(ctrl) ? 'iq_ref_A' : 'ctrl.loop_feedback');
+    if (body.cut === '') throw badRequest('cut: must name a signal', 'cut');
+    const cut = body.cut ?? (['none', 'dob', 'ltc_dob'].includes(ctrl) ? 'iq_ref_A' : 'ctrl.loop_feedback');
     if (kind === 'bode') return { ...head, cut, curves: use.map((r) => loopCurve(plant, ctrl, r, w)) };
     if (kind === 'margins') {
       return { ...head, cut, headline: 'gain_margin_dB and phase_margin_deg are at the lowest-frequency crossover', results: use.map((r) => loopMargins(plant, ctrl, r)) };
