@@ -17,7 +17,9 @@
 // zeros (so that a narrow resonance or anti-resonance between two grid points is not missed),
 // and refined by bisection on the exact response. A phase "crossover" at a discontinuity of the
 // phase (an undamped zero or pole on the imaginary axis, where |L| is 0 or infinite) is not one,
-// and is dropped.
+// and is dropped: a zero or pole with damping ratio zeta < 1e-6 counts as on the axis (rounding
+// leaves the ERRC's +-j omega_ae at zeta ~ 1e-11), and a crossing within 1000 zeta (at least
+// 1e-9, relative) of its frequency is its phase jump.
 
 #include <optional>
 #include <span>
@@ -48,6 +50,24 @@ std::vector<std::complex<double>> siso_zeros(const StateSpace& sys);
 /// `grid` plus, for each pole and zero p of `sys` with |p| inside the grid's range, points at
 /// |p| (1 + k zeta) for a ladder of k, zeta = |Re p| / |p| (at least 1e-9): sorted, unique.
 std::vector<double> refined_grid(const StateSpace& sys, std::span<const double> grid);
+
+struct Peak {
+  double omega_rad_s = 0.0;
+  double magnitude = 0.0;  ///< |G(j omega)| (not dB)
+  bool at_edge = false;    ///< the maximum is at the grid's first or last frequency
+};
+
+/// max |G| of a SISO system over [grid.front(), grid.back()], independent of the grid's density:
+/// sampled on refined_grid(), then a golden-section search in log omega around each sampled
+/// local maximum (to a relative 1e-14 in omega). At the grid's edge it is the edge's value,
+/// flagged: the system may grow beyond the band.
+Peak peak_gain(const StateSpace& sys, std::span<const double> grid);
+
+/// The lowest frequency in [grid.front(), grid.back()] at which |G| of a SISO system passes from
+/// at least `level` to below it (on refined_grid(), then bisection in log omega): e.g. the
+/// -3 dB bandwidth with level = |G(0)| / sqrt(2). Empty if it does not within the band.
+std::optional<double> first_fall_below(const StateSpace& sys, std::span<const double> grid,
+                                       double level);
 
 /// Margins of `loop` (SISO, continuous or discrete) over the grid `omegas_rad_s` (increasing).
 LoopMargins margins(const StateSpace& loop, std::span<const double> omegas_rad_s);

@@ -59,8 +59,32 @@ TEST(KeBoundary, BisectsBothSides) {
   const KeBoundary none = ke_boundary([](double) { return true; }, 1e-3, 1e3);
   EXPECT_FALSE(none.upper);
   EXPECT_FALSE(none.lower);
-  EXPECT_THROW((void)ke_boundary([](double) { return false; }), std::invalid_argument);
+  EXPECT_TRUE(none.nominal_stable);
+  EXPECT_EQ(none.anchor, 1.0);
   EXPECT_THROW((void)ke_boundary(stable, 2.0, 1e4), std::invalid_argument);
+}
+
+// A loop unstable at K_en is a result, not an error: never stable -> no anchor; stable only
+// below K_en (a controller designed for the free load) -> the range found from below.
+TEST(KeBoundary, UnstableAtNominalSearchesFromBelow) {
+  const KeBoundary never = ke_boundary([](double) { return false; }, 1e-4, 1e4);
+  EXPECT_FALSE(never.nominal_stable);
+  EXPECT_FALSE(never.anchor);
+  EXPECT_FALSE(never.upper);
+  EXPECT_FALSE(never.lower);
+  const KeBoundary low = ke_boundary([](double r) { return r < 0.37; }, 1e-4, 1e4, 1e-9);
+  EXPECT_FALSE(low.nominal_stable);
+  EXPECT_EQ(low.anchor, 1e-4);  // stable at the scan's first ratio
+  EXPECT_FALSE(low.lower);      // down to min_ratio
+  ASSERT_TRUE(low.upper);
+  EXPECT_NEAR(*low.upper, 0.37, 1e-8);
+  const KeBoundary band =
+      ke_boundary([](double r) { return r > 0.01 && r < 0.2; }, 1e-4, 1e4, 1e-9);
+  ASSERT_TRUE(band.anchor && band.lower && band.upper);
+  EXPECT_GT(*band.anchor, 0.01);
+  EXPECT_LT(*band.anchor, 0.2);
+  EXPECT_NEAR(*band.lower, 0.01, 1e-9);
+  EXPECT_NEAR(*band.upper, 0.2, 1e-8);
 }
 
 // L_n = k / (s (s + 1)) and L = 2 L_n: Delta = 1 at every frequency, so the small-gain ratio is
@@ -84,10 +108,15 @@ TEST(SmallGain, DoubledLoopGainHasDeltaOne) {
     const auto l = k / (s * (s + 1.0));
     peak = std::max(peak, std::abs(l / (1.0 + l)));
   }
-  EXPECT_NEAR(g.worst_ratio, peak, 1e-12);
+  // The exact resonant peak of T = k / (s^2 + s + k), zeta = 1 / (2 sqrt(k)) = 0.25:
+  // M_r = 1 / (2 zeta sqrt(1 - zeta^2)) at omega_r = sqrt(k) sqrt(1 - 2 zeta^2), found between the
+  // grid points, so at least the sampled maximum.
+  EXPECT_NEAR(g.worst_ratio, 1.0 / (0.5 * std::sqrt(1.0 - 0.0625)), 1e-12);
+  EXPECT_NEAR(g.worst_omega_rad_s, 2.0 * std::sqrt(1.0 - 2.0 * 0.0625), 1e-6);
+  EXPECT_GE(g.worst_ratio, peak);
+  EXPECT_FALSE(g.worst_at_edge);
   EXPECT_FALSE(g.holds);  // the resonant peak of T exceeds 1
   for (const double x : g.inv_delta_dB) EXPECT_NEAR(x, 0.0, 1e-9);
-  EXPECT_NEAR(g.worst_ratio, 1.0 / (0.5 * std::sqrt(1.0 - 0.0625)), 1e-4);
   // A quarter of the change (L = 1.25 L_n, Delta = 0.25) passes: 0.25 * 2.07 < 1.
   lp.C = ln.C * 1.25;
   EXPECT_TRUE(small_gain(ln, lp, w).holds);
