@@ -1,9 +1,13 @@
 #include "daemon/cli.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <iostream>
 #include <map>
+#include <string_view>
 
 #include "daemon/plan.hpp"
+#include "rigs/profile.hpp"
 
 namespace jointrig::cli {
 
@@ -39,7 +43,35 @@ void pretty(std::ostream& os, const boost::json::value& v, int indent) {
   }
 }
 
+// {"error": {"code": "bad_input", "message": ..., "field": ...}} (field only when known), or the
+// message on stderr.
+int bad_input(bool json, const std::string& message, const std::string& field) {
+  if (json) {
+    boost::json::object error = {{"code", "bad_input"}, {"message", message}};
+    if (!field.empty()) error["field"] = field;
+    print_json({{"error", error}});
+  } else {
+    std::cerr << "jointrig: " << message << "\n";
+  }
+  return kExitBadInput;
+}
+
 }  // namespace
+
+std::string field_of(const std::string& message) {
+  const std::size_t end = message.find_first_of(": ");
+  if (end == std::string::npos || end == 0) return "";
+  const std::string head = message.substr(0, end);
+  const bool option = head.rfind("--", 0) == 0 && head.size() > 2;
+  const bool dotted = head.find('.') != std::string::npos;
+  if (!option && !dotted) return "";
+  for (const char c : head.substr(option ? 2 : 0)) {
+    if (std::isalnum(static_cast<unsigned char>(c)) == 0 && c != '_' && c != '.' && c != '-') {
+      return "";
+    }
+  }
+  return head;
+}
 
 void print_json(const boost::json::value& v) {
   pretty(std::cout, v, 0);
@@ -69,35 +101,27 @@ int run(int argc, char** argv) {
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    app.exit(e);
-    return kExitBadInput;
+    // --json may not be parsed yet when the error is raised; look for it in argv.
+    const bool json = std::any_of(argv + 1, argv + argc,
+                                  [](const char* a) { return std::string_view(a) == "--json"; });
+    if (!json) {
+      app.exit(e);
+      return kExitBadInput;
+    }
+    return bad_input(true, e.what(), field_of(e.what()));
   }
   for (const auto& [sub, verb] : verbs) {
     if (!sub->parsed()) continue;
     try {
       return verb();
     } catch (const PlanError& e) {
-      if (common.json) {
-        print_json(
-            {{"error", {{"code", "bad_input"}, {"message", e.what()}, {"field", e.field()}}}});
-      } else {
-        std::cerr << "jointrig: " << e.what() << "\n";
-      }
-      return kExitBadInput;
+      return bad_input(common.json, e.what(), e.field());
+    } catch (const ProfileError& e) {  // every verb loads its profile from --profile
+      return bad_input(common.json, e.what(), "--profile");
     } catch (const std::invalid_argument& e) {
-      if (common.json) {
-        print_json({{"error", {{"code", "bad_input"}, {"message", e.what()}}}});
-      } else {
-        std::cerr << "jointrig: " << e.what() << "\n";
-      }
-      return kExitBadInput;
+      return bad_input(common.json, e.what(), field_of(e.what()));
     } catch (const BadInput& e) {
-      if (common.json) {
-        print_json({{"error", {{"code", "bad_input"}, {"message", e.what()}}}});
-      } else {
-        std::cerr << "jointrig: " << e.what() << "\n";
-      }
-      return kExitBadInput;
+      return bad_input(common.json, e.what(), e.field().empty() ? field_of(e.what()) : e.field());
     }
   }
   return kExitBadInput;

@@ -14,9 +14,22 @@ inline constexpr int kExitFailed = 1;
 inline constexpr int kExitBadInput = 2;
 
 /// Thrown by a verb for bad input; the message names the option or field.
-struct BadInput : std::runtime_error {
-  using std::runtime_error::runtime_error;
+class BadInput : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;  ///< field() then is what the message starts with
+  /// what() is "<field>: <problem>"; field() is e.g. "--poles".
+  BadInput(std::string field, const std::string& problem)
+      : std::runtime_error(field + ": " + problem), field_(std::move(field)) {}
+  [[nodiscard]] const std::string& field() const { return field_; }
+
+ private:
+  std::string field_;
 };
+
+/// The field an error message names: the dotted name it starts with ("controller.poles_rad_s:
+/// ..." or "controller.options.g_dm_rad_s must ..."), the option ("--ken: ..."), or "" when the
+/// message starts with neither (e.g. a profile path). Under --json the error object's "field".
+std::string field_of(const std::string& message);
 
 /// Options every verb has.
 struct Common {

@@ -1,6 +1,7 @@
 #include "rt_core/controller.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <stdexcept>
 
@@ -74,6 +75,11 @@ double OptionReader::positive(const std::string& key, double fallback) {
   return it->second;
 }
 
+std::vector<double> OptionReader::poles(std::vector<double> fallback) {
+  poles_used_ = true;
+  return spec_.poles_rad_s.empty() ? fallback : spec_.poles_rad_s;
+}
+
 void OptionReader::finish() const {
   for (const auto& [key, value] : spec_.options) {
     if (std::find(used_.begin(), used_.end(), key) == used_.end()) {
@@ -83,6 +89,9 @@ void OptionReader::finish() const {
                                   spec_.type + " (known: " + (known.empty() ? "none" : known) +
                                   ")");
     }
+  }
+  if (!poles_used_ && !spec_.poles_rad_s.empty()) {
+    throw std::invalid_argument("controller.poles_rad_s: " + spec_.type + " places no poles");
   }
 }
 

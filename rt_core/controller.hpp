@@ -64,18 +64,25 @@ class Controller {
   Design design_;
 };
 
-/// Reads a spec's options, remembering which were used, so that finish() can reject the rest.
+/// Reads a spec's options and poles, remembering what was used, so that finish() can reject the
+/// rest: an unknown option, or a poles list given to a controller that places no poles.
 class OptionReader {
  public:
   explicit OptionReader(const ControllerSpec& spec) : spec_(spec) {}
   /// A positive, finite option, or `fallback` when absent.
   double positive(const std::string& key, double fallback);
-  /// Throws std::invalid_argument naming the first option no one asked for.
+  /// The spec's poles [rad/s], or `fallback` when none are given; marks the poles as used (the
+  /// pole-placement design validates count and values).
+  std::vector<double> poles(std::vector<double> fallback);
+  /// Throws std::invalid_argument naming the first option no one asked for
+  /// ("controller.options.<key>: ...") or, if poles were given but never read,
+  /// "controller.poles_rad_s: <type> places no poles".
   void finish() const;
 
  private:
   const ControllerSpec& spec_;
   std::vector<std::string> used_;
+  bool poles_used_ = false;
 };
 
 /// A diagram with every controller input declared and "iq_ref_A" as its output.

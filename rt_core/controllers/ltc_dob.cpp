@@ -1,5 +1,3 @@
-#include <stdexcept>
-
 #include "rt_core/controllers/controllers.hpp"
 #include "rt_core/ltob.hpp"
 
@@ -16,9 +14,6 @@ BuiltController build_ltc_dob(const ControllerSpec& spec, const PlantParams& pla
   const Ltob::Params ltob{options.positive("g_dl_rad_s", 350.0), plant.Ks_Nm_rad, plant.Jl_kgm2,
                           plant.Rg};
   options.finish();
-  if (!spec.poles_rad_s.empty()) {
-    throw std::invalid_argument("controller.poles_rad_s: ltc_dob places no poles");
-  }
   const double c_t = 1.0 / plant.Jl_kgm2;  // Table 3.2: C_t = 1/J_ln
 
   Diagram d = controller_skeleton();

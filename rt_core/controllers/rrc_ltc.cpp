@@ -1,5 +1,3 @@
-#include <stdexcept>
-
 #include "rt_core/controllers/controllers.hpp"
 #include "rt_core/controllers/mnc_stage.hpp"
 #include "rt_core/design_rrc.hpp"
@@ -19,9 +17,6 @@ BuiltController build_rrc_ltc(const ControllerSpec& spec, const PlantParams& pla
   const double ken = options.positive("Ken_Nm_rad", plant.Ke_Nm_rad);
   const double g_dm = options.positive("g_dm_rad_s", 628.0);
   options.finish();
-  if (!spec.poles_rad_s.empty()) {
-    throw std::invalid_argument("controller.poles_rad_s: rrc_ltc places no poles");
-  }
   const RrcLtcDesign g = design_rrc_ltc(plant, ken);
 
   Diagram d = controller_skeleton();

@@ -16,9 +16,8 @@ BuiltController build_ttc_mnc(const ControllerSpec& spec, const PlantParams& pla
   const Vdo::Params vdo{options.positive("g_dl_rad_s", 350.0), plant.Ks_Nm_rad, plant.Jl_kgm2,
                         plant.Rg};
   const double g_dm = options.positive("g_dm_rad_s", 628.0);
+  const std::vector<double> poles = options.poles({350.0, 350.0, 350.0});
   options.finish();
-  const std::vector<double> poles =
-      spec.poles_rad_s.empty() ? std::vector<double>{350.0, 350.0, 350.0} : spec.poles_rad_s;
   const TtcIpDesign g = design_ttc_ip(plant, poles);  // Table 3.2: g_ts = 350 rad/s
 
   Diagram d = controller_skeleton();

@@ -13,9 +13,8 @@ namespace jointrig {
 BuiltController build_ttc_pid(const ControllerSpec& spec, const PlantParams& plant) {
   OptionReader options(spec);
   const double g_dm = options.positive("g_dm_rad_s", 628.0);
+  const std::vector<double> poles = options.poles({350.0, 350.0, 350.0, 350.0});
   options.finish();
-  const std::vector<double> poles =
-      spec.poles_rad_s.empty() ? std::vector<double>{350.0, 350.0, 350.0, 350.0} : spec.poles_rad_s;
   const TtcPidDesign g = design_ttc_pid(plant, poles);  // A.2: all poles at 350 rad/s
 
   Diagram d = controller_skeleton();

@@ -43,39 +43,113 @@ TEST(CliDesign, RrcLtcReproducesTable22) {
   EXPECT_NEAR(v.at("frequencies").at("H_r").to_number<double>(), 2.20, 0.02 * 2.20);
 }
 
+// The "error" object of a JSON error report; fails the test if `out` is not one.
+boost::json::object error_of(const std::string& out) {
+  boost::system::error_code ec;
+  const auto v = boost::json::parse(out, ec);
+  if (ec || !v.is_object() || !v.as_object().contains("error")) {
+    ADD_FAILURE() << "not a JSON error: " << out;
+    return {};
+  }
+  return v.at("error").as_object();
+}
+
+std::string field_of(const boost::json::object& error) {
+  const auto* f = error.if_contains("field");
+  return f != nullptr && f->is_string() ? std::string(f->as_string()) : "<no field>";
+}
+
 TEST(CliDesign, BadPolesExitTwoNamingPoles) {
+  // Wrong count or value: the design rejects them, naming controller.poles_rad_s.
   for (const char* poles : {"350,350", "350,-350,350", "350,0,350", "350,nan,350"}) {
     const Result r = run_cli(std::string("--json design --controller ttc_mnc --poles ") + poles);
     EXPECT_EQ(r.status, 2) << poles;
-    EXPECT_NE(r.out.find("poles"), std::string::npos) << r.out;
+    EXPECT_EQ(field_of(error_of(r.out)), "controller.poles_rad_s") << r.out;
+  }
+  // Malformed lists never reach the design: an empty entry is not dropped, text is no number.
+  for (const char* poles : {"300,,400", "350,350,350,", ",350,350,350", "abc", "350,35O,350"}) {
+    const Result r = run_cli(std::string("--json design --controller ttc_mnc --poles ") + poles);
+    EXPECT_EQ(r.status, 2) << poles;
+    const auto e = error_of(r.out);
+    EXPECT_EQ(field_of(e), "--poles") << r.out;
+    EXPECT_EQ(e.at("code").as_string(), "bad_input");
+  }
+}
+
+// A poles list is an error for every controller that places no poles, naming the field.
+TEST(CliDesign, PolesForAControllerThatPlacesNoneExitTwo) {
+  for (const char* c : {"none", "dob", "ltc_dob", "rrc_ltc", "errc_ltc", "force_impulse",
+                        "force_impulse_ltc", "velocity_pi"}) {
+    const Result r = run_cli(std::string("--json design --controller ") + c + " --poles 1,2,3");
+    EXPECT_EQ(r.status, 2) << c;
+    const auto e = error_of(r.out);
+    EXPECT_EQ(field_of(e), "controller.poles_rad_s") << r.out;
+    EXPECT_EQ(std::string(e.at("message").as_string()),
+              std::string("controller.poles_rad_s: ") + c + " places no poles");
+    EXPECT_EQ(run_cli(std::string("--json design --controller ") + c).status, 0) << c;
+  }
+}
+
+// --ken: 0 is not "not given", and --option Ken_Nm_rad is not a silent second source.
+TEST(CliDesign, BadOrConflictingKenExitsTwoNamingKen) {
+  for (const char* ken : {"0", "-5", "nan", "inf", "abc", "1e999"}) {
+    const Result r = run_cli(std::string("--json design --controller errc_ltc --ken=") + ken);
+    EXPECT_EQ(r.status, 2) << ken;
+    EXPECT_EQ(field_of(error_of(r.out)), "--ken") << r.out;
+  }
+  const Result both =
+      run_cli("--json design --controller errc_ltc --ken 2592 --option Ken_Nm_rad=1000");
+  EXPECT_EQ(both.status, 2);
+  EXPECT_EQ(field_of(error_of(both.out)), "--ken") << both.out;
+  const Result twice =
+      run_cli("--json design --controller dob --option g_dm_rad_s=500 --option g_dm_rad_s=600");
+  EXPECT_EQ(twice.status, 2);
+  EXPECT_EQ(field_of(error_of(twice.out)), "--option") << twice.out;
+  // Each source alone is used: K_en = 1000 gives beta = 4 K_en / K_s (4.7).
+  for (const char* src : {"--ken 1000", "--option Ken_Nm_rad=1000"}) {
+    const Result r = run_cli(std::string("--json design --controller errc_ltc ") + src);
+    ASSERT_EQ(r.status, 0) << src;
+    EXPECT_NEAR(boost::json::parse(r.out).at("gains").at("beta").to_number<double>(),
+                4.0 * 1000.0 / 1.258e4, 1e-9)
+        << src;
   }
 }
 
 TEST(CliDesign, UnknownControllerExitsTwoNamingTheField) {
   const Result r = run_cli("--json design --controller bogus");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("controller.type"), std::string::npos) << r.out;
+  EXPECT_EQ(field_of(error_of(r.out)), "controller.type") << r.out;
 }
 
 TEST(CliDesign, BadOptionExitsTwoNamingTheOption) {
   Result r = run_cli("--json design --controller dob --option g_dm_rad_s=-3");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("g_dm_rad_s"), std::string::npos) << r.out;
+  EXPECT_EQ(field_of(error_of(r.out)), "controller.options.g_dm_rad_s") << r.out;
   r = run_cli("--json design --controller dob --option wrong=3");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("controller.options.wrong"), std::string::npos) << r.out;
+  EXPECT_EQ(field_of(error_of(r.out)), "controller.options.wrong") << r.out;
   r = run_cli("--json design --controller dob --option g_dm_rad_s=abc");
   EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(field_of(error_of(r.out)), "--option") << r.out;
 }
 
 TEST(CliDesign, InvalidProfileExitsTwo) {
   const Result r = run_cli("--json design --controller dob --profile /nonexistent.toml");
   EXPECT_EQ(r.status, 2);
-  EXPECT_NE(r.out.find("nonexistent"), std::string::npos) << r.out;
+  const auto e = error_of(r.out);
+  EXPECT_NE(std::string(e.at("message").as_string()).find("nonexistent"), std::string::npos);
+  EXPECT_EQ(field_of(e), "--profile");
 }
 
 TEST(CliDesign, MissingRequiredOptionExitsTwo) {
   EXPECT_EQ(run_cli("design").status, 2);
+  // Under --json a command-line error is a JSON error too.
+  const Result r = run_cli("--json design");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(std::string(error_of(r.out).at("message").as_string()).find("--controller"),
+            std::string::npos)
+      << r.out;
 }
 
 }  // namespace

@@ -84,6 +84,26 @@ TEST(Plan, ErrorsNameTheField) {
             std::string::npos);
 }
 
+// A poles list for a controller that places none is an error naming poles_rad_s, not ignored.
+TEST(Plan, PolesForAControllerThatPlacesNoneAreRejected) {
+  const char* errc = R"({
+    "type": "step",
+    "controller": {"type": "errc_ltc", "poles_rad_s": [300, 300, 300]},
+    "duration_s": 0.5,
+    "reference": {"type": "step", "amplitude": 1.0, "start_s": 0.1}
+  })";
+  try {
+    check_plan(*parse_plan(errc), load_profile("default"));
+    FAIL() << "poles accepted for errc_ltc";
+  } catch (const PlanError& e) {
+    EXPECT_EQ(e.field(), "controller.poles_rad_s");
+    EXPECT_EQ(std::string(e.what()), "controller.poles_rad_s: errc_ltc places no poles");
+  }
+  // The same plan without poles is valid, and ttc_mnc (which places three) takes them.
+  EXPECT_EQ(field_error("/controller/poles_rad_s", "", errc), "valid");
+  EXPECT_EQ(field_error("/controller/poles_rad_s", "[300, 320, 340]"), "valid");
+}
+
 TEST(Plan, AmplitudesBeyondTheProfileLimitsAreRejected) {
   EXPECT_EQ(
       field_error("/reference/amplitude", "45"),
