@@ -23,9 +23,12 @@ Verb add_design(CLI::App& app, const Common& common) {
     } else {
       std::cout << "controller " << d.controller << " on profile " << profile.name
                 << " (ref = " << d.reference << ")\n";
-      for (const auto& [k, v] : d.gains) std::cout << "  " << k << " = " << v << "\n";
-      for (const auto& [k, v] : design_frequencies(d, profile.plant))
-        std::cout << "  " << k << " = " << v << "\n";
+      for (const auto& [k, v] : d.gains) {
+        std::cout << "  " << k << " = " << v << " [" << design_unit(d.controller, k) << "]\n";
+      }
+      for (const auto& [k, v] : design_frequencies(d, profile.plant)) {
+        std::cout << "  " << k << " = " << v << " [" << design_unit(d.controller, k) << "]\n";
+      }
     }
     return kExitOk;
   };

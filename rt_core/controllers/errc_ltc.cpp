@@ -38,7 +38,7 @@ BuiltController build_errc_ltc(const ControllerSpec& spec, const PlantParams& pl
   add_gains(design, loop);
   const ErrcFrequencies f = errc_frequencies(plant, ken, errc);
   design.frequencies = {{"omega_ae_rad_s", f.omega_ae_rad_s},
-                        {"omega_re_plant_rad_s", f.omega_re_plant_rad_s},
+                        {"omega_re_rad_s", f.omega_re_plant_rad_s},
                         {"omega_re_errc_rad_s", f.omega_re_errc_rad_s},
                         {"H_r", f.H_r},
                         {"tau_c_s", f.tau_c_s}};

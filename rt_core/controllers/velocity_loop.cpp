@@ -59,7 +59,7 @@ ForceImpulseSetup read_force_impulse(const ControllerSpec& spec, const PlantPara
   const ErrcFrequencies f =
       errc_frequencies(plant, s.Ken_Nm_rad, {s.gains.beta, s.gains.Kv, s.gains.Kp, plant.Rg});
   s.design.frequencies = {{"omega_ae_rad_s", f.omega_ae_rad_s},
-                          {"omega_re_plant_rad_s", f.omega_re_plant_rad_s},
+                          {"omega_re_rad_s", f.omega_re_plant_rad_s},
                           {"omega_re_errc_rad_s", f.omega_re_errc_rad_s},
                           {"H_r", f.H_r}};
   return s;

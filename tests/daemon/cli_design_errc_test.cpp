@@ -36,7 +36,11 @@ TEST(CliDesignErrc, ErrcLtcReproducesTable4_3) {
   EXPECT_NEAR(at(v, "gains", "Ki"), 80.54, 0.01 * 80.54);
   EXPECT_NEAR(at(v, "frequencies", "omega_ae_rad_s"), 129.23, 0.01 * 129.23);
   EXPECT_NEAR(at(v, "frequencies", "omega_re_errc_rad_s"), 288.97, 0.01 * 288.97);
-  EXPECT_NEAR(at(v, "frequencies", "omega_re_plant_rad_s"), 312.62, 0.01 * 312.62);
+  EXPECT_NEAR(at(v, "frequencies", "omega_re_rad_s"), 312.62, 0.01 * 312.62);
+  EXPECT_FALSE(v.at("frequencies").as_object().contains("omega_re_plant_rad_s"));  // one name
+  EXPECT_FALSE(v.at("frequencies").as_object().contains("omega_ar_rad_s"));
+  EXPECT_DOUBLE_EQ(v.at("Ken_Nm_rad").to_number<double>(), 2592.0);
+  EXPECT_NE(std::string(v.at("notes").at("H_r").as_string()).find("(4.12)"), std::string::npos);
   EXPECT_NEAR(at(v, "frequencies", "H_r"), std::sqrt(5.0), 1e-9);
 }
 
@@ -55,7 +59,13 @@ TEST(CliDesignErrc, ForceImpulseReproducesTable5_1) {
   EXPECT_NEAR(at(v, "gains", "beta"), 0.824, 0.01 * 0.824);
   EXPECT_NEAR(at(v, "gains", "Kv"), 2.493, 0.01 * 2.493);
   EXPECT_NEAR(at(v, "gains", "Kp"), 80.54, 0.01 * 80.54);
+  EXPECT_NEAR(at(v, "frequencies", "omega_ae_rad_s"), 129.23, 0.01 * 129.23);
+  EXPECT_NEAR(at(v, "frequencies", "omega_re_rad_s"), 312.62, 0.01 * 312.62);  // omega_re^Plant
   EXPECT_NEAR(at(v, "frequencies", "omega_re_errc_rad_s"), 288.97, 0.01 * 288.97);
+  EXPECT_NEAR(at(v, "frequencies", "H_r"), std::sqrt(5.0), 1e-9);  // (5.9)
+  // Table 5.1's units: K_v [(rad/s)/(N m)], K_p [(rad/s)/(N m s)] (5.6)-(5.7).
+  EXPECT_EQ(v.at("units").at("Kv").as_string(), "(rad/s)/(N m)");
+  EXPECT_EQ(v.at("units").at("Kp").as_string(), "(rad/s)/(N m s)");
 }
 
 TEST(CliDesignErrc, BadGammaExitsTwo) {

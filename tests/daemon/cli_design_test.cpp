@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
 #include <boost/json.hpp>
+#include <cmath>
+#include <string>
+#include <vector>
 
 #include "tests/daemon/run_cli.hpp"
 
@@ -57,6 +60,55 @@ boost::json::object error_of(const std::string& out) {
 std::string field_of(const boost::json::object& error) {
   const auto* f = error.if_contains("field");
   return f != nullptr && f->is_string() ? std::string(f->as_string()) : "<no field>";
+}
+
+// For every controller: the plant's frequencies at the design's K_en, computed here from the
+// default profile's K_sn and J_ln, and a unit for every gain and frequency.
+TEST(CliDesign, EveryControllerPrintsThePlantFrequenciesAndEveryUnit) {
+  const Result list = run_cli("--json design --controller bogus");
+  ASSERT_EQ(list.status, 2);
+  const std::string known = std::string(error_of(list.out).at("message").as_string());
+  const std::vector<std::string> controllers = {
+      "none",    "dob",      "ltc_dob",       "rrc_ltc",           "ttc_mnc",
+      "ttc_pid", "errc_ltc", "force_impulse", "force_impulse_ltc", "velocity_pi"};
+  for (const auto& c : controllers) {
+    EXPECT_NE(known.find(c), std::string::npos) << c << " is not a controller: " << known;
+    const Result r = run_cli("--json design --controller " + c);
+    ASSERT_EQ(r.status, 0) << c;
+    const auto v = boost::json::parse(r.out).as_object();
+    const auto& f = v.at("frequencies").as_object();
+    const auto& units = v.at("units").as_object();
+    const double ken = v.at("Ken_Nm_rad").to_number<double>();
+    const double ks = 1.258e4, jl = 0.1552;  // rigs/profiles/default.toml
+    EXPECT_NEAR(f.at("omega_a_rad_s").to_number<double>(), std::sqrt(ks / jl), 1e-6) << c;
+    EXPECT_GT(f.at("omega_r_rad_s").to_number<double>(), f.at("omega_a_rad_s").to_number<double>());
+    EXPECT_NEAR(f.at("omega_ae_rad_s").to_number<double>(), std::sqrt(ken / jl), 1e-6) << c;
+    EXPECT_NEAR(f.at("omega_re_rad_s").to_number<double>(), std::sqrt((ken + ks) / jl), 1e-6) << c;
+    EXPECT_FALSE(f.contains("omega_ar_rad_s")) << c;
+    for (const auto* group : {&v.at("gains").as_object(), &f}) {
+      for (const auto& [k, x] : *group) {
+        ASSERT_TRUE(units.contains(k)) << c << ": no unit for " << k;
+        EXPECT_FALSE(units.at(k).as_string().empty()) << c << " " << k;
+      }
+    }
+    EXPECT_EQ(units.size(), v.at("gains").as_object().size() + f.size()) << c;
+  }
+}
+
+// The units of the TTC and RRC gains (Tables 3.2 and 2.2).
+TEST(CliDesign, GainUnitsAreStated) {
+  const auto ttc = boost::json::parse(run_cli("--json design --controller ttc_mnc").out);
+  EXPECT_EQ(ttc.at("units").at("K_pt").as_string(), "A/(N m)");
+  EXPECT_EQ(ttc.at("units").at("K_i1").as_string(), "A/(N m s)");
+  EXPECT_EQ(ttc.at("units").at("f_s").as_string(), "A s/rad");
+  const auto rrc = boost::json::parse(run_cli("--json design --controller rrc_ltc").out);
+  EXPECT_EQ(rrc.at("units").at("K_vf").as_string(), "A s/rad");
+  EXPECT_EQ(rrc.at("units").at("alpha").as_string(), "-");
+  EXPECT_NE(std::string(rrc.at("notes").at("H_r").as_string()).find("(2.48)"), std::string::npos);
+  // The text form states them too.
+  const Result text = run_cli("design --controller ttc_mnc");
+  EXPECT_NE(text.out.find("K_pt = "), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find(" [A/(N m)]"), std::string::npos) << text.out;
 }
 
 TEST(CliDesign, BadPolesExitTwoNamingPoles) {

@@ -283,12 +283,16 @@ export function design(profileName, controller, poles = [], options = {}) {
     controller, profile: prof.name,
     reference: controller === 'velocity_pi' ? 'load velocity ω_l^ref [rad/s]' : 'torsion torque τ_s^ref [N·m]',
     gains,
+    Ken_Nm_rad: p.Ke_Nm_rad,
     frequencies: {
       omega_a_rad_s: omegaA,
       omega_r_rad_s: omegaR,
-      omega_ae_rad_s: Math.sqrt((p.Ks_Nm_rad + p.Ke_Nm_rad) / p.Jl_kgm2),
-      omega_ar_rad_s: omegaR / omegaA,
+      omega_ae_rad_s: Math.sqrt(p.Ke_Nm_rad / p.Jl_kgm2),
+      omega_re_rad_s: Math.sqrt((p.Ks_Nm_rad + p.Ke_Nm_rad) / p.Jl_kgm2),
     },
+    units: Object.fromEntries([...Object.keys(gains).map((k) => [k, k.endsWith('_rad_s') ? 'rad/s' : '-']),
+      ...['omega_a_rad_s', 'omega_r_rad_s', 'omega_ae_rad_s', 'omega_re_rad_s'].map((k) => [k, 'rad/s'])]),
+    notes: {},
   };
 }
 

@@ -40,9 +40,11 @@ function requestSchema(controllers, profile) {
 const pick = (obj, keys) => Object.fromEntries(keys.filter((k) => obj[k] !== undefined).map((k) => [k, obj[k]]));
 const ratioLabel = (r) => (r === 0 ? 'free load' : `K_e = ${fmt(r)} K_en`);
 
-function valuesTable(obj, testid) {
+/** Key/value table; `units` (the design document's) gives a key's unit, else its suffix does. */
+function valuesTable(obj, testid, units) {
+  const unit = (k) => (units && units[k] && units[k] !== '-' ? units[k] : unitOf(k));
   return h('table', { class: 'kv', 'data-testid': testid }, h('tbody', {}, Object.entries(obj || {}).map(([k, v]) =>
-    h('tr', {}, h('th', { scope: 'row' }, h('code', {}, k), unitOf(k) ? h('span', { class: 'unit' }, ` [${unitOf(k)}]`) : null),
+    h('tr', {}, h('th', { scope: 'row' }, h('code', {}, k), unit(k) ? h('span', { class: 'unit' }, ` [${unit(k)}]`) : null),
       h('td', { class: 'num' }, typeof v === 'object' && v !== null ? JSON.stringify(v) : fmt(v))))));
 }
 
@@ -148,8 +150,8 @@ export default {
           if (kind === 'design') {
             replace(designBox,
               h('p', {}, h('code', {}, r.controller), ' on profile ', h('code', {}, r.profile), r.reference ? [' · reference: ', r.reference] : null),
-              h('h3', {}, 'Gains'), Object.keys(r.gains || {}).length ? valuesTable(r.gains, 'design-gains') : h('p', { class: 'empty' }, 'This controller has no gains.'),
-              h('h3', {}, 'Derived frequencies'), valuesTable(r.frequencies, 'design-frequencies'));
+              h('h3', {}, 'Gains'), Object.keys(r.gains || {}).length ? valuesTable(r.gains, 'design-gains', r.units) : h('p', { class: 'empty' }, 'This controller has no gains.'),
+              h('h3', {}, 'Derived frequencies'), valuesTable(r.frequencies, 'design-frequencies', r.units));
           } else if (kind === 'margins') {
             lastMargins = r;
             replace(marginsBox,
