@@ -20,6 +20,17 @@
 //                                       + K_sn / (J_mn R_g^2) + K_sn / J_ln)}      (A.8)
 //
 // Poles are given as positive numbers P_i [rad/s] (closed-loop poles at s = -P_i).
+//
+// ttc_pid's default, all four poles at P = 350 rad/s (Appendix A.2 compares the two TTCs at the
+// same poles), gives K_p = -1.352e-3 A/(N m) on the default profile, and that is (A.7): with
+// g_t = (P^4, 4P^3, 6P^2, 4P), (A.6)-(A.7) reduce to
+//   K_p = J_mn R_g (15 P^2 - 16 omega_r^2) / (16 K_sn K_tn),
+// negative for P < sqrt(16/15) omega_r = 351.8 rad/s: the plant's own stiffness term
+// omega_r^2 g_pd already exceeds what g_t1 asks for, and the proportional path has to take a
+// little of it back. K_i, K_d stay positive and the four poles are placed (DesignTtc tests).
+//
+// Both controllers report g_ts_rad_s = g_t0^(1/n) = (P_1 ... P_n)^(1/n), the geometric mean of
+// the poles: the common pole g_ts of Table 3.2 when they are all equal.
 
 #include <string>
 #include <vector>

@@ -107,6 +107,12 @@ TEST(DesignTtc, BadPolesAreRejectedNamingPoles) {
       {"ttc_pid", {350.0, 350.0, 350.0, -1.0}},
       {"rrc_ltc", {350.0}},
       {"ltc_dob", {350.0}},
+      {"none", {350.0}},
+      {"dob", {350.0, 350.0, 350.0}},
+      {"errc_ltc", {350.0, 350.0, 350.0}},
+      {"force_impulse", {350.0}},
+      {"force_impulse_ltc", {350.0}},
+      {"velocity_pi", {350.0, 350.0}},
   };
   for (const auto& [type, poles] : cases) {
     try {
@@ -116,6 +122,32 @@ TEST(DesignTtc, BadPolesAreRejectedNamingPoles) {
       EXPECT_NE(std::string(e.what()).find("poles"), std::string::npos) << e.what();
     }
   }
+}
+
+// ttc_pid's default, four poles at 350 rad/s, gives a negative K_p, and that is what (A.7) says:
+// with all four poles at P, g_t = (4P, 6P^2, 4P^3, P^4) and (A.6)-(A.7) reduce to
+//   K_p = J_mn R_g (15 P^2 - 16 omega_r^2) / (16 K_sn K_tn),
+// negative below P = sqrt(16/15) omega_r = 351.8 rad/s; 350 rad/s gives -1.352e-3 A/(N m).
+// g_ts_rad_s is the geometric mean of the poles, g_t0^(1/n) (the common pole when all are equal).
+TEST(DesignTtc, PidDefaultKpIsNegativeByA7) {
+  const PlantParams p = nominal();
+  const double wr2 = p.Ks_Nm_rad / p.Jl_kgm2 + p.Ks_Nm_rad / (p.Jm_kgm2 * p.Rg * p.Rg);
+  const double k = p.Jm_kgm2 * p.Rg / (p.Ks_Nm_rad * p.Kt_Nm_A);
+  for (const double pole : {300.0, 350.0, 351.0, 352.0, 400.0}) {
+    const TtcPidDesign g = design_ttc_pid(p, {pole, pole, pole, pole});
+    const double kp = k * (15.0 * pole * pole - 16.0 * wr2) / 16.0;
+    EXPECT_NEAR(g.K_p, kp, 1e-9 * std::abs(g.K_i)) << pole;
+    EXPECT_EQ(g.K_p < 0.0, pole < std::sqrt(16.0 / 15.0) * std::sqrt(wr2)) << pole;
+  }
+  const Design d = design_controller({"ttc_pid", {}, {}}, p);
+  EXPECT_NEAR(d.gain("K_p"), -1.352e-3, 0.001e-3);
+  ASSERT_EQ(d.frequencies.at(0).first, "g_ts_rad_s");
+  EXPECT_NEAR(d.frequencies.at(0).second, 350.0, 1e-9);
+  const Design mixed = design_controller({"ttc_pid", {}, {200.0, 300.0, 400.0, 500.0}}, p);
+  const Design mnc = design_controller({"ttc_mnc", {}, {200.0, 300.0, 450.0}}, p);
+  EXPECT_EQ(mixed.frequencies.at(0).first, "g_ts_rad_s");
+  EXPECT_NEAR(mixed.frequencies.at(0).second, std::pow(200.0 * 300.0 * 400.0 * 500.0, 0.25), 1e-9);
+  EXPECT_NEAR(mnc.frequencies.at(0).second, std::cbrt(200.0 * 300.0 * 450.0), 1e-9);
 }
 
 TEST(DesignTtc, UnknownOptionIsNamed) {
