@@ -3,20 +3,31 @@
 #include <cstdlib>
 #include <new>
 
+// What is counted: every heap allocation of the process, whichever way it is asked for
+// (operator new, std::malloc / calloc / realloc as Eigen's dynamic storage uses them,
+// aligned_alloc, posix_memalign).
+//  - Without AddressSanitizer, this file interposes malloc, calloc, realloc, aligned_alloc,
+//    posix_memalign and memalign for the whole test executable: each counts and forwards to
+//    glibc's own allocator (__libc_malloc ...), so that glibc's free() releases the memory.
+//  - With AddressSanitizer, which owns malloc (interposing it here would hand ASan's free()
+//    memory it did not allocate), the count comes from ASan's own allocation hook
+//    (__sanitizer_install_malloc_and_free_hooks), called for every allocation it serves.
+// In both cases operator new allocates through std::malloc and is counted there, once.
+// AllocationGuard's self-tests (tests/rt_core/alloc_counter_test.cpp) prove each path counts.
+
+#if defined(__SANITIZE_ADDRESS__)
+#define JOINTRIG_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define JOINTRIG_ASAN 1
+#endif
+#endif
+
 namespace {
 std::atomic<std::size_t> g_allocations{0};
 
-void* counted(std::size_t n) {
+void count() noexcept {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-
-void* counted_aligned(std::size_t n, std::align_val_t al) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const auto a = static_cast<std::size_t>(al);
-  if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a)) return p;
-  throw std::bad_alloc();
 }
 }  // namespace
 
@@ -24,17 +35,92 @@ std::size_t jointrig::test::allocation_count() noexcept {
   return g_allocations.load(std::memory_order_relaxed);
 }
 
+#ifdef JOINTRIG_ASAN
+
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*,
+                                                                             std::size_t),
+                                                         void (*free_hook)(const volatile void*));
+
+namespace {
+void on_malloc(const volatile void* /*p*/, std::size_t /*n*/) {
+  count();
+}
+void on_free(const volatile void* /*p*/) {}
+const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(on_malloc, on_free);
+}  // namespace
+
+bool jointrig::test::counts_malloc() noexcept {
+  return g_hooks_installed != 0;
+}
+
+#else  // glibc: interpose the C allocation functions
+
+extern "C" {
+void* __libc_malloc(std::size_t n) noexcept;
+void* __libc_calloc(std::size_t count, std::size_t n) noexcept;
+void* __libc_realloc(void* p, std::size_t n) noexcept;
+void* __libc_memalign(std::size_t alignment, std::size_t n) noexcept;
+
+void* malloc(std::size_t n) noexcept {
+  count();
+  return __libc_malloc(n);
+}
+void* calloc(std::size_t count_, std::size_t n) noexcept {
+  count();
+  return __libc_calloc(count_, n);
+}
+void* realloc(void* p, std::size_t n) noexcept {
+  count();
+  return __libc_realloc(p, n);
+}
+void* memalign(std::size_t alignment, std::size_t n) noexcept {
+  count();
+  return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(std::size_t alignment, std::size_t n) noexcept {
+  count();
+  return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, std::size_t alignment, std::size_t n) noexcept {
+  count();
+  if (alignment < sizeof(void*) || (alignment & (alignment - 1)) != 0) return 22;  // EINVAL
+  void* p = __libc_memalign(alignment, n);
+  if (p == nullptr) return 12;  // ENOMEM
+  *out = p;
+  return 0;
+}
+}
+
+bool jointrig::test::counts_malloc() noexcept {
+  return true;
+}
+
+#endif
+
+namespace {
+void* allocate(std::size_t n) {
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+
+void* allocate_aligned(std::size_t n, std::align_val_t al) {
+  const auto a = static_cast<std::size_t>(al);
+  if (void* p = std::aligned_alloc(a, (n + a - 1) / a * a)) return p;
+  throw std::bad_alloc();
+}
+}  // namespace
+
 void* operator new(std::size_t n) {
-  return counted(n);
+  return allocate(n);
 }
 void* operator new[](std::size_t n) {
-  return counted(n);
+  return allocate(n);
 }
 void* operator new(std::size_t n, std::align_val_t a) {
-  return counted_aligned(n, a);
+  return allocate_aligned(n, a);
 }
 void* operator new[](std::size_t n, std::align_val_t a) {
-  return counted_aligned(n, a);
+  return allocate_aligned(n, a);
 }
 void operator delete(void* p) noexcept {
   std::free(p);

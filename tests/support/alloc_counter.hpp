@@ -1,6 +1,7 @@
 #pragma once
-// Counts calls to the global operator new (replaced in alloc_counter.cpp) so that tests can prove
-// that a real-time call allocates nothing:
+// Counts the heap allocations of the test process (operator new and the C allocation functions
+// malloc, calloc, realloc, aligned_alloc, posix_memalign; alloc_counter.cpp says how, with and
+// without AddressSanitizer) so that tests can prove that a real-time call allocates nothing:
 //
 //   AllocationGuard guard;
 //   controller.step(sensors, ref);
@@ -12,6 +13,9 @@
 namespace jointrig::test {
 
 std::size_t allocation_count() noexcept;
+
+/// Whether the C allocation functions are counted too (false only if ASan refused the hook).
+bool counts_malloc() noexcept;
 
 class AllocationGuard {
  public:
