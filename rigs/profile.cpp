@@ -1,8 +1,11 @@
 #include "rigs/profile.hpp"
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <string_view>
 
 #include "rigs/builtin_profiles.hpp"
 #include "rigs/toml_reader.hpp"
@@ -63,6 +66,14 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
     throw ProfileError(msg.str());
   }
   TomlReader r(root, source);
+  // A misspelt table ([limitz]) is reported as what it is, before the keys it hides from their
+  // table are reported missing.
+  static constexpr std::array<std::string_view, 4> kTables = {"rig", "plant", "limits", "sim"};
+  for (const auto& [key, node] : root) {
+    if (std::find(kTables.begin(), kTables.end(), key.str()) != kTables.end()) continue;
+    r.fail(std::string(key.str()), std::string(node.is_table() ? "unknown table" : "unknown key") +
+                                       " (known tables: rig, plant, limits, sim)");
+  }
   RigProfile p;
   p.source = source;
   p.name = r.string("rig.name");

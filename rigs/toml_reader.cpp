@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "rigs/profile.hpp"
+#include "rt_core/check.hpp"
 
 namespace jointrig {
 
@@ -42,13 +43,13 @@ double TomlReader::finite(const std::string& key) {
 
 double TomlReader::positive(const std::string& key) {
   const double v = number(key);
-  if (v <= 0.0) fail(key, "must be positive (got " + std::to_string(v) + ")");
+  if (v <= 0.0) fail(key, "must be positive (got " + format_number(v) + ")");
   return v;
 }
 
 double TomlReader::non_negative(const std::string& key) {
   const double v = number(key);
-  if (v < 0.0) fail(key, "must not be negative (got " + std::to_string(v) + ")");
+  if (v < 0.0) fail(key, "must not be negative (got " + format_number(v) + ")");
   return v;
 }
 

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "rt_core/check.hpp"
+
 namespace jointrig {
 
 std::vector<double> pole_polynomial(const std::vector<double>& poles, std::size_t count,
@@ -18,7 +20,7 @@ std::vector<double> pole_polynomial(const std::vector<double>& poles, std::size_
     const double p = poles[i];
     if (!std::isfinite(p) || p <= 0.0) {
       throw std::invalid_argument(field + ": pole " + std::to_string(i + 1) +
-                                  " must be positive and finite [rad/s] (got " + std::to_string(p) +
+                                  " must be positive and finite [rad/s] (got " + format_number(p) +
                                   ")");
     }
     std::vector<double> next(c.size() + 1, 0.0);

@@ -84,6 +84,23 @@ TEST(Profile, UnknownKeyIsNamed) {
   expect_error(default_text() + "bogus_key = 1\n", "limits.bogus_key: unknown key");
 }
 
+// A misspelt table is named as unknown (with the file), not reported as the first key it hides.
+TEST(Profile, MisspeltTableIsNamedAsUnknown) {
+  expect_error(std::regex_replace(default_text(), std::regex("\\[limits\\]"), "[limitz]"),
+               "test.toml: limitz: unknown table (known tables: rig, plant, limits, sim)");
+  expect_error("stray = 1\n" + default_text(), "test.toml: stray: unknown key");
+}
+
+// Numbers in errors are shown as they read back: 1e-07, not std::to_string's -0.000000.
+TEST(Profile, TinyNumbersInErrorsAreNotRoundedAway) {
+  expect_error(
+      std::regex_replace(default_text(), std::regex("Jl_kgm2 = 0.1552"), "Jl_kgm2 = -1e-7"),
+      "plant.Jl_kgm2: must be positive (got -1e-07)");
+  expect_error(
+      std::regex_replace(default_text(), std::regex("Dm_Nms_rad = 9.8e-4"), "Dm_Nms_rad = -2.5e-9"),
+      "plant.Dm_Nms_rad: must not be negative (got -2.5e-09)");
+}
+
 TEST(Profile, WrongTypeAndSyntaxErrorsAreNamed) {
   expect_error(std::regex_replace(default_text(), std::regex("Rg = 50.0"), "Rg = \"fifty\""),
                "plant.Rg: must be a number");

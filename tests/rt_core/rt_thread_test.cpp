@@ -3,8 +3,11 @@
 #include <gtest/gtest.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <array>
+#include <cstdlib>
 #include <thread>
 
 #include "tests/support/alloc_counter.hpp"
@@ -316,24 +319,61 @@ TEST(KeepOffCpu, SaysSoWhenTheLoopsCpuIsTheOnlyOne) {
   }).join();
 }
 
+// The check of ThreadStackSize.AppliesToThreadsCreatedAfterwards that needs a fresh process: sets
+// the stack size, creates one thread and exits 0 if it got kDaemonThreadStackBytes, 1 if not, 2
+// on an error.
+[[noreturn]] void stack_size_child() {
+  if (set_thread_stack_size(kDaemonThreadStackBytes).has_value()) _exit(2);
+  std::size_t size = 0;
+  pthread_t t;
+  auto body = [](void* out) -> void* {
+    pthread_attr_t a;
+    if (pthread_getattr_np(pthread_self(), &a) == 0) {
+      pthread_attr_getstacksize(&a, static_cast<std::size_t*>(out));
+      pthread_attr_destroy(&a);
+    }
+    return nullptr;
+  };
+  if (pthread_create(&t, nullptr, body, &size) != 0 || pthread_join(t, nullptr) != 0) _exit(2);
+  _exit(size == kDaemonThreadStackBytes ? 0 : 1);
+}
+
 // Threads created after the call get the stack size asked for (the default is restored after).
+// The default attribute is checked in this process; the stack of a thread created afterwards in
+// this test binary re-executed (a fresh process): here, after other tests' threads, glibc may
+// hand the new thread a cached stack of up to 4 times the size asked for (an earlier thread's
+// 8 MiB, RLIMIT_STACK), and a forked child inherits that cache.
 TEST(ThreadStackSize, AppliesToThreadsCreatedAfterwards) {
+  constexpr const char* kChild = "JOINTRIG_STACK_SIZE_CHILD";
+  if (std::getenv(kChild) != nullptr) stack_size_child();
+
   pthread_attr_t saved;
   ASSERT_EQ(pthread_getattr_default_np(&saved), 0);
   EXPECT_FALSE(set_thread_stack_size(kDaemonThreadStackBytes).has_value());
-  std::size_t size = 0;
-  std::thread([&] {
-    pthread_attr_t a;
-    ASSERT_EQ(pthread_getattr_np(pthread_self(), &a), 0);
-    pthread_attr_getstacksize(&a, &size);
-    pthread_attr_destroy(&a);
-  }).join();
-  EXPECT_EQ(size, kDaemonThreadStackBytes);
+  pthread_attr_t now;
+  ASSERT_EQ(pthread_getattr_default_np(&now), 0);
+  std::size_t default_size = 0;
+  pthread_attr_getstacksize(&now, &default_size);
+  pthread_attr_destroy(&now);
+  EXPECT_EQ(default_size, kDaemonThreadStackBytes);
   const auto warning = set_thread_stack_size(1);  // below PTHREAD_STACK_MIN
   ASSERT_TRUE(warning.has_value());
   EXPECT_NE(warning->find("stack size"), std::string::npos) << *warning;
   ASSERT_EQ(pthread_setattr_default_np(&saved), 0);
   pthread_attr_destroy(&saved);
+
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    setenv(kChild, "1", 1);
+    execl("/proc/self/exe", "rt_core_tests",
+          "--gtest_filter=ThreadStackSize.AppliesToThreadsCreatedAfterwards", nullptr);
+    _exit(3);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0) << "1: the thread's stack size differs, 2: an error, 3: exec";
 }
 
 TEST(RtThread, PacedLoopStopsOnRequest) {
