@@ -218,6 +218,12 @@ TEST_F(AnalysisApi, DesignIsTheDesignDocument) {
             json::serialize(design_document(design_controller(spec, profile.plant), profile)));
   expect_bad("design", R"({"controller":"dob","options":{"g_dm_rad_s":-1}})", "options.g_dm_rad_s");
   expect_bad("design", R"({"controller":"ttc_mnc","poles_rad_s":[1]})", "poles_rad_s");
+  // Poles for a controller that places none are a 400 too, not silently ignored.
+  expect_bad("design", R"({"controller":"errc_ltc","poles_rad_s":[300,300,300]})", "poles_rad_s");
+  // Every gain and frequency has its unit.
+  const auto doc = json::parse(r.body).as_object();
+  EXPECT_EQ(doc.at("units").at("Ki").as_string(), "(rad/s)/(N m s)");
+  EXPECT_EQ(doc.at("units").at("omega_re_errc_rad_s").as_string(), "rad/s");
 }
 
 TEST_F(AnalysisApi, BadRequestsAre400NamingTheField) {
