@@ -318,7 +318,7 @@ async function main() {
     await shot(page, 'result-bode');
   }, { needs: ['the experiment completes (results list)'] });
 
-  await check('the analysis page draws a Bode plot, margins and the back-drivability', async () => {
+  await check('the analysis page draws a Bode plot, margins, the command response and the back-drivability', async () => {
     await page.goto(`${baseUrl}/#/analysis`);
     await page.waitForSelector(`${tid('analysis-form')} select`, { timeout: within(15000) });
     const points = Number(await page.inputValue(`${tid('analysis-form')} input[type="number"][max="5000"]`));
@@ -335,6 +335,14 @@ async function main() {
     await page.waitForSelector(`${tid('drivability-plot')} canvas`, { timeout: within(15000) });
     const series = await page.$$eval(`${tid('drivability-plot-mag')} .u-legend .u-series`, (els) => els.map((e) => e.textContent));
     if (!series.some((l) => /ideal/.test(l))) throw new Error(`no ideal 1/J_ln line on the back-drivability plot (series: ${series.join(' | ')})`);
+    await page.click(tid('analysis-response'));
+    await page.waitForSelector(`${tid('response-plot')} canvas`, { timeout: within(15000) });
+    const caption = await page.textContent(tid('response-caption'));
+    if (!/from ref to plant\.tau_s_true_Nm/.test(caption) || !/DC gain 1\b/.test(caption) || !/bandwidth [0-9.]+ rad\/s/.test(caption)) {
+      throw new Error(`the command response caption reads "${caption}"`);
+    }
+    const respPoints = Number(await page.getAttribute(tid('response-plot-mag'), 'data-points'));
+    if (!(respPoints >= points)) throw new Error(`the command response plot has ${respPoints} points for a ${points}-point request`);
     await shot(page, 'analysis');
   }, { needs: ['sign in with the token'] });
 

@@ -1,7 +1,8 @@
-// Analysis: designed gains, the open loop's Bode plot with its stability margins, and the
-// back-drivability G_bf against the ideal 1/J_ln, for any profile and controller, without
-// running anything (POST /analysis/design, /analysis/bode, /analysis/margins,
-// /analysis/drivability; the documents of `jointrig analyze --json`, web/API.md).
+// Analysis: designed gains, the open loop's Bode plot with its stability margins, the
+// closed-loop command response, and the back-drivability G_bf against the ideal 1/J_ln, for any
+// profile and controller, without running anything (POST /analysis/design, /analysis/bode,
+// /analysis/margins, /analysis/response, /analysis/drivability; the documents of
+// `jointrig analyze --json`, web/API.md).
 
 import { post, errorBox } from '../api.js';
 import { h, replace } from '../dom.js';
@@ -13,7 +14,8 @@ import { fmt, unitOf } from '../units.js';
 
 const DESIGN_KEYS = ['profile', 'controller', 'poles_rad_s', 'options'];
 const LOOP_KEYS = [...DESIGN_KEYS, 'ke_ratios', 'free_load', 'discrete', 'sensor_lags', 'w_min_rad_s', 'w_max_rad_s', 'points'];
-const KEYS = { design: DESIGN_KEYS, bode: [...LOOP_KEYS, 'cut'], margins: [...LOOP_KEYS, 'cut'], drivability: LOOP_KEYS };
+const KEYS = { design: DESIGN_KEYS, bode: [...LOOP_KEYS, 'cut'], margins: [...LOOP_KEYS, 'cut'], response: [...LOOP_KEYS, 'input', 'output'], drivability: LOOP_KEYS };
+const ALL_KINDS = ['design', 'bode', 'margins', 'response', 'drivability'];
 
 function requestSchema(controllers, profile) {
   const preferred = ['errc_ltc', 'dob'].find((c) => controllers.includes(c)) ?? controllers[0];
@@ -33,6 +35,8 @@ function requestSchema(controllers, profile) {
       w_max_rad_s: { type: 'number', title: 'Highest frequency [rad/s]', exclusiveMinimum: 0, description: 'Empty: 1e5, or the Nyquist frequency in discrete time' },
       points: { type: 'integer', title: 'Points', minimum: 2, maximum: 5000, default: 1000 },
       cut: { type: 'string', title: 'Open the loop at', description: 'A signal of the loop; empty: ctrl.loop_feedback where the controller has one, else iq_ref_A' },
+      input: { type: 'string', title: 'Command response from', enum: ['ref', 'tau_ext_in_Nm', 'tau_m_Nm'], default: 'ref', description: 'ref: the controller\u2019s reference (jointrig design names its unit); tau_ext_in_Nm: an external torque on the load; tau_m_Nm: a motor torque the controller does not see' },
+      output: { type: 'string', title: 'Command response to', description: 'A signal of the loop, plant.<output> or ctrl.<signal>; empty: plant.tau_s_true_Nm' },
     },
   };
 }
@@ -72,6 +76,7 @@ export default {
     const marginsBox = h('div', { 'data-testid': 'margins-result' }, h('p', { class: 'empty' }, 'Press “Margins” or “Run all”.'));
     const bodeBox = h('div', {}, h('p', { class: 'empty' }, 'Press “Bode” or “Run all”.'));
     const drivBox = h('div', {}, h('p', { class: 'empty' }, 'Press “Back-drivability” or “Run all”.'));
+    const respBox = h('div', {}, h('p', { class: 'empty' }, 'Press “Command response” or “Run all”.'));
     const btn = (label, testid, kinds) => h('button', { type: 'button', 'data-testid': testid, onclick: () => run(kinds) }, label);
 
     root.append(
@@ -79,19 +84,21 @@ export default {
       h('div', { class: 'grid grid-2' },
         h('section', { class: 'card', 'aria-labelledby': 'a-h' },
           h('h2', { id: 'a-h' }, 'Profile and controller'),
-          h('form', { novalidate: true, onsubmit: (ev) => { ev.preventDefault(); run(['design', 'bode', 'margins', 'drivability']); } },
+          h('form', { novalidate: true, onsubmit: (ev) => { ev.preventDefault(); run(ALL_KINDS); } },
             formHost,
             h('div', { class: 'row', style: 'margin-top:0.75rem' },
               h('button', { type: 'submit', class: 'primary', 'data-testid': 'analysis-all' }, 'Run all'),
               btn('Design gains', 'analysis-design', ['design']),
               btn('Bode', 'analysis-bode', ['bode', 'margins']),
               btn('Margins', 'analysis-margins', ['margins']),
+              btn('Command response', 'analysis-response', ['response']),
               btn('Back-drivability', 'analysis-drivability', ['drivability'])),
             errors)),
         h('div', {},
           h('section', { class: 'card', 'aria-labelledby': 'd-h' }, h('h2', { id: 'd-h' }, 'Designed gains'), designBox),
           h('section', { class: 'card', 'aria-labelledby': 'm-h' }, h('h2', { id: 'm-h' }, 'Stability margins'), marginsBox))),
       h('section', { class: 'card', 'aria-labelledby': 'b-h', style: 'margin-top:1rem' }, h('h2', { id: 'b-h' }, 'Open loop (Bode)'), bodeBox),
+      h('section', { class: 'card', 'aria-labelledby': 'r-h', style: 'margin-top:1rem' }, h('h2', { id: 'r-h' }, 'Closed-loop command response'), respBox),
       h('section', { class: 'card', 'aria-labelledby': 'g-h', style: 'margin-top:1rem' }, h('h2', { id: 'g-h' }, 'Back-drivability G', h('sub', {}, 'bf'), ' = a', h('sub', {}, 'l'), ' / τ', h('sub', {}, 'l'), h('sup', {}, 'ext')), drivBox));
 
     let controllers = DEFAULT_CONTROLLERS;
@@ -101,6 +108,7 @@ export default {
 
     let bode = null;
     let driv = null;
+    let resp = null;
     let lastMargins = null;
     let lastBode = null;
 
@@ -139,6 +147,17 @@ export default {
       driv = bodePlot(drivBox, { curves, idealDb: ideal, idealLabel: 'ideal 1/J_ln', magLabel: '|G_bf| [dB]', testid: 'drivability-plot' });
     };
 
+    const renderResponse = (d) => {
+      resp?.destroy();
+      resp = null;
+      respBox.replaceChildren();
+      const curves = d.results.map((r, i) => ({ label: `${ratioLabel(r.ke_ratio)}`, w: r.omega_rad_s, mag_db: r.magnitude_dB, phase_deg: r.phase_deg, color: COLORS[i % COLORS.length], dash: i ? DASH.analytic : undefined, width: 2 }));
+      const summary = d.results.map((r) => `${ratioLabel(r.ke_ratio)}: DC gain ${r.dc_gain === null ? '—' : fmt(r.dc_gain)}, −3 dB bandwidth ${r.bandwidth_rad_s === null ? '—' : `${fmt(r.bandwidth_rad_s)} rad/s`}`).join('; ');
+      respBox.append(h('p', { class: 'muted', 'data-testid': 'response-caption' },
+        `Closed loop of ${d.controller} on ${d.profile} from `, h('code', {}, d.input), ' to ', h('code', {}, d.output), `${d.discrete ? ', discrete time' : ''}. ${summary}. Dotted: 0 dB.`));
+      resp = bodePlot(respBox, { curves, idealDb: 0, idealLabel: '0 dB', magLabel: '|G| [dB]', testid: 'response-plot' });
+    };
+
     async function run(kinds) {
       errors.replaceChildren();
       const errs = form.validate();
@@ -161,6 +180,8 @@ export default {
           } else if (kind === 'bode') {
             lastBode = r;
             renderBode();
+          } else if (kind === 'response') {
+            renderResponse(r);
           } else {
             renderDrivability(r);
           }
@@ -172,6 +193,6 @@ export default {
       await Promise.all(jobs);
     }
 
-    return () => { bode?.destroy(); driv?.destroy(); };
+    return () => { bode?.destroy(); driv?.destroy(); resp?.destroy(); };
   },
 };
