@@ -14,6 +14,7 @@
 #include "rt_core/analysis/margins.hpp"
 #include "rt_core/analysis/robustness.hpp"
 #include "rt_core/analysis/stability.hpp"
+#include "rt_core/check.hpp"
 
 namespace jointrig {
 
@@ -45,9 +46,7 @@ boost::json::array arr(const std::vector<double>& v) {
 
 // Shortest text that reads back as the same double (CSV).
 std::string exact(double x) {
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, x);
-  return {buf, r.ptr};
+  return format_number(x);
 }
 
 // Six significant digits (the command line's summary).

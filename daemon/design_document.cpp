@@ -1,6 +1,6 @@
 #include "daemon/design_document.hpp"
 
-#include <cmath>
+#include <algorithm>
 #include <map>
 #include <stdexcept>
 
@@ -14,11 +14,6 @@ boost::json::object to_object(const std::vector<std::pair<std::string, double>>&
   return o;
 }
 
-bool is_errc_family(const std::string& controller) {
-  return controller == "errc_ltc" || controller == "force_impulse" ||
-         controller == "force_impulse_ltc";
-}
-
 double ken_of(const Design& d, const PlantParams& p) {
   for (const auto& [k, v] : d.gains) {
     if (k == "Ken_Nm_rad") return v;
@@ -30,21 +25,22 @@ double ken_of(const Design& d, const PlantParams& p) {
 
 std::vector<std::pair<std::string, double>> design_frequencies(const Design& d,
                                                                const PlantParams& p) {
-  const double ken = ken_of(d, p);
+  PlantParams at_ken = p;
+  at_ken.Ke_Nm_rad = ken_of(d, p);
   std::vector<std::pair<std::string, double>> freq = {
       {"omega_a_rad_s", p.omega_a()},
       {"omega_r_rad_s", p.omega_r()},
-      {"omega_ae_rad_s", std::sqrt(ken / p.Jl_kgm2)},
-      {"omega_re_rad_s", std::sqrt((ken + p.Ks_Nm_rad) / p.Jl_kgm2)},
+      {"omega_ae_rad_s", at_ken.omega_ae()},
+      {"omega_re_rad_s", at_ken.omega_ar()},
   };
   for (const auto& kv : d.frequencies) {
-    bool known = false;
-    for (auto& f : freq) {
-      if (f.first != kv.first) continue;
-      f.second = kv.second;  // the design's own value, at the same K_en
-      known = true;
+    const auto it =
+        std::find_if(freq.begin(), freq.end(), [&](const auto& f) { return f.first == kv.first; });
+    if (it == freq.end()) {
+      freq.push_back(kv);
+    } else {
+      it->second = kv.second;  // the design's own value, at the same K_en
     }
-    if (!known) freq.push_back(kv);
   }
   return freq;
 }
@@ -120,14 +116,15 @@ boost::json::object design_document(const Design& d, const RigProfile& profile) 
   for (const auto& [k, v] : d.gains) units[k] = design_unit(d.controller, k);
   for (const auto& [k, v] : frequencies) units[k] = design_unit(d.controller, k);
   boost::json::object notes;
-  if (d.controller == "rrc_ltc") {
-    notes["H_r"] =
-        "(2.48): omega_r2^RRC / omega_ar, the higher resonance of the RRC-controlled "
-        "joint with the environment over omega_ar = omega_re_rad_s";
-  } else if (is_errc_family(d.controller)) {
-    notes["H_r"] =
-        "(4.12): omega_re^ERRC / omega_ae = omega_re_errc_rad_s / omega_ae_rad_s, "
-        "sqrt((gamma1 gamma2 - 1) gamma3 / gamma1)";
+  const bool has_h_r = std::any_of(frequencies.begin(), frequencies.end(),
+                                   [](const auto& f) { return f.first == "H_r"; });
+  if (has_h_r) {  // rrc_ltc's H_r is (2.48); the ERRC family's (4.12)
+    notes["H_r"] = d.controller == "rrc_ltc"
+                       ? "(2.48): omega_r2^RRC / omega_ar, the higher resonance of the "
+                         "RRC-controlled joint with the environment over omega_ar = "
+                         "omega_re_rad_s"
+                       : "(4.12): omega_re^ERRC / omega_ae = omega_re_errc_rad_s / "
+                         "omega_ae_rad_s, sqrt((gamma1 gamma2 - 1) gamma3 / gamma1)";
   }
   notes["omega_re_rad_s"] =
       "sqrt((K_en + K_sn) / J_ln): omega_ar of (2.36) and Table 2.2, omega_re of Table 4.3, "

@@ -1,10 +1,10 @@
 #include "daemon/json_schema.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <optional>
 
+#include "rt_core/check.hpp"
 #include "web/json_text.hpp"
 
 namespace jointrig {
@@ -59,12 +59,7 @@ bool has_type(const json::value& v, std::string_view type) {
 
 // JSON text of a value, doubles in their shortest round-trip form (0.1, not 1E-1).
 std::string show(const json::value& v) {
-  if (v.is_double()) {
-    char buf[32];
-    const auto r = std::to_chars(buf, buf + sizeof buf, v.get_double());
-    return {buf, r.ptr};
-  }
-  return json_text(v);
+  return v.is_double() ? format_number(v.get_double()) : json_text(v);
 }
 
 // The value(s) that a schema's "type" property admits, for oneOf discrimination.
