@@ -2,10 +2,12 @@
 
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "rigs/rig_factory.hpp"
 #include "rigs/toml_reader.hpp"
 
 namespace jointrig {
@@ -13,9 +15,18 @@ namespace jointrig {
 namespace {
 
 void check_rig(const std::string& rig, const std::string& where) {
-  if (rig != "sim") {
-    throw ConfigError(where + ": unknown rig '" + rig + "' (known: sim)");
+  const auto kinds = rig_kinds();
+  if (std::find(kinds.begin(), kinds.end(), rig) == kinds.end()) {
+    std::string known;
+    for (const auto& k : kinds) known += (known.empty() ? "" : ", ") + k;
+    throw ConfigError(where + ": unknown rig '" + rig + "' (known: " + known + ")");
   }
+}
+
+RtSetup parse_rt_setup(const std::string& text, const std::string& where) {
+  if (text == "enforce") return RtSetup::enforce;
+  if (text == "warn") return RtSetup::warn;
+  throw ConfigError(where + ": must be \"enforce\" or \"warn\" (got \"" + text + "\")");
 }
 
 Pace parse_pace(const std::string& text, const std::string& where) {
@@ -91,6 +102,9 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
     c.rt_priority = static_cast<int>(r.integer_or("realtime.priority", c.rt_priority, 1, 99));
     c.rt_cpu = static_cast<int>(r.integer_or("realtime.cpu", c.rt_cpu, -1, 1023));
     c.pace = parse_pace(r.string_or("realtime.pace", "realtime"), source + ": realtime.pace");
+    if (const std::string setup = r.string_or("realtime.setup", ""); !setup.empty()) {
+      c.rt_setup = parse_rt_setup(setup, source + ": realtime.setup");
+    }
     r.finish();
     return c;
   } catch (const ConfigError&) {
@@ -118,6 +132,9 @@ void add_daemon_options(CLI::App& app, DaemonOptions& o) {
   app.add_option("--rt-priority", o.rt_priority, "SCHED_FIFO priority of the loop (1..99)");
   app.add_option("--rt-cpu", o.rt_cpu, "CPU to pin the loop to (-1: do not pin)");
   app.add_option("--pace", o.pace, "realtime or fast (simulated rigs)");
+  app.add_option("--rt-setup", o.rt_setup,
+                 "enforce (refuse to run without SCHED_FIFO, mlockall and pinning; the default "
+                 "for hardware rigs) or warn (log and go on; the default for sim)");
 }
 
 DaemonConfig resolve_config(const DaemonOptions& o) {
@@ -144,6 +161,7 @@ DaemonConfig resolve_config(const DaemonOptions& o) {
     c.rt_cpu = *o.rt_cpu;
   }
   if (o.pace) c.pace = parse_pace(*o.pace, "--pace");
+  if (o.rt_setup) c.rt_setup = parse_rt_setup(*o.rt_setup, "--rt-setup");
   return c;
 }
 

@@ -13,6 +13,9 @@
 //   priority = 80                # SCHED_FIFO priority 1..99
 //   cpu = -1                     # CPU to pin the loop to; -1 = do not pin
 //   pace = "realtime"            # or "fast" (simulated rigs only: as fast as possible)
+//   setup = "warn"               # or "enforce": refuse to run when SCHED_FIFO, mlockall or
+//                                # pinning fail; the default is "enforce" for every rig but
+//                                # the simulated one ("warn": log and go on)
 //
 // Every key is optional; the defaults are the ones above.
 
@@ -33,6 +36,8 @@ class ConfigError : public std::invalid_argument {
 };
 
 enum class Pace { realtime, fast };
+/// What the daemon does when the real-time setup (SCHED_FIFO, mlockall, pinning) fails.
+enum class RtSetup { enforce, warn };
 
 struct DaemonConfig {
   std::string source = "defaults";  ///< the file it came from, if any
@@ -44,7 +49,12 @@ struct DaemonConfig {
   int rt_priority = 80;
   int rt_cpu = -1;
   Pace pace = Pace::realtime;
+  std::optional<RtSetup> rt_setup;  ///< unset: enforce for hardware rigs, warn for "sim"
 
+  /// The effective real-time setup rule.
+  [[nodiscard]] RtSetup effective_rt_setup() const {
+    return rt_setup.value_or(rig == "sim" ? RtSetup::warn : RtSetup::enforce);
+  }
   /// "host:port" ("[host]:port" when the host is IPv6).
   [[nodiscard]] std::string http_address() const;
 };
@@ -61,11 +71,12 @@ void parse_http_address(const std::string& text, const std::string& field, std::
 /// The command-line options of jointrigd; each one, when given, overrides the file.
 struct DaemonOptions {
   std::string config_path;
-  std::optional<std::string> rig, profile, database_path, http_address, pace;
+  std::optional<std::string> rig, profile, database_path, http_address, pace, rt_setup;
   std::optional<int> rt_priority, rt_cpu;
 };
 
-/// Registers --config, --rig, --profile, --db, --http, --rt-priority, --rt-cpu, --pace.
+/// Registers --config, --rig, --profile, --db, --http, --rt-priority, --rt-cpu, --pace,
+/// --rt-setup.
 void add_daemon_options(CLI::App& app, DaemonOptions& options);
 /// The file (if --config was given) with the options applied. Throws ConfigError.
 DaemonConfig resolve_config(const DaemonOptions& options);

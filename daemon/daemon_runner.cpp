@@ -1,6 +1,7 @@
 #include "daemon/daemon_runner.hpp"
 
 #include <spdlog/spdlog.h>
+#include <time.h>
 
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include "daemon/plan.hpp"
 #include "daemon/run_records.hpp"
 #include "db/errors.hpp"
+#include "rigs/rig_factory.hpp"
 #include "web/json_text.hpp"
 
 namespace jointrig {
@@ -61,78 +63,137 @@ json::object profile_json(const RigProfile& p) {
             {"disturbance_torque_Nm", l.disturbance_torque_Nm}}}};
 }
 
-// The tick of one run: everything it touches exists before the loop starts.
-struct DaemonRunner::Session {
-  SimRig& rig;
-  ExperimentTick& tick;
-  Recording& rec;
-  std::uint64_t ticks;
-  Supervisor& supervisor;
-  TelemetryQueue* telemetry;
-  LiveQueue& live;
-  std::uint64_t live_every;
-  std::uint64_t first_sample;  // index of this run's first sample within the experiment
-  std::int64_t experiment;
-  const std::atomic<bool>& abort;
-  bool wait_for_recorder;  // fast mode: no deadline to keep, so wait rather than drop frames
-  std::uint64_t k = 0;
-  std::uint32_t ramp_left = 0;
-  bool aborted = false;
-  Sensors s;
-  TickSample sample;
-  TelemetryFrame frame;
+// The loop's sink: telemetry frames for the recorder during a run, decimated live samples
+// always. Runs on the loop's thread.
+class DaemonRunner::Sink final : public TickSink {
+ public:
+  Sink(LiveQueue& live, std::uint64_t live_every) : live_(live), live_every_(live_every) {}
 
-  bool operator()(const TickInfo& info) noexcept {
-    const RigStatus status = rig.read(s);
-    const bool ok = supervisor.check(s, status, info.wake_ns, first_sample + k);
-    Actuation a = tick.compute(s, k, sample);
-    if (abort.load(std::memory_order_relaxed)) {
-      a = Actuation{};
-      aborted = true;
-    }
-    a = supervisor.limit(a);
-    sample.command = a;
-    (void)record_tick(rec, sample, &rig);
-    if (telemetry != nullptr) {
-      const std::span<const double> row = rec.next_row();  // the row just recorded
-      frame.sample = first_sample + k;
-      frame.count = static_cast<std::uint32_t>(std::min(row.size(), frame.values.size()));
-      std::copy_n(row.begin(), frame.count, frame.values.begin());
-      while (wait_for_recorder && telemetry->write_available() == 0) std::this_thread::yield();
-      (void)telemetry->push(frame);
-    }
-    if (k % live_every == 0) {
-      (void)live.push(LiveSample{experiment, first_sample + k, sample.t_s, s, a});
-    }
-    (void)rig.write(a);
-    ++k;
-    if (!ok || supervisor.tripped()) {
-      // Keep ticking until the ramp to zero has been written, then end the run.
-      if (ramp_left == 0) {
-        const double ts = supervisor.params().period_s;
-        ramp_left = static_cast<std::uint32_t>(
-            std::max(1.0, std::ceil(supervisor.params().ramp_time_s / ts)));
+  /// The recorder's queue of the run in progress (null: not recorded). Set by the control
+  /// thread before it submits a run, cleared after the run has come back.
+  std::atomic<TelemetryQueue*> telemetry{nullptr};
+
+  bool emit(const TickSample& x, std::span<const double> row,
+            const PreparedRun* run) noexcept override {
+    if (run == nullptr) {
+      if (++idle_ticks_ % live_every_ == 0) {
+        (void)live_.push(LiveSample{0, x.tick, 0.0, x.sensors, x.command});
       }
-      return --ramp_left > 0;
+      return true;
     }
-    return !aborted && k < ticks;
+    bool kept = true;
+    if (TelemetryQueue* q = telemetry.load(std::memory_order_acquire); q != nullptr) {
+      frame_.sample = x.tick;
+      frame_.count = static_cast<std::uint32_t>(std::min(row.size(), frame_.values.size()));
+      std::copy_n(row.begin(), frame_.count, frame_.values.begin());
+      kept = q->push(frame_);
+    }
+    if (x.tick % live_every_ == 0) {
+      (void)live_.push(LiveSample{run->tag, x.tick, x.t_s, x.sensors, x.command});
+    }
+    return kept;
   }
+
+  // Fast mode: no deadline to keep, so the tick sleeps until the recorder has made room rather
+  // than dropping a frame.
+  void wait_for_room(const std::atomic<bool>& abort) noexcept override {
+    TelemetryQueue* q = telemetry.load(std::memory_order_acquire);
+    if (q == nullptr) return;
+    const timespec pause{0, 100'000};
+    while (q->write_available() == 0 && !abort.load(std::memory_order_acquire)) {
+      nanosleep(&pause, nullptr);
+    }
+  }
+
+ private:
+  LiveQueue& live_;
+  std::uint64_t live_every_;
+  std::uint64_t idle_ticks_ = 0;
+  TelemetryFrame frame_;
 };
 
+namespace {
+
+// Runs each prepared run on the daemon's loop and waits for it, beating the scheduler's
+// heartbeat and turning a stop request into the run's abort.
+class LoopExecutor final : public RunExecutor {
+ public:
+  LoopExecutor(const Rig& rig, RtLoop& loop, const RunContext& context)
+      : rig_(rig), loop_(loop), context_(context) {}
+
+  [[nodiscard]] const Rig& rig() const override { return rig_; }
+
+  void execute(PreparedRun& run) override {
+    if (context_.stop.stop_requested()) run.abort.store(true);
+    if (!loop_.submit(&run)) throw std::logic_error("the real-time loop has a run pending");
+    for (;;) {
+      if (PreparedRun* done = loop_.take_finished(); done == &run) return;
+      context_.alive();
+      if (context_.stop.stop_requested()) run.abort.store(true);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+
+ private:
+  const Rig& rig_;
+  RtLoop& loop_;
+  const RunContext& context_;
+};
+
+const char* state_name(RtLoop::State s) {
+  switch (s) {
+    case RtLoop::State::idle:
+      return "idle";
+    case RtLoop::State::running:
+      return "running";
+    case RtLoop::State::tripped:
+      return "tripped";
+    case RtLoop::State::parked:
+      return "parked";
+  }
+  return "unknown";
+}
+
+}  // namespace
+
 DaemonRunner::DaemonRunner(Options options, SafetySignals& signals)
-    : options_(std::move(options)),
-      signals_(signals),
-      supervisor_(SupervisorParams::for_limits(options_.profile.limits, options_.profile.period_s),
-                  signals_),
-      thread_([&] {
-        LoopConfig c = options_.loop;
-        c.period_s = options_.profile.period_s;
-        return c;
-      }()) {
+    : options_(std::move(options)), signals_(signals) {
   if (!(options_.live_rate_hz > 0.0)) throw std::invalid_argument("live_rate_hz must be positive");
+  rig_ = make_rig(options_.profile, options_.rig);
+  rig_->configure();
+  rig_->activate();
+  const double ts = rig_->period_s();
+  SupervisorParams sp = SupervisorParams::for_limits(options_.profile.limits, ts);
+  sp.watchdog_timeout_s = options_.watchdog_timeout_s;
+  supervisor_ = std::make_unique<Supervisor>(sp, signals_);
   live_every_ = std::max<std::uint64_t>(
-      1, static_cast<std::uint64_t>(
-             std::floor(1.0 / (options_.live_rate_hz * options_.profile.period_s))));
+      1, static_cast<std::uint64_t>(std::floor(1.0 / (options_.live_rate_hz * ts))));
+  sink_ = std::make_unique<Sink>(live_, live_every_);
+  LoopConfig config = options_.loop;
+  config.period_s = ts;
+  loop_ = std::make_unique<RtLoop>(*rig_, *supervisor_, sink_.get(), !config.paced);
+  thread_ = std::make_unique<RtThread>(config);
+  const std::vector<std::string> warnings = thread_->start(*loop_);
+  if (!warnings.empty() && options_.rt_setup == RtSetup::enforce) {
+    loop_->request_stop();
+    thread_->join();
+    rig_->deactivate();
+    std::string all;
+    for (const auto& w : warnings) all += (all.empty() ? "" : "; ") + w;
+    throw std::runtime_error("real-time setup failed and realtime.setup is \"enforce\": " + all);
+  }
+  for (const auto& w : warnings) spdlog::warn("real-time setup: {}", w);
+  spdlog::info("rig {}: active, the loop ticks every {} s ({})", rig_->name(), ts,
+               config.paced ? "paced" : "fast runs, paced idle");
+  service_ = std::thread([this] { service(); });
+}
+
+DaemonRunner::~DaemonRunner() {
+  stopping_.store(true);
+  if (service_.joinable()) service_.join();
+  loop_->request_stop();
+  thread_->join();
+  rig_->deactivate();
 }
 
 void DaemonRunner::publish(const json::value& v) const {
@@ -140,45 +201,48 @@ void DaemonRunner::publish(const json::value& v) const {
 }
 
 bool DaemonRunner::tripped() const {
-  const std::lock_guard lock(mutex_);
-  return supervisor_.tripped() || signals_.estop.load();
+  return signals_.trip_reason.load(std::memory_order_acquire) != TripReason::none ||
+         signals_.estop.load(std::memory_order_acquire);
 }
 
 json::object DaemonRunner::supervisor_json() const {
-  const std::lock_guard lock(mutex_);
-  json::object o;
-  if (supervisor_.tripped()) {
-    const TripRecord& t = supervisor_.trip();
-    o = {{"state", "tripped"},
-         {"reason", to_string(t.reason)},
-         {"tick", t.tick},
-         {"value", t.value},
-         {"detail", nullptr}};
-  } else if (signals_.estop.load()) {
-    o = {{"state", "tripped"},
-         {"reason", "estop"},
-         {"tick", nullptr},
-         {"value", 0.0},
-         {"detail", "e-stop pressed while idle"}};
-  } else {
-    o = {{"state", "ok"},
-         {"reason", nullptr},
-         {"tick", nullptr},
-         {"value", nullptr},
-         {"detail", nullptr}};
+  const TripRecord t = signals_.trip();
+  if (t.reason != TripReason::none) {
+    return {{"state", "tripped"},
+            {"reason", to_string(t.reason)},
+            {"tick", t.tick},
+            {"value", t.value},
+            {"detail", nullptr}};
   }
-  return o;
+  if (signals_.estop.load(std::memory_order_acquire)) {
+    // Pressed, and not yet latched: the loop trips at its next tick.
+    return {{"state", "tripped"},
+            {"reason", "estop"},
+            {"tick", nullptr},
+            {"value", 0.0},
+            {"detail", "e-stop pressed; the loop latches it at its next tick"}};
+  }
+  return {{"state", "ok"},
+          {"reason", nullptr},
+          {"tick", nullptr},
+          {"value", nullptr},
+          {"detail", nullptr}};
 }
 
 json::object DaemonRunner::rig_json() const {
   json::object o{{"profile", profile_json(options_.profile)},
                  {"mode", options_.loop.paced ? "paced" : "fast"},
                  {"supervisor", supervisor_json()}};
-  const TimingReport report = thread_.stats().report();
+  const TimingReport report = thread_->stats().report();
+  o["running"] = running_experiment_.load() != 0;
+  o["loop"] = {{"rig", rig_->name()},
+               {"state", state_name(loop_->state())},
+               {"ticks", loop_->ticks()},
+               {"deactivations", loop_->deactivations()}};
   const std::lock_guard lock(mutex_);
-  o["running"] = running_;
   if (last_live_) {
-    o["live"] = {{"experiment", last_live_->experiment},
+    o["live"] = {{"experiment", last_live_->experiment == 0 ? json::value(nullptr)
+                                                            : json::value(last_live_->experiment)},
                  {"t_s", last_live_->t_s},
                  {"sensors", sensors_json(last_live_->sensors)},
                  {"iq_ref_A", last_live_->command.iq_ref_A},
@@ -193,17 +257,30 @@ json::object DaemonRunner::rig_json() const {
 }
 
 void DaemonRunner::estop() {
-  signals_.estop.store(true);
+  signals_.estop.store(true, std::memory_order_release);
   publish(json::object{{"type", "supervisor"}, {"state", "tripped"}, {"reason", "estop"}});
 }
 
 void DaemonRunner::reset() {
-  const std::lock_guard lock(mutex_);
-  if (running_) throw db::Conflict("an experiment is running; reset after it has ended");
-  if (!supervisor_.tripped() && !signals_.estop.load()) throw db::Conflict("nothing is tripped");
-  signals_.estop.store(false);
-  supervisor_.reset();  // the tick is stopped: allowed from this thread
-  signals_.trip_reason.store(TripReason::none);
+  if (running_experiment_.load() != 0 || loop_->state() == RtLoop::State::running) {
+    throw db::Conflict("an experiment is running; reset after it has ended");
+  }
+  if (!tripped()) throw db::Conflict("nothing is tripped");
+  signals_.estop.store(false, std::memory_order_release);
+  // The loop stops touching the rig while it is brought up again on this thread.
+  if (!loop_->park(1.0)) throw std::runtime_error("the real-time loop does not answer");
+  try {
+    rig_->activate();
+  } catch (...) {
+    loop_->unpark();
+    throw;
+  }
+  loop_->rearm();
+  for (int i = 0; i < 200 && (loop_->state() == RtLoop::State::parked ||
+                              signals_.trip_reason.load() != TripReason::none);
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   publish(json::object{{"type", "supervisor"}, {"state", "ok"}, {"reason", nullptr}});
 }
 
@@ -211,7 +288,6 @@ RunSetup DaemonRunner::prepare(const db::ExperimentRecord& e) {
   if (tripped()) throw std::runtime_error("the rig is tripped: reset it before running");
   const auto plan = parse_plan(e.plan_json);
   check_plan(*plan, options_.profile);
-  const SimConfig sim = sim_config_for(*plan, options_.profile);
   const Design design = design_controller(plan->controller, options_.profile.plant);
   json::object gains;
   for (const auto& [k, v] : design.gains) gains[k] = v;
@@ -219,14 +295,18 @@ RunSetup DaemonRunner::prepare(const db::ExperimentRecord& e) {
   setup.run.gains_json = json_text(gains);
   setup.run.profile_snapshot = json_text(profile_json(options_.profile));
   setup.run.software_version = options_.software_version;
-  setup.run.seed = sim.seed;
-  const SimRig names(sim, options_.profile.period_s);
-  setup.channels = recording_channels(&names);
-  setup.period_s = options_.profile.period_s;
+  try {
+    const auto state = rig_->prepare_run(run_settings(*plan, nullptr));
+    setup.run.seed = state != nullptr ? state->seed() : 0;
+  } catch (const std::invalid_argument& err) {
+    rethrow_field_error(err);
+  }
+  setup.channels = recording_channels(rig_->channels());
+  setup.period_s = rig_->period_s();
   return setup;
 }
 
-void DaemonRunner::publish_live(std::int64_t experiment) {
+void DaemonRunner::drain_live() {
   std::vector<LiveSample> batch(live_.read_available());
   batch.resize(live_.pop(batch.data(), batch.size()));
   if (batch.empty()) return;
@@ -235,86 +315,90 @@ void DaemonRunner::publish_live(std::int64_t experiment) {
     last_live_ = batch.back();
   }
   if (!options_.publish) return;
+  // The stream carries the experiments' samples; idle ones only update the rig page.
   json::array tau, wl, al, iq;
+  std::int64_t experiment = 0;
+  double t0 = 0.0;
   for (const auto& b : batch) {
+    if (b.experiment == 0) continue;
+    if (experiment == 0) {
+      experiment = b.experiment;
+      t0 = b.t_s;
+    }
     tau.emplace_back(b.sensors.tau_s_Nm);
     wl.emplace_back(b.sensors.omega_l_rad_s);
     al.emplace_back(b.sensors.a_l_rad_s2);
     iq.emplace_back(b.sensors.iq_A);
   }
+  if (experiment == 0) return;
   publish(json::object{
       {"type", "telemetry"},
-      {"t_s", batch.front().t_s},
-      {"dt_s", static_cast<double>(live_every_) * options_.profile.period_s},
+      {"t_s", t0},
+      {"dt_s", static_cast<double>(live_every_) * rig_->period_s()},
       {"experiment", experiment},
       {"channels", {{"tau_s_Nm", tau}, {"omega_l_rad_s", wl}, {"a_l_rad_s2", al}, {"iq_A", iq}}}});
+}
+
+void DaemonRunner::service() {
+  auto next_timing = std::chrono::steady_clock::now() + std::chrono::seconds(1);
+  while (!stopping_.load()) {
+    try {
+      drain_live();
+      if (std::chrono::steady_clock::now() >= next_timing) {
+        next_timing += std::chrono::seconds(1);
+        if (const std::int64_t id = running_experiment_.load(); id != 0) {
+          json::object t = timing_json(thread_->stats().report().run);
+          t["type"] = "timing";
+          t["experiment"] = id;
+          publish(t);
+        }
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("live stream: {}", e.what());
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
 }
 
 ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunContext& ctx) {
   const auto plan = parse_plan(e.plan_json);
   const RigProfile& profile = options_.profile;
-  std::atomic<bool> abort{false};
-  std::uint64_t next_sample = 0;
-  {
-    const std::lock_guard lock(mutex_);
-    running_ = true;
-  }
+  running_experiment_.store(e.id);
+  sink_->telemetry.store(ctx.telemetry, std::memory_order_release);
   publish(
       json::object{{"type", "queue"}, {"event", "started"}, {"id", e.id}, {"status", "running"}});
-  thread_.stats().begin_run();
-
-  const TickRunner on_rt_thread = [&](SimRig& rig, ExperimentTick& tick, Recording& rec,
-                                      std::uint64_t ticks) {
-    LoopOutcome out;
-    if (supervisor_.tripped() || abort.load()) return out;  // later ke_sweep points: skip
-    supervisor_.begin_run(plan->instability_trip);          // a new rig session, the plan's trips
-    Session session{rig,   tick,        rec,         ticks, supervisor_, ctx.telemetry,
-                    live_, live_every_, next_sample, e.id,  abort,       !options_.loop.paced,
-                    0,     0,           false,       {},    {},          {}};
-    for (const auto& w : thread_.start(session)) {
-      if (std::find(warned_.begin(), warned_.end(), w) == warned_.end()) {
-        spdlog::warn("real-time setup: {}", w);
-        warned_.push_back(w);
-      }
-    }
-    auto next_timing = std::chrono::steady_clock::now() + std::chrono::seconds(1);
-    while (thread_.running()) {
-      ctx.alive();
-      if (ctx.stop.stop_requested()) abort.store(true);
-      publish_live(e.id);
-      if (std::chrono::steady_clock::now() >= next_timing) {
-        next_timing += std::chrono::seconds(1);
-        json::object t = timing_json(thread_.stats().report().run);
-        t["type"] = "timing";
-        t["experiment"] = e.id;
-        publish(t);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    thread_.join();
-    publish_live(e.id);
-    next_sample += session.k;
-    out.ticks = session.k;
-    if (supervisor_.tripped()) {
-      out.end = LoopOutcome::End::tripped;
-      out.trip = supervisor_.trip();
-    }
-    return out;
-  };
+  thread_->stats().begin_run();
+  spdlog::info("experiment {} ({}, {}): started", e.id, to_string(plan->type),
+               plan->controller.type);
 
   ExperimentOutcome outcome;
   try {
+    LoopExecutor executor(*rig_, *loop_, ctx);
     // The store gets every channel through the recorder; memory holds what the metrics need.
     const ExperimentResult result =
-        run_experiment(*plan, profile, on_rt_thread, KeptChannels::metrics);
+        run_experiment(*plan, profile, executor, KeptChannels::metrics, e.id);
     outcome.metrics_json = json_text(result_document(*plan, profile, result));
-    if (supervisor_.tripped()) {
+    std::uint64_t lost = 0;
+    std::uint64_t ticks = 0;
+    std::optional<TripRecord> trip;
+    bool aborted = false;
+    for (const auto& r : result.runs) {
+      lost += r.outcome.lost_samples;
+      ticks += r.outcome.ticks;
+      if (r.outcome.end == LoopOutcome::End::tripped && !trip) trip = r.outcome.trip;
+      aborted = aborted || r.outcome.end == LoopOutcome::End::aborted;
+    }
+    if (trip) {
       outcome.kind = ExperimentOutcome::Kind::tripped;
-      outcome.trip = trip_record(supervisor_.trip());
-      outcome.message = to_string(supervisor_.trip().reason);
-    } else if (abort.load()) {
+      outcome.trip = trip_record(*trip);
+      outcome.message = to_string(trip->reason);
+    } else if (aborted) {
       outcome.kind = ExperimentOutcome::Kind::cancelled;
       outcome.message = "aborted";
+    } else if (lost > 0) {
+      outcome.kind = ExperimentOutcome::Kind::failed;
+      outcome.message = std::to_string(lost) + " of " + std::to_string(ticks) +
+                        " samples were lost: the recorder's queue was full";
     } else if (result.failed) {
       outcome.kind = ExperimentOutcome::Kind::failed;
       const auto* end = result.metrics.if_contains("end");
@@ -322,28 +406,31 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
                                                            : "the run ended early";
     }
   } catch (...) {
-    const std::lock_guard lock(mutex_);
-    running_ = false;
+    sink_->telemetry.store(nullptr, std::memory_order_release);
+    running_experiment_.store(0);
     throw;
   }
-  const TimingSummary timing = thread_.stats().report().run;
+  sink_->telemetry.store(nullptr, std::memory_order_release);
+  const TimingSummary timing = thread_->stats().report().run;
   outcome.timing = timing_record(timing);
   {
     const std::lock_guard lock(mutex_);
-    running_ = false;
     last_run_timing_ = timing;
   }
+  running_experiment_.store(0);
+  static constexpr const char* kKinds[] = {"completed", "failed", "tripped", "cancelled"};
+  const char* kind = kKinds[static_cast<int>(outcome.kind)];
   if (outcome.kind == ExperimentOutcome::Kind::tripped) {
+    spdlog::warn("experiment {}: tripped ({}) at tick {}, value {}", e.id, outcome.message,
+                 outcome.trip->tick, outcome.trip->value);
     publish(json::object{{"type", "supervisor"},
                          {"state", "tripped"},
                          {"reason", outcome.message},
-                         {"tick", supervisor_.trip().tick}});
+                         {"tick", outcome.trip->tick}});
   }
-  static constexpr const char* kKinds[] = {"completed", "failed", "tripped", "cancelled"};
-  publish(json::object{{"type", "queue"},
-                       {"event", "finished"},
-                       {"id", e.id},
-                       {"status", kKinds[static_cast<int>(outcome.kind)]}});
+  spdlog::info("experiment {}: {}{}{}", e.id, kind, outcome.message.empty() ? "" : ": ",
+               outcome.message);
+  publish(json::object{{"type", "queue"}, {"event", "finished"}, {"id", e.id}, {"status", kind}});
   return outcome;
 }
 

@@ -5,7 +5,6 @@
 #include <fstream>
 #include <numbers>
 
-#include "rigs/sim_rig.hpp"
 #include "rt_core/metrics.hpp"
 
 namespace jointrig {
@@ -27,22 +26,32 @@ std::string end_text(const LoopOutcome& o) {
       return std::string("tripped: ") + to_string(o.trip.reason);
     case LoopOutcome::End::rig_fault:
       return "rig fault";
+    case LoopOutcome::End::aborted:
+      return "aborted";
   }
   return "completed";
 }
 
-RunRecord run_one(const ExperimentPlan& plan, const RigProfile& profile, const SimConfig& sim,
-                  const PlantParams& nominal, const TickRunner& runner,
-                  const std::vector<std::string>& kept) {
-  SimRig rig(sim, profile.period_s);
-  rig.configure();
-  rig.activate();
-  Controller controller = make_controller(plan.controller, nominal, profile.period_s);
-  const ExperimentSignals profiles{plan.reference, plan.disturbance_Nm, plan.excitation_A};
-  ExperimentTick tick(controller, profiles);
-  const auto ticks = static_cast<std::uint64_t>(std::llround(plan.duration_s / profile.period_s));
-  RunRecord r{{}, Recording(recording_channels(&rig), ticks, profile.period_s, kept), {}};
-  r.outcome = runner(rig, tick, r.recording, ticks);
+RunRecord run_one(const ExperimentPlan& plan, const KeSweepPoint* point, const PlantParams& nominal,
+                  RunExecutor& executor, const std::vector<std::string>& kept,
+                  std::uint64_t first_sample, std::int64_t tag) {
+  const Rig& rig = executor.rig();
+  const double ts = rig.period_s();
+  const auto ticks = static_cast<std::uint64_t>(std::llround(plan.duration_s / ts));
+  PreparedRun run(std::make_unique<Controller>(make_controller(plan.controller, nominal, ts)),
+                  ExperimentSignals{plan.reference, plan.disturbance_Nm, plan.excitation_A}, ticks);
+  run.first_sample = first_sample;
+  run.tag = tag;
+  run.instability_trip = plan.instability_trip;
+  try {
+    run.rig_state = rig.prepare_run(run_settings(plan, point));
+  } catch (const std::invalid_argument& e) {
+    rethrow_field_error(e);
+  }
+  RunRecord r{{}, Recording(recording_channels(rig.channels()), ticks, ts, kept), {}};
+  run.recording = &r.recording;
+  executor.execute(run);
+  r.outcome = run.outcome;
   return r;
 }
 
@@ -123,18 +132,40 @@ void single_run_metrics(const ExperimentPlan& plan, const RunRecord& run,
 
 }  // namespace
 
+OfflineExecutor::OfflineExecutor(const RigProfile& profile, const RigOptions& options)
+    : rig_(make_rig(profile, options)) {
+  SupervisorParams sp = SupervisorParams::for_limits(profile.limits, rig_->period_s());
+  sp.watchdog_timeout_s = 0.0;
+  supervisor_ = std::make_unique<Supervisor>(sp, signals_);
+  rig_->configure();
+  rig_->activate();
+  loop_ = std::make_unique<RtLoop>(*rig_, *supervisor_, nullptr, rig_->can_run_fast());
+}
+
+OfflineExecutor::~OfflineExecutor() {
+  rig_->deactivate();
+}
+
+void OfflineExecutor::execute(PreparedRun& run) {
+  // As on a rig, a trip stays latched for the rest of the experiment: the runs after it (later
+  // ke_sweep points) end at once.
+  (void)run_offline(*loop_, run);
+}
+
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile) {
-  return run_experiment(
-      plan, profile, [&](SimRig& rig, ExperimentTick& tick, Recording& rec, std::uint64_t ticks) {
-        // The daemon's supervisor, on the tick clock; no watchdog offline (no
-        // scheduler heartbeat).
-        SupervisorParams sp = SupervisorParams::for_limits(profile.limits, profile.period_s);
-        sp.watchdog_timeout_s = 0.0;
-        sp.instability.enabled = plan.instability_trip;
-        SafetySignals signals;
-        Supervisor supervisor(sp, signals);
-        return run_ticks(rig, tick, rec, ticks, &rig, &supervisor);
-      });
+  OfflineExecutor executor(profile);
+  return run_experiment(plan, profile, executor);
+}
+
+std::vector<RigSetting> run_settings(const ExperimentPlan& plan, const KeSweepPoint* point) {
+  std::vector<RigSetting> settings = plan.rig;
+  if (point != nullptr) {
+    RigSetting ke;
+    ke.key = "environment.Ke_Nm_rad";
+    ke.number = point->Ke_Nm_rad;
+    settings.push_back(ke);
+  }
+  return settings;
 }
 
 std::vector<std::string> metric_channels(const ExperimentPlan& plan, const Design& design) {
@@ -154,9 +185,11 @@ std::vector<std::string> metric_channels(const ExperimentPlan& plan, const Desig
 }
 
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile,
-                                const TickRunner& runner, KeptChannels kept_channels) {
+                                RunExecutor& executor, KeptChannels kept_channels,
+                                std::int64_t tag) {
   ExperimentResult result;
   const SimConfig sim = sim_config_for(plan, profile);
+  std::uint64_t next_sample = 0;
   const PlantParams& nominal = profile.plant;
   const Design design = design_controller(plan.controller, nominal);
   const std::vector<std::string> kept = kept_channels == KeptChannels::metrics
@@ -167,10 +200,9 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
     json::array points;
     bool all_stable = true;
     for (const auto& p : plan.points) {
-      SimConfig c = sim;
-      c.environment.Ke_Nm_rad = p.Ke_Nm_rad;
       const PlantParams n = nominal_for_point(nominal, p);
-      RunRecord run = run_one(plan, profile, c, n, runner, kept);
+      RunRecord run = run_one(plan, &p, n, executor, kept, next_sample, tag);
+      next_sample += run.outcome.ticks;
       run.point = p;
       json::object o = step_metrics_json(plan, run, n, design);
       o.emplace("Ke_Nm_rad", p.Ke_Nm_rad);
@@ -185,7 +217,7 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
     m.emplace("all_stable", all_stable);
     return result;
   }
-  RunRecord run = run_one(plan, profile, sim, nominal, runner, kept);
+  RunRecord run = run_one(plan, nullptr, nominal, executor, kept, 0, tag);
   result.failed = run.outcome.end != LoopOutcome::End::completed;
   m.emplace("end", end_text(run.outcome));
   try {

@@ -1,17 +1,20 @@
 #pragma once
-// Runs a checked ExperimentPlan offline on the simulated rig of a profile, as fast as possible:
-// for each run (one, or one per ke_sweep point) a fresh SimRig and controller, the tick of
-// rt_core/experiment.hpp with the profile's limits, then the type's metrics.
+// Runs a checked ExperimentPlan: for each run (one, or one per ke_sweep point) the plan's
+// controller and signals and the rig's run state (a simulated rig: a fresh plant with the plan's
+// settings), prepared here and executed by a RunExecutor on the one tick of rt_core/rt_loop.hpp;
+// then the type's metrics. The offline executor (`jointrig run`, tests) runs the tick in a plain
+// loop as fast as possible; the daemon's executes the same runs on its real-time loop, so both
+// give bit-identical samples.
 
 #include <boost/json.hpp>
 #include <filesystem>
-#include <functional>
+#include <memory>
 #include <vector>
 
 #include "daemon/plan.hpp"
-#include "rigs/sim_rig.hpp"
-#include "rt_core/experiment.hpp"
+#include "rigs/rig_factory.hpp"
 #include "rt_core/recording.hpp"
+#include "rt_core/rt_loop.hpp"
 
 namespace jointrig {
 
@@ -29,12 +32,35 @@ struct ExperimentResult {
   bool failed = false;
 };
 
-/// Runs the ticks of one run: the rig, the tick and the recording are prepared; it returns how
-/// the run ended. The offline default is run_ticks() under a Supervisor with the profile's limits
-/// on the tick clock (no watchdog); the daemon runs the same ticks on its real-time thread under
-/// its own supervisor.
-using TickRunner = std::function<LoopOutcome(SimRig& rig, ExperimentTick& tick, Recording& rec,
-                                             std::uint64_t ticks)>;
+/// Executes one prepared run on a rig's loop and returns when it has ended.
+class RunExecutor {
+ public:
+  virtual ~RunExecutor() = default;
+  /// The rig the runs are prepared for (its prepare_run(), channels() and period).
+  [[nodiscard]] virtual const Rig& rig() const = 0;
+  /// Runs `run` to its end; its outcome is in run.outcome.
+  virtual void execute(PreparedRun& run) = 0;
+};
+
+/// The offline executor: a rig from the factory, configured and activated, the supervisor with
+/// the profile's limits on the tick clock (no watchdog: there is no scheduler heartbeat
+/// offline), and the plain loop run_offline().
+class OfflineExecutor final : public RunExecutor {
+ public:
+  explicit OfflineExecutor(const RigProfile& profile, const RigOptions& rig = {});
+  ~OfflineExecutor() override;
+  OfflineExecutor(const OfflineExecutor&) = delete;
+  OfflineExecutor& operator=(const OfflineExecutor&) = delete;
+
+  [[nodiscard]] const Rig& rig() const override { return *rig_; }
+  void execute(PreparedRun& run) override;
+
+ private:
+  std::unique_ptr<Rig> rig_;
+  SafetySignals signals_;
+  std::unique_ptr<Supervisor> supervisor_;
+  std::unique_ptr<RtLoop> loop_;
+};
 
 /// What a run keeps in memory: every channel (`jointrig run` writes them all to samples.csv), or
 /// only those its metrics read (the daemon streams every channel to its store instead: a 60 s run
@@ -44,12 +70,16 @@ enum class KeptChannels { all, metrics };
 /// The recorded channels the metrics of `plan` read.
 std::vector<std::string> metric_channels(const ExperimentPlan& plan, const Design& design);
 
+/// The rig settings of one run of `plan`: its `rig` overrides, and a ke_sweep point's K_e.
+std::vector<RigSetting> run_settings(const ExperimentPlan& plan, const KeSweepPoint* point);
+
 /// Runs `plan` (check_plan() must have accepted it for `profile`) offline, as fast as possible.
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile);
-/// The same with the ticks of each run run by `runner`.
+/// The same with each run executed by `executor`; `first_sample` and `tag` are set on each run
+/// (the sample index of its first tick within the experiment, and `tag`).
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile,
-                                const TickRunner& runner, KeptChannels kept = KeptChannels::all);
-
+                                RunExecutor& executor, KeptChannels kept = KeptChannels::all,
+                                std::int64_t tag = 0);
 /// The JSON document `jointrig run` prints and writes as metrics.json.
 boost::json::object result_document(const ExperimentPlan& plan, const RigProfile& profile,
                                     const ExperimentResult& result);

@@ -42,7 +42,8 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
           {"realtime",
            {{"priority", c.rt_priority},
             {"cpu", c.rt_cpu},
-            {"pace", c.pace == jointrig::Pace::realtime ? "realtime" : "fast"}}}};
+            {"pace", c.pace == jointrig::Pace::realtime ? "realtime" : "fast"},
+            {"setup", c.effective_rt_setup() == jointrig::RtSetup::enforce ? "enforce" : "warn"}}}};
 }
 
 // Keeps freed memory in the heap instead of handing it back to the kernel (glibc trims the top
@@ -115,8 +116,14 @@ int main(int argc, char** argv) {
     web::Broadcaster broadcaster;
     const auto publish = [&broadcaster](const std::string& text) { broadcaster.publish(text); };
     SafetySignals safety;
-    DaemonRunner runner(
-        {profile, loop_config(config, profile.period_s), 250.0, JOINTRIG_VERSION, publish}, safety);
+    DaemonRunner::Options engine;
+    engine.profile = profile;
+    engine.loop = loop_config(config, profile.period_s);
+    engine.software_version = JOINTRIG_VERSION;
+    engine.publish = publish;
+    engine.rig.kind = config.rig;
+    engine.rt_setup = config.effective_rt_setup();
+    DaemonRunner runner(std::move(engine), safety);
     auto telemetry = std::make_unique<TelemetryQueue>();
     Recorder recorder(store, *telemetry);
     recorder.start();

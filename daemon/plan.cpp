@@ -5,8 +5,7 @@
 
 #include "daemon/json_schema.hpp"
 #include "daemon/plan_schema_embedded.hpp"
-#include "rigs/sim_rig.hpp"
-#include "rt_core/experiment.hpp"
+#include "rigs/rig_factory.hpp"
 
 namespace jointrig {
 
@@ -41,16 +40,6 @@ std::string str(const json::object& o, std::string_view key, const std::string& 
     throw PlanError(path + "." + param, text == std::string::npos ? "invalid" : what.substr(text));
   }
   throw PlanError(path, what);
-}
-
-// An error from the controller registry or a loader, "field: message", as a PlanError.
-[[noreturn]] void rethrow_field_error(const std::invalid_argument& e) {
-  const std::string what = e.what();
-  const auto colon = what.find(": ");
-  if (colon != std::string::npos && what.find(' ') > colon) {
-    throw PlanError(what.substr(0, colon), what.substr(colon + 2));
-  }
-  throw PlanError("plan", what);
 }
 
 Signal parse_signal(const json::value& v, const std::string& path) {
@@ -163,6 +152,16 @@ void check_peak(const ExperimentPlan& plan, const std::string& key, const Signal
 }
 
 }  // namespace
+
+// An error from the controller registry or a loader, "field: message", as a PlanError.
+[[noreturn]] void rethrow_field_error(const std::invalid_argument& e) {
+  const std::string what = e.what();
+  const auto colon = what.find(": ");
+  if (colon != std::string::npos && what.find(' ') > colon) {
+    throw PlanError(what.substr(0, colon), what.substr(colon + 2));
+  }
+  throw PlanError("plan", what);
+}
 
 PlantParams nominal_for_point(const PlantParams& nominal, const KeSweepPoint& p) {
   PlantParams n = nominal;
@@ -414,8 +413,7 @@ void check_plan(const ExperimentPlan& plan, const RigProfile& profile) {
       break;
   }
   if (!plan.channels.empty()) {
-    const SimRig rig(sim, ts);
-    const auto names = recording_channels(&rig);
+    const auto names = rig_recording_channels(profile);
     for (std::size_t i = 0; i < plan.channels.size(); ++i) {
       const auto& ch = plan.channels[i];
       const bool derived =

@@ -19,6 +19,7 @@
 #include "rt_core/controller.hpp"
 #include "rt_core/frf.hpp"
 #include "rt_core/metrics.hpp"
+#include "rt_core/rig.hpp"
 #include "rt_core/signals.hpp"
 
 namespace jointrig {
@@ -37,14 +38,11 @@ class PlanError : public std::invalid_argument {
 enum class ExperimentType : std::uint8_t { step, backdrive, frf, contact, ke_sweep };
 std::string_view to_string(ExperimentType t);
 
-/// One rig override: a [sim] key ("environment.Ke_Nm_rad") and its value.
-struct RigOverride {
-  std::string key;
-  enum class Kind : std::uint8_t { number, boolean, string } kind = Kind::number;
-  double number = 0.0;
-  bool boolean = false;
-  std::string text;
-};
+/// One rig override: a [sim] key ("environment.Ke_Nm_rad") and its value (rt_core/rig.hpp).
+using RigOverride = RigSetting;
+
+/// An error from the controller registry or a loader, "field: message", as a PlanError.
+[[noreturn]] void rethrow_field_error(const std::invalid_argument& e);
 
 struct KeSweepPoint {
   double Ke_Nm_rad = 0.0;   ///< the environment's stiffness

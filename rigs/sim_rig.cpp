@@ -324,6 +324,10 @@ std::span<const std::string_view> SimRig::channel_names() const {
   return kTruthChannels;
 }
 
+std::span<const std::string_view> SimRig::truth_channel_names() {
+  return kTruthChannels;
+}
+
 void SimRig::sample_channels(std::span<double> out) const noexcept {
   const Truth& t = truth_;
   const double v[kTruthChannels.size()] = {

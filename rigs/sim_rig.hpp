@@ -75,8 +75,11 @@ class SimRig final : public Rig, public ChannelSource {
   RigStatus write(const Actuation& command) noexcept override;
   [[nodiscard]] double period_s() const override { return period_s_; }
   [[nodiscard]] bool can_run_fast() const override { return true; }
+  [[nodiscard]] const ChannelSource* channels() const override { return this; }
 
   [[nodiscard]] std::span<const std::string_view> channel_names() const override;
+  /// The names channel_names() gives, the same for every SimRig.
+  static std::span<const std::string_view> truth_channel_names();
   void sample_channels(std::span<double> out) const noexcept override;
 
   [[nodiscard]] const Truth& truth() const { return truth_; }

@@ -48,27 +48,41 @@ struct TickInfo {
   std::int64_t wake_ns = 0;      ///< when the loop woke for it (monotonic clock)
 };
 
-/// A non-owning, non-allocating reference to the tick callable: bool(const TickInfo&) noexcept.
-/// The tick returns false to end the loop. The referenced callable must outlive the loop.
+/// What the tick asks of the loop for the next tick.
+enum class TickNext : std::uint8_t {
+  stop,  ///< end the loop
+  go,    ///< the next tick at once in fast mode, at the next deadline when paced
+  wait,  ///< the next tick at the next deadline, in fast mode too (nothing to hurry: idle)
+};
+
+/// A non-owning, non-allocating reference to the tick callable: TickNext(const TickInfo&)
+/// noexcept, or bool(const TickInfo&) noexcept (true: go, false: stop). The referenced callable
+/// must outlive the loop.
 class TickFn {
  public:
   template <class F, class = std::enable_if_t<!std::is_same_v<std::decay_t<F>, TickFn>>>
   TickFn(F& f) noexcept  // NOLINT(google-explicit-constructor): a reference type, like a span
       : object_(&f), call_(&invoke<F>) {
-    static_assert(std::is_nothrow_invocable_r_v<bool, F&, const TickInfo&>,
-                  "the tick must be callable as bool(const TickInfo&) noexcept");
+    static_assert(std::is_nothrow_invocable_r_v<TickNext, F&, const TickInfo&> ||
+                      std::is_nothrow_invocable_r_v<bool, F&, const TickInfo&>,
+                  "the tick must be callable as TickNext(const TickInfo&) noexcept or "
+                  "bool(const TickInfo&) noexcept");
   }
 
-  bool operator()(const TickInfo& info) const noexcept { return call_(object_, info); }
+  TickNext operator()(const TickInfo& info) const noexcept { return call_(object_, info); }
 
  private:
   template <class F>
-  static bool invoke(void* object, const TickInfo& info) noexcept {
-    return (*static_cast<F*>(object))(info);
+  static TickNext invoke(void* object, const TickInfo& info) noexcept {
+    if constexpr (std::is_same_v<std::invoke_result_t<F&, const TickInfo&>, TickNext>) {
+      return (*static_cast<F*>(object))(info);
+    } else {
+      return (*static_cast<F*>(object))(info) ? TickNext::go : TickNext::stop;
+    }
   }
 
   void* object_;
-  bool (*call_)(void*, const TickInfo&) noexcept;
+  TickNext (*call_)(void*, const TickInfo&) noexcept;
 };
 
 /// The real clock: CLOCK_MONOTONIC, absolute sleeps.
@@ -77,8 +91,10 @@ struct MonotonicClock {
   void sleep_until(std::int64_t deadline_ns) noexcept;
 };
 
-/// Runs ticks until `stop` is set or the tick returns false; returns the number of ticks run.
-/// Clock: `std::int64_t now_ns() noexcept`, `void sleep_until(std::int64_t) noexcept`.
+/// Runs ticks until `stop` is set or the tick returns TickNext::stop; returns the number of
+/// ticks run. Clock: `std::int64_t now_ns() noexcept`, `void sleep_until(std::int64_t) noexcept`.
+/// In fast mode a tick that returns TickNext::wait makes the next one wait for its deadline
+/// (one period after the waiting tick's wake-up), so that an idle fast loop does not spin.
 /// Allocates nothing.
 template <class Clock>
 std::uint64_t run_loop(Clock& clock, const LoopConfig& config, TickFn tick, TimingStats& stats,
@@ -86,19 +102,20 @@ std::uint64_t run_loop(Clock& clock, const LoopConfig& config, TickFn tick, Timi
   const auto period_ns = static_cast<std::int64_t>(config.period_s * 1e9 + 0.5);
   std::int64_t deadline = clock.now_ns() + period_ns;
   std::uint64_t k = 0;
+  bool paced = config.paced;
   while (!stop.load(std::memory_order_acquire)) {
     std::int64_t wake = 0;
-    if (config.paced) {
+    if (paced) {
       clock.sleep_until(deadline);
       wake = clock.now_ns();
     } else {
       wake = clock.now_ns();
       deadline = wake;
     }
-    const bool keep_going = tick(TickInfo{k, deadline, wake});
+    const TickNext next = tick(TickInfo{k, deadline, wake});
     const std::int64_t end = clock.now_ns();
     ++k;
-    if (config.paced) {
+    if (paced) {
       stats.record(wake - deadline, end - wake);
       deadline += period_ns;
       if (end > deadline) {
@@ -107,8 +124,10 @@ std::uint64_t run_loop(Clock& clock, const LoopConfig& config, TickFn tick, Timi
       }
     } else {
       stats.record_compute(end - wake);
+      deadline = wake + period_ns;
     }
-    if (!keep_going) break;
+    if (next == TickNext::stop) break;
+    paced = config.paced || next == TickNext::wait;
   }
   return k;
 }

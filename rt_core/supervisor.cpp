@@ -100,7 +100,8 @@ void Supervisor::reset() noexcept {
   ramp_from_ = {};
   ramp_step_ = 0;
   signals_.trip_reason.store(TripReason::none, std::memory_order_release);
-  signals_.trip_tick.store(0, std::memory_order_release);
+  signals_.trip_tick.store(0, std::memory_order_relaxed);
+  signals_.trip_value.store(0.0, std::memory_order_relaxed);
 }
 
 void Supervisor::begin_run(bool instability_trip) noexcept {
@@ -109,6 +110,22 @@ void Supervisor::begin_run(bool instability_trip) noexcept {
   params_.instability.enabled = instability_trip;
   have_frame_ = false;
   stale_count_ = 0;
+  watchdog_armed_ = true;
+  have_heartbeat_ = false;
+}
+
+void Supervisor::write_failed(RigStatus status) noexcept {
+  trip(TripReason::rig_fault, static_cast<double>(status));
+}
+
+TripRecord SafetySignals::trip() const noexcept {
+  TripRecord t;
+  t.reason = trip_reason.load(std::memory_order_acquire);
+  if (t.reason != TripReason::none) {
+    t.tick = trip_tick.load(std::memory_order_relaxed);
+    t.value = trip_value.load(std::memory_order_relaxed);
+  }
+  return t;
 }
 
 void Supervisor::trip(TripReason reason, double value) noexcept {
@@ -116,7 +133,8 @@ void Supervisor::trip(TripReason reason, double value) noexcept {
   trip_ = {reason, tick_, value};
   ramp_from_ = last_output_;
   ramp_step_ = 0;
-  signals_.trip_tick.store(tick_, std::memory_order_release);
+  signals_.trip_tick.store(tick_, std::memory_order_relaxed);
+  signals_.trip_value.store(value, std::memory_order_relaxed);
   signals_.trip_reason.store(reason, std::memory_order_release);
 }
 
@@ -193,7 +211,7 @@ bool Supervisor::check(const Sensors& s, RigStatus read_status, std::int64_t now
 
   if (signals_.estop.load(std::memory_order_acquire)) {
     trip(TripReason::estop, 0.0);
-  } else if (params_.watchdog_timeout_s > 0.0 &&
+  } else if (watchdog_armed_ && params_.watchdog_timeout_s > 0.0 &&
              static_cast<double>(now_ns - last_heartbeat_ns_) * 1e-9 > params_.watchdog_timeout_s) {
     trip(TripReason::watchdog, static_cast<double>(now_ns - last_heartbeat_ns_) * 1e-9);
   } else if (read_status == RigStatus::fault || read_status == RigStatus::not_active) {

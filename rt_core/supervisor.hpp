@@ -7,8 +7,9 @@
 //
 // check() trips on, in this order of precedence when several hold in one tick:
 //   estop        SafetySignals::estop is set (any thread may set it);
-//   watchdog     SafetySignals::heartbeat (bumped by the scheduler) has not changed for more
-//                than watchdog_timeout_s of monotonic time (0 disables it);
+//   watchdog     during a run (between begin_run() and end_run()): SafetySignals::heartbeat
+//                (bumped by the scheduler) has not changed for more than watchdog_timeout_s of
+//                monotonic time (0 disables it);
 //   rig_fault    rig.read() returned fault or not_active;
 //   rig_lost     Sensors::sequence has not advanced (or read() returned stale) for stale_ticks
 //                ticks in a row;
@@ -58,6 +59,12 @@ enum class TripReason : std::uint8_t {
 /// "estop", "torsion_torque_limit", ... (stable names, stored in the database).
 const char* to_string(TripReason reason) noexcept;
 
+struct TripRecord {
+  TripReason reason = TripReason::none;
+  std::uint64_t tick = 0;  ///< tick of the trip (the run's sample index during a run)
+  double value = 0.0;      ///< the offending value (SI) where there is one, else 0
+};
+
 /// The supervisor's link to other threads: atomics only.
 struct SafetySignals {
   std::atomic<bool> estop{false};                ///< set by anyone, cleared by the operator
@@ -65,12 +72,12 @@ struct SafetySignals {
   std::atomic<std::uint32_t> reset_requests{0};  ///< bump to ask for a reset
   std::atomic<TripReason> trip_reason{TripReason::none};  ///< published by the tick
   std::atomic<std::uint64_t> trip_tick{0};                ///< published by the tick
-};
+  std::atomic<double> trip_value{0.0};                    ///< published by the tick (SI)
 
-struct TripRecord {
-  TripReason reason = TripReason::none;
-  std::uint64_t tick = 0;  ///< tick of the trip
-  double value = 0.0;      ///< the offending value (SI) where there is one, else 0
+  /// The latched trip as the tick published it (reason none: not tripped). Any thread; the
+  /// tick stores value and tick before the reason (release), so a reason read here comes with
+  /// its own tick and value.
+  [[nodiscard]] TripRecord trip() const noexcept;
 };
 
 struct SupervisorParams {
@@ -106,11 +113,19 @@ class Supervisor {
   /// other threads bump SafetySignals::reset_requests instead.
   void reset() noexcept;
   /// Starts a new run (a new rig session, whose frames count from anew): the detectors' history
-  /// starts afresh and the instability trip is on or off for this run (a plan's
-  /// `safety.instability_trip`); a latched trip stays latched. Only while the tick is stopped.
+  /// starts afresh, the instability trip is on or off for this run (a plan's
+  /// `safety.instability_trip`), and the watchdog is armed; a latched trip stays latched. From
+  /// the tick's thread (the loop calls it at a run's first tick).
   void begin_run(bool instability_trip) noexcept;
+  /// The run has ended: the watchdog is disarmed (between runs nothing is commanded, and the
+  /// scheduler's heartbeat belongs to a run). From the tick's thread.
+  void end_run() noexcept { watchdog_armed_ = false; }
+  /// rig.write() failed (fault, not active): trips rig_fault unless already tripped. Tick only.
+  void write_failed(RigStatus status) noexcept;
 
   [[nodiscard]] bool tripped() const noexcept { return trip_.reason != TripReason::none; }
+  /// Tripped, and limit() has ramped the commands to zero.
+  [[nodiscard]] bool ramp_done() const noexcept { return tripped() && ramp_step_ >= ramp_ticks_; }
   [[nodiscard]] const TripRecord& trip() const noexcept { return trip_; }
   [[nodiscard]] const SupervisorParams& params() const noexcept { return params_; }
 
@@ -129,6 +144,7 @@ class Supervisor {
   bool have_frame_ = false;
   std::uint64_t last_sequence_ = 0;
   std::uint32_t stale_count_ = 0;
+  bool watchdog_armed_ = false;
   bool have_heartbeat_ = false;
   std::uint64_t last_heartbeat_ = 0;
   std::int64_t last_heartbeat_ns_ = 0;

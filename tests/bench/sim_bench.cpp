@@ -1,13 +1,13 @@
-// The offline experiment loop on the simulated rig: 10 s at 8 kHz (80 000 ticks) of read ->
-// supervisor -> controller -> supervisor -> write -> record, the profile's integrator
-// (exponential) and substeps, realistic sensors and noise, a bilateral environment.
-// Real-time factor = 10 s / (time per iteration); the goal is >= 500 (under 20 ms).
+// The one tick (rt_core/rt_loop.hpp) in the offline loop on the simulated rig: 10 s at 8 kHz
+// (80 000 ticks) of read -> supervisor -> controller -> supervisor -> write -> record, the
+// profile's integrator (exponential) and substeps, realistic sensors and noise, a bilateral
+// environment. Real-time factor = 10 s / (time per iteration); the goal is >= 500 (under 20 ms).
 
 #include <benchmark/benchmark.h>
 
 #include "rigs/profile.hpp"
 #include "rigs/sim_rig.hpp"
-#include "rt_core/experiment.hpp"
+#include "rt_core/rt_loop.hpp"
 
 namespace {
 
@@ -22,19 +22,22 @@ void BM_SimClosedLoop10s(benchmark::State& state, const char* controller) {
   const ExperimentSignals signals{Signal::square(4.0, 0.5, 1.0, 0.5, 0.1), Signal::constant(0.0),
                                   Signal::constant(0.0)};
   SimRig rig(sim, p.period_s);
-  Recording rec(recording_channels(&rig), ticks, p.period_s);
+  Recording rec(recording_channels(rig.channels()), ticks, p.period_s);
   for (auto _ : state) {
     state.PauseTiming();
     rig.activate();
-    Controller c = make_controller({controller, {}, {}}, p.plant, p.period_s);
-    ExperimentTick tick(c, signals);
+    PreparedRun run(
+        std::make_unique<Controller>(make_controller({controller, {}, {}}, p.plant, p.period_s)),
+        signals, ticks);
+    run.recording = &rec;
     rec.clear();
     SupervisorParams sp = SupervisorParams::for_limits(p.limits, p.period_s);
     sp.watchdog_timeout_s = 0.0;
     SafetySignals safety;
     Supervisor supervisor(sp, safety);
+    RtLoop loop(rig, supervisor, nullptr, true);
     state.ResumeTiming();
-    const LoopOutcome out = run_ticks(rig, tick, rec, ticks, &rig, &supervisor);
+    const LoopOutcome out = run_offline(loop, run);
     benchmark::DoNotOptimize(out.ticks);
     if (out.end != LoopOutcome::End::completed) state.SkipWithError("run stopped");
   }

@@ -133,3 +133,37 @@ TEST(Config, BadOptionsAndMissingFileAreNamed) {
 
 }  // namespace
 }  // namespace jointrig
+
+namespace jointrig {
+namespace {
+
+TEST(Config, RealTimeSetupIsEnforcedForHardwareRigsAndWarnsForTheSimulatedOne) {
+  DaemonConfig c;
+  EXPECT_EQ(c.effective_rt_setup(), RtSetup::warn);  // rig "sim"
+  c.rig = "can";
+  EXPECT_EQ(c.effective_rt_setup(), RtSetup::enforce);
+  c.rt_setup = RtSetup::warn;
+  EXPECT_EQ(c.effective_rt_setup(), RtSetup::warn);
+  const DaemonConfig f = parse_config("[realtime]\nsetup = \"enforce\"\n", "lab.toml");
+  EXPECT_EQ(f.effective_rt_setup(), RtSetup::enforce);
+  EXPECT_NE(error_of([] {
+              (void)parse_config("[realtime]\nsetup = \"maybe\"\n", "lab.toml");
+            }).find("lab.toml: realtime.setup"),
+            std::string::npos);
+  DaemonOptions o;
+  o.rt_setup = "sometimes";
+  EXPECT_NE(error_of([&] { resolve_config(o); }).find("--rt-setup"), std::string::npos);
+  o.rt_setup = "enforce";
+  EXPECT_EQ(resolve_config(o).effective_rt_setup(), RtSetup::enforce);
+}
+
+TEST(Config, AnUnknownRigKindNamesTheKnownOnes) {
+  DaemonOptions o;
+  o.rig = "warp-drive";
+  const std::string e = error_of([&] { resolve_config(o); });
+  EXPECT_NE(e.find("--rig: unknown rig 'warp-drive'"), std::string::npos) << e;
+  EXPECT_NE(e.find("sim"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace jointrig

@@ -10,9 +10,11 @@
 #include <thread>
 
 #include "db/store.hpp"
+#include "tests/daemon/run_cli.hpp"
 #include "tests/support/daemon_process.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
+#include "tests/support/temp_dir.hpp"
 
 namespace jointrig {
 namespace {
@@ -355,6 +357,29 @@ TEST_F(JointrigdTest, UnstableRrcTripsOnInstabilityBeforeTheLimit) {
   for (const double v : s.at("tau_s_Nm")) peak = std::max(peak, std::abs(v));
   EXPECT_LT(peak, 30.0);
   EXPECT_GT(peak, 4.0);  // it did oscillate beyond the command
+}
+
+}  // namespace
+}  // namespace jointrig
+
+namespace jointrig {
+namespace {
+
+// With realtime.setup = "enforce" (the default for hardware rigs) a daemon whose loop cannot be
+// pinned, locked or made SCHED_FIFO refuses to run; with "warn" it says so and runs.
+TEST(JointrigdRtSetup, EnforceRefusesToRunWithoutTheRealTimeSetup) {
+  test::TempDir dir;
+  const std::string daemon = std::string(JOINTRIGD_PATH) + " --db " + dir.file("lab.db") +
+                             " --http 127.0.0.1:0 --rt-cpu 1000";  // no such CPU to pin to
+  const auto refused = test::run_command("timeout 60 " + daemon + " --rt-setup enforce 2>&1");
+  EXPECT_EQ(refused.status, 1) << refused.out;
+  EXPECT_NE(refused.out.find("realtime.setup is \"enforce\""), std::string::npos) << refused.out;
+  EXPECT_NE(refused.out.find("CPU 1000"), std::string::npos) << refused.out;
+
+  test::DaemonProcess warned(JOINTRIGD_PATH, dir.file("warn.db"), {"--rt-cpu", "1000"});
+  EXPECT_NE(warned.log().find("cannot pin the loop to CPU 1000"), std::string::npos)
+      << warned.log();
+  EXPECT_EQ(warned.stop(), 0);
 }
 
 }  // namespace

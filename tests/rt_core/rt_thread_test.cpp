@@ -159,6 +159,30 @@ TEST(RunLoop, FastModeNeverSleepsAndRecordsComputeOnly) {
   EXPECT_EQ(r.total.overruns, 0u);
 }
 
+// A fast loop hurries only while the tick says go: an idle tick (wait) paces the next one, one
+// period after its own wake-up, so an idle fast loop does not spin.
+TEST(RunLoop, FastModeWaitsForTheDeadlineAfterAnIdleTick) {
+  FakeClock clock;
+  struct {
+    FakeClock& clock;
+    TickNext operator()(const TickInfo& info) noexcept {
+      clock.now += 10 * kUs;
+      if (info.tick == 5) return TickNext::stop;
+      return info.tick == 1 || info.tick == 2 ? TickNext::wait : TickNext::go;
+    }
+  } tick{clock};
+  TimingStats stats;
+  std::atomic<bool> stop{false};
+  LoopConfig c = paced_ms();
+  c.paced = false;
+  const std::int64_t start = clock.now;
+  EXPECT_EQ(run_loop(clock, c, tick, stats, stop), 6u);
+  // Ticks 2 and 3 follow a waiting tick: each sleeps to 1 ms after the previous wake-up.
+  ASSERT_EQ(clock.sleep_count, 2u);
+  EXPECT_EQ(clock.sleeps[0], start + 10 * kUs + 1 * kMs);
+  EXPECT_EQ(clock.sleeps[1], clock.sleeps[0] + 1 * kMs);
+}
+
 TEST(RunLoop, StopFlagEndsTheLoopAfterTheCurrentTick) {
   FakeClock clock;
   TimingStats stats;

@@ -229,6 +229,9 @@ TEST(Supervisor, WatchdogTripsWhenTheHeartbeatStopsForTheTimeout) {
     return sup.check(s, RigStatus::ok, now, k);
   };
   std::uint64_t k = 0;
+  // Between runs the watchdog is disarmed: no heartbeat, no trip.
+  for (; k < 200; ++k, now += kTickNs) ASSERT_TRUE(step(k)) << k;
+  sup.begin_run(true);  // armed for the run
   // A heartbeat every 50 ticks (6.25 ms) keeps it quiet.
   for (; k < 1000; ++k, now += kTickNs) {
     if (k % 50 == 0) signals.heartbeat.fetch_add(1);
@@ -246,12 +249,43 @@ TEST(Supervisor, WatchdogCanBeDisabled) {
   p.watchdog_timeout_s = 0.0;
   SafetySignals signals;
   Supervisor sup(p, signals);
+  sup.begin_run(true);
   Sensors s;
   s.valid = kAll;
   for (std::uint64_t k = 0; k < 100; ++k) {
     s.sequence = k + 1;
     EXPECT_TRUE(sup.check(s, RigStatus::ok, static_cast<std::int64_t>(k) * 1'000'000'000, k));
   }
+}
+
+// end_run() disarms the watchdog: between runs a silent scheduler trips nothing.
+TEST(Supervisor, TheWatchdogWatchesRunsOnly) {
+  SupervisorParams p = SupervisorParams::for_limits(limits(), kTs);
+  p.watchdog_timeout_s = 0.01;
+  SafetySignals signals;
+  Supervisor sup(p, signals);
+  Sensors s;
+  s.valid = kAll;
+  std::uint64_t k = 0;
+  const auto at = [&](std::uint64_t tick) { return static_cast<std::int64_t>(tick) * 125'000; };
+  sup.begin_run(true);
+  for (; k < 50; ++k) {
+    s.sequence = k + 1;
+    ASSERT_TRUE(sup.check(s, RigStatus::ok, at(k), k));
+  }
+  sup.end_run();
+  for (; k < 5000; ++k) {
+    s.sequence = k + 1;
+    ASSERT_TRUE(sup.check(s, RigStatus::ok, at(k), k)) << k;
+  }
+  // A new run starts its own silence count: no trip before the timeout has passed in the run.
+  sup.begin_run(true);
+  for (std::uint64_t i = 0; i < 80; ++i, ++k) {
+    s.sequence = k + 1;
+    ASSERT_TRUE(sup.check(s, RigStatus::ok, at(k), k)) << k;
+  }
+  for (; k < 6000 && sup.check(s, RigStatus::ok, at(k), k); ++k) s.sequence = k + 2;
+  EXPECT_EQ(sup.trip().reason, TripReason::watchdog);
 }
 
 TEST(Supervisor, CommandsAreClampedAndANonFiniteCommandTrips) {

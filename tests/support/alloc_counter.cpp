@@ -25,14 +25,21 @@
 
 namespace {
 std::atomic<std::size_t> g_allocations{0};
+// Trivially initialised, so reading it never allocates (not even in a new thread's first call).
+thread_local std::size_t t_allocations = 0;
 
 void count() noexcept {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
+  ++t_allocations;
 }
 }  // namespace
 
 std::size_t jointrig::test::allocation_count() noexcept {
   return g_allocations.load(std::memory_order_relaxed);
+}
+
+std::size_t jointrig::test::thread_allocation_count() noexcept {
+  return t_allocations;
 }
 
 #ifdef JOINTRIG_ASAN

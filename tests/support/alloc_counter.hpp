@@ -13,6 +13,9 @@
 namespace jointrig::test {
 
 std::size_t allocation_count() noexcept;
+/// The allocations made by the calling thread (for a thread the test does not control, such as
+/// the daemon's loop: a rig on it reads this in every tick).
+std::size_t thread_allocation_count() noexcept;
 
 /// Whether the C allocation functions are counted too (false only if ASan refused the hook).
 bool counts_malloc() noexcept;

@@ -1,0 +1,50 @@
+#include "rigs/rig_factory.hpp"
+
+#include <map>
+#include <stdexcept>
+
+#include "rigs/sim_bench.hpp"
+#include "rt_core/rt_loop.hpp"
+
+namespace jointrig {
+
+namespace {
+
+std::map<std::string, RigMaker>& makers() {
+  static std::map<std::string, RigMaker> m = {
+      {"sim", [](const RigProfile& p) -> std::unique_ptr<Rig> {
+         return std::make_unique<SimBench>(p.sim, p.period_s);
+       }}};
+  return m;
+}
+
+}  // namespace
+
+std::unique_ptr<Rig> make_rig(const RigProfile& profile, const RigOptions& options) {
+  const auto it = makers().find(options.kind);
+  if (it == makers().end()) {
+    std::string known;
+    for (const auto& k : rig_kinds()) known += (known.empty() ? "" : ", ") + k;
+    throw std::invalid_argument("rig: unknown rig kind '" + options.kind + "' (known: " + known +
+                                ")");
+  }
+  return it->second(profile);
+}
+
+void register_rig_kind(const std::string& kind, RigMaker maker) {
+  makers()[kind] = std::move(maker);
+}
+
+std::vector<std::string> rig_kinds() {
+  std::vector<std::string> k;
+  for (const auto& [name, maker] : makers()) k.push_back(name);
+  return k;
+}
+
+std::vector<std::string> rig_recording_channels(const RigProfile& profile,
+                                                const RigOptions& options) {
+  const auto rig = make_rig(profile, options);
+  return recording_channels(rig->channels());
+}
+
+}  // namespace jointrig
