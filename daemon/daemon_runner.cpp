@@ -372,6 +372,7 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
                plan->controller.type);
 
   ExperimentOutcome outcome;
+  std::uint64_t experiment_ticks = 0;
   try {
     LoopExecutor executor(*rig_, *loop_, ctx);
     // The store gets every channel through the recorder; memory holds what the metrics need.
@@ -385,6 +386,7 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
     for (const auto& r : result.runs) {
       lost += r.outcome.lost_samples;
       ticks += r.outcome.ticks;
+      experiment_ticks += r.outcome.ticks;
       if (r.outcome.end == LoopOutcome::End::tripped && !trip) trip = r.outcome.trip;
       aborted = aborted || r.outcome.end == LoopOutcome::End::aborted;
     }
@@ -411,7 +413,10 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
     throw;
   }
   sink_->telemetry.store(nullptr, std::memory_order_release);
-  const TimingSummary timing = thread_->stats().report().run;
+  // The timing window runs from begin_run() to here: the experiment's ticks and the few idle
+  // ticks around them; its tick count is the experiment's.
+  TimingSummary timing = thread_->stats().report().run;
+  timing.ticks = experiment_ticks;
   outcome.timing = timing_record(timing);
   {
     const std::lock_guard lock(mutex_);

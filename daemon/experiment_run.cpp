@@ -204,12 +204,31 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
       RunRecord run = run_one(plan, &p, n, executor, kept, next_sample, tag);
       next_sample += run.outcome.ticks;
       run.point = p;
-      json::object o = step_metrics_json(plan, run, n, design);
+      json::object o;
+      const bool tripped = run.outcome.end == LoopOutcome::End::tripped;
+      if (run.outcome.ticks == 0) {
+        // A trip is latched: the points after a tripped one do not run.
+        o = {{"stable", nullptr}};
+      } else {
+        try {
+          o = step_metrics_json(plan, run, n, design);
+        } catch (const std::invalid_argument& e) {
+          o = {{"stable", false}, {"metrics_error", e.what()}};  // tripped before the step
+        }
+        if (tripped) o["stable"] = false;
+      }
+      if (tripped) {
+        o["trip"] = {{"reason", to_string(run.outcome.trip.reason)},
+                     {"tick", run.outcome.trip.tick},
+                     {"value", number(run.outcome.trip.value)}};
+      }
       o.emplace("Ke_Nm_rad", p.Ke_Nm_rad);
       o.emplace("Ken_Nm_rad", p.Ken_Nm_rad);
       o.emplace("ratio", p.Ke_Nm_rad / p.Ken_Nm_rad);
-      o.emplace("end", end_text(run.outcome));
-      all_stable = all_stable && o.at("stable").as_bool();
+      o.emplace("end", run.outcome.ticks == 0 && tripped
+                           ? "not run: the rig tripped at an earlier point"
+                           : end_text(run.outcome));
+      all_stable = all_stable && o.at("stable").is_bool() && o.at("stable").as_bool();
       points.push_back(std::move(o));
       result.runs.push_back(std::move(run));
     }

@@ -143,12 +143,25 @@ TEST(Claims, RrcLtcBoundaryOnTheDefaultRig) {
   for (double ratio = 5.0; ratio <= 7.01; ratio += 0.25) points.emplace_back(ratio * ken, ken);
   const Outcome r = run(ke_sweep("rrc_ltc", example("ke_sweep").at("rig"), points));
   const auto& pts = r.metrics().at("points").as_array();
+  // The first point that is not stable trips (the supervisor's instability trip); the trip is
+  // latched, so the points after it do not run.
   double last_stable = 0.0;
-  for (const auto& p : pts) {
-    if (p.at("stable").as_bool()) last_stable = p.at("ratio").to_number<double>();
+  std::size_t first_unstable = pts.size();
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const auto& stable = pts[i].at("stable");
+    if (stable.is_bool() && stable.as_bool() && first_unstable == pts.size()) {
+      last_stable = pts[i].at("ratio").to_number<double>();
+    } else if (first_unstable == pts.size()) {
+      first_unstable = i;
+    }
   }
   EXPECT_TRUE(pts.front().at("stable").as_bool());
-  EXPECT_FALSE(pts.back().at("stable").as_bool());
+  ASSERT_LT(first_unstable, pts.size());
+  EXPECT_EQ(pts[first_unstable].at("trip").at("reason").as_string(), "instability");
+  for (std::size_t i = first_unstable + 1; i < pts.size(); ++i) {
+    EXPECT_TRUE(pts[i].at("stable").is_null()) << json::serialize(pts[i]);
+    EXPECT_EQ(pts[i].at("end").as_string(), "not run: the rig tripped at an earlier point");
+  }
   std::cout << "rrc_ltc on the default rig: stable up to K_e = " << last_stable
             << " K_en, unstable from " << last_stable + 0.25 << " K_en\n";
 }

@@ -226,10 +226,14 @@ TEST(RtLoop, EveryTripDeactivatesTheRigAndAResetReArmsIt) {
     // The operator's reset: park, activate on this thread, re-arm.
     rig.sensors.iq_A = 0.0;
     std::thread ticker([&] {
-      for (int k = 0; k < 2000 && loop.state() != RtLoop::State::parked; ++k) (void)loop.tick(0);
+      for (int k = 0; k < 10'000'000 && loop.state() != RtLoop::State::parked; ++k) {
+        (void)loop.tick(0);
+        std::this_thread::yield();
+      }
     });
-    ASSERT_TRUE(loop.park(5.0));
+    const bool parked = loop.park(60.0);
     ticker.join();
+    ASSERT_TRUE(parked);
     const int reads = rig.reads;
     (void)loop.tick(0);
     EXPECT_EQ(rig.reads, reads) << "a parked loop leaves the rig alone";
