@@ -54,7 +54,8 @@ class ExperimentRunner {
   /// experiment then fails with the exception's message.
   virtual RunSetup prepare(const db::ExperimentRecord& experiment) = 0;
   /// Runs a prepared experiment to its end. Exceptions count as a failure.
-  virtual ExperimentOutcome run(const db::ExperimentRecord& experiment, const RunContext& context) = 0;
+  virtual ExperimentOutcome run(const db::ExperimentRecord& experiment,
+                                const RunContext& context) = 0;
 };
 
 }  // namespace jointrig
