@@ -28,6 +28,7 @@ find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 of access tokens
 # Warnings as errors for project code only (third-party headers are SYSTEM includes).
 add_library(jointrig_warnings INTERFACE)
 target_compile_options(jointrig_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror)
+add_library(jointrig::warnings ALIAS jointrig_warnings)
 
 if(JOINTRIG_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)

@@ -10,6 +10,8 @@ add_custom_command(
 
 file(GLOB RIGS_SOURCES CONFIGURE_DEPENDS *.cpp)
 add_library(rigs ${RIGS_SOURCES} ${BUILTIN_HEADER})
+add_library(jointrig::rigs ALIAS rigs)
 target_include_directories(rigs PUBLIC ${PROJECT_SOURCE_DIR}
                            PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(rigs PUBLIC rt_core tomlplusplus::tomlplusplus PRIVATE jointrig_warnings)
+target_link_libraries(rigs PUBLIC jointrig::rt_core tomlplusplus::tomlplusplus
+                      PRIVATE jointrig::warnings)

@@ -3,23 +3,25 @@ include(GoogleTest)
 file(GLOB TEST_SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp)
 add_library(test_support STATIC ${TEST_SUPPORT_SOURCES})
 target_include_directories(test_support PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(test_support PUBLIC rt_core Boost::headers PRIVATE jointrig_warnings)
+target_link_libraries(test_support PUBLIC jointrig::rt_core Boost::headers
+                      PRIVATE jointrig::warnings)
+add_library(jointrig::test_support ALIAS test_support)
 
 # One test executable per project folder; tests/<folder>/*_test.cpp.
 function(jointrig_test_suite name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
   add_executable(${name} ${sources})
-  target_link_libraries(${name} PRIVATE ${ARGN} test_support GTest::gtest_main GTest::gmock
-                                        jointrig_warnings)
+  target_link_libraries(${name} PRIVATE ${ARGN} jointrig::test_support GTest::gtest_main
+                                        GTest::gmock jointrig::warnings)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "JOINTRIG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-jointrig_test_suite(rt_core_tests rt_core rt_core rigs)
-jointrig_test_suite(rigs_tests rigs rigs)
-jointrig_test_suite(db_tests db db)
-jointrig_test_suite(daemon_tests daemon daemon)
-jointrig_test_suite(web_tests web web)
+jointrig_test_suite(rt_core_tests rt_core jointrig::rt_core jointrig::rigs)
+jointrig_test_suite(rigs_tests rigs jointrig::rigs)
+jointrig_test_suite(db_tests db jointrig::db)
+jointrig_test_suite(daemon_tests daemon jointrig::daemon)
+jointrig_test_suite(web_tests web jointrig::web)
 target_compile_definitions(daemon_tests PRIVATE
                            JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>")
 add_dependencies(daemon_tests jointrig jointrigd)
@@ -29,8 +31,8 @@ target_compile_definitions(daemon_tests PRIVATE JOINTRIGD_PATH="$<TARGET_FILE:jo
 # The dissertation's claims on the simulated rig, end to end: slow, labelled (ctest -L slow).
 file(GLOB CLAIMS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/claims/*_test.cpp)
 add_executable(claims_tests ${CLAIMS_SOURCES})
-target_link_libraries(claims_tests PRIVATE daemon rigs test_support GTest::gtest_main
-                                           jointrig_warnings)
+target_link_libraries(claims_tests PRIVATE jointrig::daemon jointrig::rigs jointrig::test_support
+                                           GTest::gtest_main jointrig::warnings)
 gtest_discover_tests(claims_tests DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS slow ENVIRONMENT "JOINTRIG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 

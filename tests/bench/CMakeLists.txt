@@ -1,8 +1,9 @@
 file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
 add_executable(jointrig_bench ${BENCH_SOURCES})
-target_link_libraries(jointrig_bench PRIVATE daemon rigs rt_core benchmark::benchmark_main
-                                             jointrig_warnings)
+target_link_libraries(jointrig_bench PRIVATE jointrig::daemon jointrig::rigs jointrig::rt_core
+                                             benchmark::benchmark_main jointrig::warnings)
 
 # The real-time loop's wake-up latency, run by scripts/bench-latency next to cyclictest.
 add_executable(jointrig_rt_latency rt_latency_main.cpp)
-target_link_libraries(jointrig_rt_latency PRIVATE rt_core CLI11::CLI11 jointrig_warnings)
+target_link_libraries(jointrig_rt_latency PRIVATE jointrig::rt_core CLI11::CLI11
+                                                  jointrig::warnings)

@@ -1,7 +1,8 @@
 # libFuzzer targets (JOINTRIG_BUILD_FUZZERS, preset "fuzz"). The ctest runs the seed corpus once,
 # so that an input that once crashed and was added to the corpus stays fixed.
 add_executable(plan_fuzz plan_fuzz.cpp)
-target_link_libraries(plan_fuzz PRIVATE daemon rigs jointrig_warnings)
+target_link_libraries(plan_fuzz PRIVATE jointrig::daemon jointrig::rigs
+                                        jointrig::warnings)
 target_link_options(plan_fuzz PRIVATE -fsanitize=fuzzer)
 
 add_test(NAME plan_fuzz_corpus
