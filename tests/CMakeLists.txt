@@ -7,14 +7,28 @@ target_link_libraries(test_support PUBLIC jointrig::rt_core Boost::headers
                       PRIVATE jointrig::warnings)
 add_library(jointrig::test_support ALIAS test_support)
 
-# One test executable per project folder; tests/<folder>/*_test.cpp.
+# One test executable per project folder; tests/<folder>/*_test.cpp. Every test is labelled with
+# its folder (ctest -L daemon; the tsan preset runs the rt_core and daemon labels). Tests that run
+# paced in real time (a paced RtThread, a jointrigd with --pace realtime) carry "Paced" in their
+# name (suite or test) and are labelled slow as well: ctest -LE slow leaves them out. (The labels
+# are set by a script that ctest reads after the discovered tests: gtest_discover_tests cannot
+# give a test two labels in CMake 3.25.)
 function(jointrig_test_suite name folder)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE ${ARGN} jointrig::test_support GTest::gtest_main
                                         GTest::gmock jointrig::warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "JOINTRIG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_LIST ${name}_TESTS
+                       PROPERTIES LABELS ${folder}
+                                  ENVIRONMENT "JOINTRIG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  set(labels ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${labels}
+       "foreach(test IN LISTS ${name}_TESTS)\n"
+       "  if(test MATCHES \"Paced\")\n"
+       "    set_tests_properties(\"\${test}\" PROPERTIES LABELS \"${folder};slow\")\n"
+       "  endif()\n"
+       "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels})
 endfunction()
 
 jointrig_test_suite(rt_core_tests rt_core jointrig::rt_core jointrig::rigs)

@@ -114,6 +114,10 @@ class JointrigdTest : public ::testing::Test {
   std::unique_ptr<DaemonProcess> daemon_;
 };
 
+// Tests that start the daemon with --pace realtime: their experiments take real time, so the
+// name carries "Paced" and ctest labels them slow (tests/CMakeLists.txt).
+class JointrigdPacedTest : public JointrigdTest {};
+
 // The same plan gives bit-identical samples whether the daemon runs it (real-time thread,
 // supervisor, recorder, store, HTTP) or `jointrig run` does offline. The frf plan turns the
 // supervisor's instability trip off (its multisine through the resonance looks like a growing
@@ -162,7 +166,7 @@ TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
 
 // The WebSocket stream carries the running experiment's telemetry at >= 200 Hz, contiguous, and
 // its timing about once a second.
-TEST_F(JointrigdTest, StreamCarriesLiveTelemetryAndTiming) {
+TEST_F(JointrigdPacedTest, StreamCarriesLiveTelemetryAndTiming) {
   start({"--pace", "realtime"});
   std::vector<std::string> got;
   std::thread reader(
@@ -253,7 +257,7 @@ TEST_F(JointrigdTest, BadRequestsChangeNothing) {
 
 // SIGKILL during an experiment: the database stays sound, the run becomes interrupted with its
 // partial samples, the queue keeps its order, the completed run is intact.
-TEST_F(JointrigdTest, CrashDuringAnExperimentLosesNothing) {
+TEST_F(JointrigdPacedTest, CrashDuringAnExperimentLosesNothing) {
   start({"--pace", "realtime"});
   const std::string quick = read_file(source_dir() / "rigs/plans/step.json");
   const std::int64_t done = submit(quick);
@@ -301,7 +305,7 @@ TEST_F(JointrigdTest, CrashDuringAnExperimentLosesNothing) {
 
 // An e-stop over HTTP trips the running experiment: from the trip tick on, both commands are
 // zero; the trip is latched, the queue will not resume until an admin resets it.
-TEST_F(JointrigdTest, EstopZeroesCommandsAndLatchesUntilReset) {
+TEST_F(JointrigdPacedTest, EstopZeroesCommandsAndLatchesUntilReset) {
   start({"--pace", "realtime"});
   // ERRC pressing 2 N m into the rubber block: at rest in contact, so nothing but the e-stop can
   // trip it (a step on the free load would spin it up to the velocity limit within a second).
