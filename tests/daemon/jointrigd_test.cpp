@@ -71,7 +71,7 @@ class JointrigdTest : public ::testing::Test {
   std::string wait_final(std::int64_t id, double timeout_s = 60.0) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (std::chrono::steady_clock::now() < end) {
-      const std::string s = status(id);
+      std::string s = status(id);  // not const: returned by move
       if (s != "queued" && s != "running") return s;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
