@@ -2,6 +2,7 @@
 
 #include <toml++/toml.h>
 
+#include <boost/asio/ip/address.hpp>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -36,6 +37,39 @@ void check_cpu(long long cpu, const std::string& where) {
     throw ConfigError(where + ": must be -1 (no pinning) or a CPU number 0..1023 (got " +
                       std::to_string(cpu) + ")");
   }
+}
+
+web::AuthMode parse_auth(const std::string& text, const std::string& where) {
+  if (text == "tokens") return web::AuthMode::tokens;
+  if (text == "none") return web::AuthMode::none;
+  throw ConfigError(where + ": must be \"tokens\" or \"none\" (got \"" + text + "\")");
+}
+
+// No authentication is for loopback only; the server checks it again when it binds.
+void check_auth_address(const DaemonConfig& c, const std::string& where) {
+  if (c.http_auth == web::AuthMode::tokens) return;
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(c.http_host, ec);
+  if (!ec && address.is_loopback()) return;
+  throw ConfigError(where + ": \"none\" is allowed on a loopback address only (http.address is " +
+                    c.http_address() + "); use \"tokens\"");
+}
+
+// An array of non-empty strings, or `fallback` when absent.
+std::vector<std::string> strings_or(TomlReader& r, const toml::table& root, const std::string& key,
+                                    std::vector<std::string> fallback) {
+  r.allow_table(key);
+  const toml::node* n = root.at_path(key).node();
+  if (n == nullptr) return fallback;
+  const auto* array = n->as_array();
+  if (array == nullptr) r.fail(key, "must be an array of strings");
+  std::vector<std::string> out;
+  for (const auto& item : *array) {
+    const auto* s = item.as_string();
+    if (s == nullptr || s->get().empty()) r.fail(key, "must be an array of non-empty strings");
+    out.push_back(s->get());
+  }
+  return out;
 }
 
 }  // namespace
@@ -88,6 +122,15 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
     if (c.database_path.empty()) r.fail("database.path", "must not be empty");
     parse_http_address(r.string_or("http.address", c.http_address()), source + ": http.address",
                        c.http_host, c.http_port);
+    c.http_auth = parse_auth(r.string_or("http.auth", "tokens"), source + ": http.auth");
+    c.http_host_names = strings_or(r, root, "http.host_names", {});
+    c.http_allowed_origins = strings_or(r, root, "http.allowed_origins", {});
+    c.http_max_connections = static_cast<std::size_t>(r.integer_or(
+        "http.max_connections", static_cast<long long>(c.http_max_connections), 1, 1000000));
+    c.http_max_connections_per_client = static_cast<std::size_t>(
+        r.integer_or("http.max_connections_per_client",
+                     static_cast<long long>(c.http_max_connections_per_client), 1, 1000000));
+    check_auth_address(c, source + ": http.auth");
     c.rt_priority = static_cast<int>(r.integer_or("realtime.priority", c.rt_priority, 1, 99));
     c.rt_cpu = static_cast<int>(r.integer_or("realtime.cpu", c.rt_cpu, -1, 1023));
     c.pace = parse_pace(r.string_or("realtime.pace", "realtime"), source + ": realtime.pace");
@@ -115,6 +158,7 @@ void add_daemon_options(CLI::App& app, DaemonOptions& o) {
   app.add_option("--profile", o.profile, "Rig profile: a builtin name or a file");
   app.add_option("--db", o.database_path, "SQLite database file");
   app.add_option("--http", o.http_address, "HTTP address host:port");
+  app.add_option("--auth", o.http_auth, "tokens, or none (loopback only: every caller is admin)");
   app.add_option("--rt-priority", o.rt_priority, "SCHED_FIFO priority of the loop (1..99)");
   app.add_option("--rt-cpu", o.rt_cpu, "CPU to pin the loop to (-1: do not pin)");
   app.add_option("--pace", o.pace, "realtime or fast (simulated rigs)");
@@ -135,6 +179,8 @@ DaemonConfig resolve_config(const DaemonOptions& o) {
     c.database_path = *o.database_path;
   }
   if (o.http_address) parse_http_address(*o.http_address, "--http", c.http_host, c.http_port);
+  if (o.http_auth) c.http_auth = parse_auth(*o.http_auth, "--auth");
+  if (o.http_auth || o.http_address) check_auth_address(c, o.http_auth ? "--auth" : "--http");
   if (o.rt_priority) {
     check_priority(*o.rt_priority, "--rt-priority");
     c.rt_priority = *o.rt_priority;

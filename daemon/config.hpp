@@ -9,6 +9,15 @@
 //   path = "./jointrig.db"
 //   [http]
 //   address = "127.0.0.1:8080"   # host:port ([v6]:port for IPv6)
+//   auth = "tokens"              # or "none": every caller is admin (loopback addresses only).
+//                                # Fixed at start: with zero tokens nobody has rights until
+//                                # `jointrigd token create` makes one.
+//   host_names = []              # names accepted in the Host header besides the address's IP
+//                                # literal (and "localhost" on loopback): against DNS rebinding
+//   allowed_origins = []         # origins ("https://lab.example") besides the server's own that
+//                                # may send mutating requests and open the stream
+//   max_connections = 256        # open connections in total (WebSockets included)
+//   max_connections_per_client = 32   # open connections per client IP address
 //   [realtime]
 //   priority = 80                # SCHED_FIFO priority 1..99
 //   cpu = -1                     # CPU to pin the loop to; -1 = do not pin
@@ -21,8 +30,10 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "rt_core/rt_thread.hpp"
+#include "web/server.hpp"
 
 namespace jointrig {
 
@@ -41,6 +52,11 @@ struct DaemonConfig {
   std::string database_path = "./jointrig.db";
   std::string http_host = "127.0.0.1";
   std::uint16_t http_port = 8080;
+  web::AuthMode http_auth = web::AuthMode::tokens;
+  std::vector<std::string> http_host_names;
+  std::vector<std::string> http_allowed_origins;
+  std::size_t http_max_connections = 256;
+  std::size_t http_max_connections_per_client = 32;
   int rt_priority = 80;
   int rt_cpu = -1;
   Pace pace = Pace::realtime;
@@ -61,13 +77,14 @@ void parse_http_address(const std::string& text, const std::string& field, std::
 /// The command-line options of jointrigd; each one, when given, overrides the file.
 struct DaemonOptions {
   std::string config_path;
-  std::optional<std::string> rig, profile, database_path, http_address, pace;
+  std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace;
   std::optional<int> rt_priority, rt_cpu;
 };
 
-/// Registers --config, --rig, --profile, --db, --http, --rt-priority, --rt-cpu, --pace.
+/// Registers --config, --rig, --profile, --db, --http, --auth, --rt-priority, --rt-cpu, --pace.
 void add_daemon_options(CLI::App& app, DaemonOptions& options);
-/// The file (if --config was given) with the options applied. Throws ConfigError.
+/// The file (if --config was given) with the options applied. Throws ConfigError, also for
+/// http.auth = "none" on an address that is not loopback.
 DaemonConfig resolve_config(const DaemonOptions& options);
 
 /// The real-time loop's settings for a rig running at `period_s`.

@@ -38,7 +38,13 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
   return {{"source", c.source},
           {"rig", {{"kind", c.rig}, {"profile", c.profile}}},
           {"database", {{"path", c.database_path}}},
-          {"http", {{"address", c.http_address()}}},
+          {"http",
+           {{"address", c.http_address()},
+            {"auth", jointrig::web::auth_mode_name(c.http_auth)},
+            {"host_names", boost::json::value_from(c.http_host_names)},
+            {"allowed_origins", boost::json::value_from(c.http_allowed_origins)},
+            {"max_connections", c.http_max_connections},
+            {"max_connections_per_client", c.http_max_connections_per_client}}},
           {"realtime",
            {{"priority", c.rt_priority},
             {"cpu", c.rt_cpu},
@@ -124,7 +130,15 @@ int main(int argc, char** argv) {
     for (const auto id : scheduler.recovered()) {
       spdlog::warn("jointrigd: experiment {} was running at the last stop: now interrupted", id);
     }
-    TokenStore auth(store);
+    TokenStore auth(store, config.http_auth);
+    if (config.http_auth == web::AuthMode::none) {
+      spdlog::warn("jointrigd: http.auth = \"none\": every caller is admin (loopback only)");
+    } else if (!auth.tokens_configured()) {
+      spdlog::warn(
+          "jointrigd: http.auth = \"tokens\" and no token exists: create one with "
+          "`jointrigd token create --role admin --name NAME --db {}`",
+          config.database_path);
+    }
     LabService lab(store, scheduler, runner, auth, JOINTRIG_VERSION, publish);
     lab.set_token_ops(
         {[&auth] {
@@ -152,6 +166,10 @@ int main(int argc, char** argv) {
     web::ServerOptions http;
     http.address = config.http_host;
     http.port = config.http_port;
+    http.host_names = config.http_host_names;
+    http.allowed_origins = config.http_allowed_origins;
+    http.max_connections = config.http_max_connections;
+    http.max_connections_per_client = config.http_max_connections_per_client;
     http.static_dir = std::filesystem::path(web_dir) / "static";
     http.static_mounts = {
         {"/vendor/uplot/", std::filesystem::path(web_dir) / "node_modules" / "uplot" / "dist"}};

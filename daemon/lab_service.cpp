@@ -193,7 +193,7 @@ json::object LabService::build_experiment_json(const db::ExperimentRecord& e) {
 json::value LabService::health() {
   return {{"status", "ok"},
           {"version", version_},
-          {"auth", auth_.tokens_configured()},
+          {"auth", auth_.mode() == web::AuthMode::tokens},
           {"rig", "sim"},
           {"profile", runner_.profile().name},
           {"supervisor", runner_.supervisor_json()},

@@ -3,7 +3,9 @@
 // random bits from getrandom(2). The store keeps only its SHA-256 (OpenSSL EVP), so the database
 // file never holds a secret; create() returns the secret once. Nothing is cached: every verify()
 // and tokens_configured() asks the database, so a token created or revoked by another process
-// (`jointrigd token ...` while the daemon runs) counts at once. Never called from the tick.
+// (`jointrigd token ...` while the daemon runs) counts at once. The auth mode, though, is fixed
+// at construction (the daemon's http.auth): in AuthMode::tokens, revoking the last token leaves
+// every caller without rights rather than turning authentication off. Never called from the tick.
 
 #include <boost/json.hpp>
 #include <optional>
@@ -23,7 +25,8 @@ struct CreatedToken {
 
 class TokenStore : public web::Authenticator {
  public:
-  explicit TokenStore(db::Store& store) : store_(store) {}
+  explicit TokenStore(db::Store& store, web::AuthMode mode = web::AuthMode::tokens)
+      : store_(store), mode_(mode) {}
 
   /// Creates a token. Throws std::invalid_argument naming "name" (1-64 characters of
   /// [A-Za-z0-9_.-]) or "role" (viewer, operator, admin), db::Conflict if an active token has
@@ -34,11 +37,14 @@ class TokenStore : public web::Authenticator {
   /// All tokens (active and revoked) by name, without hashes or secrets.
   [[nodiscard]] std::vector<db::TokenRecord> list();
 
-  [[nodiscard]] bool tokens_configured() const override;
+  /// True while at least one active token exists (informational: it does not change the mode).
+  [[nodiscard]] bool tokens_configured() const;
+  [[nodiscard]] web::AuthMode mode() const override { return mode_; }
   [[nodiscard]] std::optional<Identity> verify(const std::string& token) const override;
 
  private:
   db::Store& store_;
+  web::AuthMode mode_;
 };
 
 /// Throws std::invalid_argument naming "name" unless 1-64 characters of [A-Za-z0-9_.-].

@@ -66,10 +66,13 @@ std::optional<double> seconds_param(const Request& r, const std::string& key) {
   try {
     std::size_t used = 0;
     const double v = std::stod(it->second, &used);
-    if (used != it->second.size() || !std::isfinite(v) || v < 0.0) throw std::invalid_argument("");
+    // Bounded so that it converts to a sample index (1e9 s is 31 years).
+    if (used != it->second.size() || !std::isfinite(v) || v < 0.0 || v > 1e9) {
+      throw std::invalid_argument("");
+    }
     return v;
   } catch (const std::exception&) {
-    throw ApiError::bad_request(key + " must be a non-negative number of seconds", key);
+    throw ApiError::bad_request(key + " must be a number of seconds in [0, 1e9]", key);
   }
 }
 

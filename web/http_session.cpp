@@ -1,9 +1,12 @@
 #include "web/http_session.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <boost/asio/dispatch.hpp>
 #include <boost/beast/websocket.hpp>
 
 #include "web/api_error.hpp"
+#include "web/request_guard.hpp"
 #include "web/static_files.hpp"
 #include "web/websocket_session.hpp"
 
@@ -14,19 +17,6 @@ namespace http = beast::http;
 
 namespace {
 
-struct Identified {
-  Role role = Role::none;
-  std::string name;
-  bool bad_token = false;
-};
-
-Identified identify(const std::string& token, const Authenticator& auth) {
-  if (!auth.tokens_configured()) return {Role::admin, "local", false};
-  if (token.empty()) return {};
-  if (auto id = auth.verify(token)) return {id->role, id->name, false};
-  return {Role::none, "", true};
-}
-
 std::string bearer(const http::request<http::string_body>& req) {
   const auto it = req.find(http::field::authorization);
   if (it == req.end()) return {};
@@ -35,9 +25,21 @@ std::string bearer(const http::request<http::string_body>& req) {
   return v.rfind(prefix, 0) == 0 ? v.substr(prefix.size()) : std::string();
 }
 
+bool mutating(http::verb v) {
+  return v != http::verb::get && v != http::verb::head && v != http::verb::options;
+}
+
+Response internal_error(const std::string& what) {
+  return error_response(500, "internal", "internal error: " + what);
+}
+
 }  // namespace
 
-Request to_request(const http::request<http::string_body>& req, const Authenticator& auth) {
+const char* auth_mode_name(AuthMode mode) {
+  return mode == AuthMode::tokens ? "tokens" : "none";
+}
+
+Request to_request(const http::request<http::string_body>& req) {
   Request r;
   r.method = req.method();
   r.target = std::string(req.target());
@@ -53,50 +55,180 @@ Request to_request(const http::request<http::string_body>& req, const Authentica
   if (const auto it = req.find(http::field::accept); it != req.end()) {
     r.accept = std::string(it->value());
   }
-  std::string token = bearer(req);
-  if (token.empty() && r.query.count("token") != 0) token = r.query.at("token");
-  const Identified id = identify(token, auth);
-  if (id.bad_token) throw ApiError(401, "unauthorized", "unknown or revoked token");
-  r.role = id.role;
-  r.caller = id.name;
   return r;
 }
 
-HttpSession::HttpSession(boost::asio::ip::tcp::socket&& socket, const ServerContext& ctx)
-    : stream_(std::move(socket)), ctx_(ctx) {}
+HttpSession::HttpSession(boost::asio::ip::tcp::socket&& socket, const ServerContext& ctx,
+                         ConnectionLimiter::Slot slot)
+    : stream_(std::move(socket)), ctx_(ctx), slot_(std::move(slot)) {
+  beast::error_code ec;
+  const auto endpoint = stream_.socket().remote_endpoint(ec);
+  if (!ec) peer_ = endpoint.address();
+}
 
 void HttpSession::run() {
   boost::asio::dispatch(stream_.get_executor(),
                         beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
 }
 
+void HttpSession::refuse(Response why) {
+  boost::asio::dispatch(stream_.get_executor(),
+                        [self = shared_from_this(), why = std::move(why)]() mutable {
+                          self->send(std::move(why), 11, false, false);
+                        });
+}
+
 void HttpSession::do_read() {
   parser_.emplace();
   parser_->body_limit(ctx_.options.body_limit_bytes);
   stream_.expires_after(ctx_.options.read_timeout);
+  http::async_read_header(stream_, buffer_, *parser_,
+                          beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+}
+
+bool HttpSession::answer_read_error(beast::error_code ec) {
+  if (ec.category() != http::make_error_code(http::error::bad_target).category() ||
+      ec == http::error::partial_message) {
+    return false;  // timeout, reset, or the client went away mid-message
+  }
+  if (ec == http::error::body_limit) {
+    reject(error_response(
+        413, "payload_too_large",
+        "request body exceeds " + std::to_string(ctx_.options.body_limit_bytes) + " bytes"));
+  } else if (ec == http::error::header_limit) {
+    reject(error_response(431, "header_too_large", "the request header is too large"));
+  } else {
+    reject(error_response(400, "bad_request", "malformed HTTP request: " + ec.message()));
+  }
+  return true;
+}
+
+void HttpSession::on_header(beast::error_code ec, std::size_t /*bytes*/) {
+  if (ec == http::error::end_of_stream) return do_close();
+  if (ec) {
+    answer_read_error(ec);
+    return;
+  }
+  try {
+    if (auto refusal = screen()) return reject(std::move(*refusal));
+  } catch (const ApiError& e) {
+    return reject(error_response(e.status, e.code, e.what(), e.field));
+  } catch (const std::exception& e) {
+    spdlog::error("http: {} {}: {}", http::to_string(parser_->get().method()), request_.path,
+                  e.what());
+    return reject(internal_error(e.what()));
+  } catch (...) {
+    return reject(internal_error("unknown exception"));
+  }
+  if (parser_->is_done()) return handle();
   http::async_read(stream_, buffer_, *parser_,
                    beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
 }
 
 void HttpSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
-  if (ec == http::error::end_of_stream) return do_close();
-  if (ec == http::error::body_limit) {
-    const Response e = error_response(
-        413, "payload_too_large",
-        "request body exceeds " + std::to_string(ctx_.options.body_limit_bytes) + " bytes");
-    http::response<http::string_body> res{http::status::payload_too_large, 11};
-    res.set(http::field::content_type, e.content_type);
-    res.keep_alive(false);
-    res.body() = e.body;
-    res.prepare_payload();
-    return send(std::move(res));
+  if (ec) {
+    answer_read_error(ec);
+    return;
   }
-  if (ec) return;  // timeout or reset: drop the connection
+  handle();
+}
 
-  auto req = parser_->release();
+std::optional<Response> HttpSession::screen() {
+  const auto& req = parser_->get();
+  const auto host = req.find(http::field::host);
+  if (host == req.end()) {
+    return error_response(400, "bad_request", "the Host header is required");
+  }
+  if (!host_allowed(host->value(), ctx_.bound, ctx_.options.host_names)) {
+    return error_response(421, "misdirected_request",
+                          "Host '" + std::string(host->value()) +
+                              "' is not a name of this server (see http.host_names)",
+                          "Host");
+  }
+  const bool upgrade = beast::websocket::is_upgrade(req);
+  if (mutating(req.method()) || upgrade) {
+    if (const auto origin = req.find(http::field::origin); origin != req.end()) {
+      if (!origin_allowed(origin->value(), host->value(), ctx_.options.allowed_origins)) {
+        return error_response(403, "forbidden_origin",
+                              "Origin '" + std::string(origin->value()) +
+                                  "' may not send this request (see http.allowed_origins)",
+                              "Origin");
+      }
+    }
+  }
+  const bool has_body = parser_->chunked() || parser_->content_length().value_or(0) > 0;
+  if (has_body) {
+    const auto type = req.find(http::field::content_type);
+    if (type == req.end() || !is_json_media_type(type->value())) {
+      return error_response(
+          415, "unsupported_media_type",
+          "a request body must be Content-Type: application/json (got " +
+              (type == req.end() ? std::string("none") : "'" + std::string(type->value()) + "'") +
+              ")",
+          "Content-Type");
+    }
+  }
+  request_ = to_request(req);
+  api_ = request_.path.starts_with("/api/");
+  return authenticate(has_body);
+}
+
+std::optional<Response> HttpSession::authenticate(bool has_body) {
+  request_.role = Role::none;
+  request_.caller.clear();
+  if (ctx_.auth.mode() == AuthMode::none) {
+    request_.role = Role::admin;
+    request_.caller = "local";
+    return std::nullopt;
+  }
+  const auto& req = parser_->get();
+  const bool upgrade = beast::websocket::is_upgrade(req);
+  std::string token = bearer(req);
+  // Browsers cannot set headers on a WebSocket: there, and only there, ?token= is accepted.
+  if (token.empty() && upgrade && request_.query.count("token") != 0) {
+    token = request_.query.at("token");
+  }
+  if (token.empty()) {
+    if (!has_body) return std::nullopt;  // the route decides: public, or 401
+    Response res = error_response(401, "unauthorized", "a bearer token is required");
+    res.headers.emplace_back("WWW-Authenticate", "Bearer");
+    return res;
+  }
+  const auto now = AuthThrottle::Clock::now();
+  if (const auto wait = ctx_.auth_throttle.blocked(peer_, now)) {
+    Response res = error_response(429, "too_many_requests",
+                                  "too many failed authentications from this address; retry in " +
+                                      std::to_string(wait->count()) + " s");
+    res.headers.emplace_back("Retry-After", std::to_string(wait->count()));
+    return res;
+  }
+  if (const auto id = ctx_.auth.verify(token)) {
+    ctx_.auth_throttle.succeeded(peer_);
+    request_.role = id->role;
+    request_.caller = id->name;
+    return std::nullopt;
+  }
+  const auto block = ctx_.auth_throttle.failed(peer_, now);
+  spdlog::warn("http: failed authentication from {}: unknown or revoked token ({} {})",
+               peer_.to_string(), http::to_string(req.method()), request_.path);
+  if (block) {
+    spdlog::warn("http: {} blocked from authenticating for {} s after {} failures",
+                 peer_.to_string(), block->count(), ctx_.options.auth_failures_allowed);
+  }
+  Response res = error_response(401, "unauthorized", "unknown or revoked token");
+  res.headers.emplace_back("WWW-Authenticate", "Bearer error=\"invalid_token\"");
+  return res;
+}
+
+void HttpSession::handle() {
+  auto& req = parser_->get();
+  request_.body = std::move(req.body());
+  const unsigned version = req.version();
+  const bool keep_alive = req.keep_alive();
+  const bool head = req.method() == http::verb::head;
   Response out;
   try {
-    Request r = to_request(req, ctx_.auth);
+    Request& r = request_;
     if (beast::websocket::is_upgrade(req)) {
       if (r.path != "/api/v1/stream") {
         out = error_response(404, "not_found", "no WebSocket at " + r.path);
@@ -104,8 +236,10 @@ void HttpSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
         out = error_response(401, "unauthorized", "a token is required for the stream");
       } else {
         beast::get_lowest_layer(stream_).expires_never();
-        std::make_shared<WebsocketSession>(std::move(stream_), ctx_.broadcaster)
-            ->run(std::move(req));
+        std::make_shared<WebsocketSession>(std::move(stream_), ctx_.broadcaster,
+                                           ctx_.options.websocket_message_limit_bytes,
+                                           std::move(slot_))
+            ->run(parser_->release());
         return;
       }
     } else if (r.path.rfind("/api/", 0) == 0) {
@@ -119,18 +253,18 @@ void HttpSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
     }
   } catch (const ApiError& e) {
     out = error_response(e.status, e.code, e.what(), e.field);
+  } catch (const std::exception& e) {
+    spdlog::error("http: {} {}: {}", http::to_string(req.method()), request_.path, e.what());
+    out = internal_error(e.what());
+  } catch (...) {
+    out = internal_error("unknown exception");
   }
+  send(std::move(out), version, keep_alive, head);
+}
 
-  http::response<http::string_body> res{static_cast<http::status>(out.status), req.version()};
-  res.set(http::field::server, "jointrigd");
-  res.set(http::field::content_type, out.content_type);
-  if (req.target().starts_with("/api/")) res.set(http::field::cache_control, "no-store");
-  for (const auto& [k, v] : out.headers) res.set(k, v);
-  res.keep_alive(req.keep_alive());
-  res.body() = std::move(out.body);
-  res.prepare_payload();
-  if (req.method() == http::verb::head) res.body().clear();
-  send(std::move(res));
+void HttpSession::reject(Response out) {
+  const auto& req = parser_->get();
+  send(std::move(out), req.version() == 10 ? 10 : 11, false, req.method() == http::verb::head);
 }
 
 std::optional<StaticFile> HttpSession::find_static(const std::string& path) const {
@@ -144,18 +278,32 @@ std::optional<StaticFile> HttpSession::find_static(const std::string& path) cons
   return load_static(ctx_.options.static_dir, path);
 }
 
-void HttpSession::send(http::response<http::string_body> res) {
-  auto sp = std::make_shared<http::response<http::string_body>>(std::move(res));
-  pending_ = sp;
+void HttpSession::send(Response out, unsigned version, bool keep_alive, bool head) {
+  auto res = std::make_shared<http::response<http::string_body>>(
+      static_cast<http::status>(out.status), version);
+  res->set(http::field::server, "jointrigd");
+  res->set(http::field::content_type, out.content_type);
+  if (out.status >= 400 || api_) {
+    res->set(http::field::cache_control, "no-store");
+  }
+  for (const auto& [k, v] : security_headers()) res->set(k, v);
+  for (const auto& [k, v] : out.headers) res->set(k, v);
+  res->keep_alive(keep_alive);
+  res->body() = std::move(out.body);
+  res->prepare_payload();
+  if (head) res->body().clear();
+  pending_ = res;
   http::async_write(
-      stream_, *sp,
-      beast::bind_front_handler(&HttpSession::on_write, shared_from_this(), sp->need_eof()));
+      stream_, *res,
+      beast::bind_front_handler(&HttpSession::on_write, shared_from_this(), res->need_eof()));
 }
 
 void HttpSession::on_write(bool close, beast::error_code ec, std::size_t /*bytes*/) {
   if (ec) return;
   pending_.reset();
   if (close) return do_close();
+  request_ = {};
+  api_ = false;
   do_read();
 }
 

@@ -1,8 +1,10 @@
 #pragma once
-// One HTTP connection: reads requests with a body limit and a read timeout, authenticates the
-// bearer token, answers from the Router or the static folder, and hands /api/v1/stream upgrades
-// to a WebsocketSession. Follows Beast's advanced_server example.
+// One HTTP connection: reads each request's header first and screens it (Host, Origin,
+// Content-Type, the bearer token with the per-address back-off) before it reads the body with a
+// body limit and a read timeout; answers from the Router or the static folder, and hands
+// /api/v1/stream upgrades to a WebsocketSession. Follows Beast's advanced_server example.
 
+#include <boost/asio/ip/address.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <memory>
@@ -15,13 +17,28 @@ namespace jointrig::web {
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(boost::asio::ip::tcp::socket&& socket, const ServerContext& ctx);
+  /// `slot` is the connection's place under the caps (held as long as the connection lives).
+  HttpSession(boost::asio::ip::tcp::socket&& socket, const ServerContext& ctx,
+              ConnectionLimiter::Slot slot);
   void run();
+  /// Answers `why` (e.g. 503 when the connection caps are reached) and closes.
+  void refuse(Response why);
 
  private:
   void do_read();
+  void on_header(boost::beast::error_code ec, std::size_t bytes);
   void on_read(boost::beast::error_code ec, std::size_t bytes);
-  void send(boost::beast::http::response<boost::beast::http::string_body> res);
+  /// The checks on the header; an answer if the request is refused.
+  std::optional<Response> screen();
+  /// The caller's identity from the header, or the refusal (401, 429).
+  std::optional<Response> authenticate(bool has_body);
+  void handle();
+  /// Answers a request whose body may be unread, and closes.
+  void reject(Response out);
+  /// Answers a read error that is the client's fault (400, 413, 431); false for a dropped
+  /// connection (timeout, reset).
+  bool answer_read_error(boost::beast::error_code ec);
+  void send(Response out, unsigned version, bool keep_alive, bool head);
   void on_write(bool close, boost::beast::error_code ec, std::size_t bytes);
   void do_close();
   [[nodiscard]] std::optional<StaticFile> find_static(const std::string& path) const;
@@ -29,13 +46,16 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   boost::beast::tcp_stream stream_;
   boost::beast::flat_buffer buffer_;
   const ServerContext& ctx_;
+  ConnectionLimiter::Slot slot_;
+  boost::asio::ip::address peer_;
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
+  Request request_;                // built from the header; the body is added once read
+  bool api_ = false;               // request_ is under /api/
   std::shared_ptr<void> pending_;  // the response being written
 };
 
-/// Builds the Router's Request from a Beast request, with the caller's identity. Throws ApiError
-/// for a malformed target.
-Request to_request(const boost::beast::http::request<boost::beast::http::string_body>& req,
-                   const Authenticator& auth);
+/// Builds the Router's Request from a Beast request, without the caller's identity (role
+/// none). Throws ApiError for a malformed target.
+Request to_request(const boost::beast::http::request<boost::beast::http::string_body>& req);
 
 }  // namespace jointrig::web

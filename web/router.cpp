@@ -30,10 +30,58 @@ std::optional<Role> parse_role(const std::string& s) {
   return std::nullopt;
 }
 
+namespace {
+
+// `s` with every byte that is not part of a well-formed UTF-8 sequence (RFC 3629: no overlong
+// forms, no surrogates, nothing above U+10FFFF) replaced by U+FFFD: error messages echo paths,
+// names and headers, and the JSON body must stay valid UTF-8.
+std::string valid_utf8(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  std::size_t i = 0;
+  while (i < s.size()) {
+    const auto b = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+    const unsigned char c = b(i);
+    std::size_t n = 0;
+    unsigned char lo = 0x80;
+    unsigned char hi = 0xBF;
+    if (c < 0x80) {
+      n = 1;
+    } else if (c >= 0xC2 && c <= 0xDF) {
+      n = 2;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+      n = 3;
+      if (c == 0xE0) lo = 0xA0;
+      if (c == 0xED) hi = 0x9F;
+    } else if (c >= 0xF0 && c <= 0xF4) {
+      n = 4;
+      if (c == 0xF0) lo = 0x90;
+      if (c == 0xF4) hi = 0x8F;
+    }
+    bool ok = n != 0 && i + n <= s.size();
+    for (std::size_t k = 1; ok && k < n; ++k) {
+      const unsigned char first_lo = k == 1 ? lo : 0x80;
+      const unsigned char first_hi = k == 1 ? hi : 0xBF;
+      ok = b(i + k) >= first_lo && b(i + k) <= first_hi;
+    }
+    if (ok) {
+      out.append(s, i, n);
+      i += n;
+    } else {
+      out += "\xEF\xBF\xBD";
+      ++i;
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
 Response error_response(unsigned status, const std::string& code, const std::string& message,
                         const std::string& field) {
-  boost::json::object err{{"code", code}, {"message", message}};
-  err["field"] = field.empty() ? boost::json::value(nullptr) : boost::json::value(field);
+  boost::json::object err{{"code", code}, {"message", valid_utf8(message)}};
+  err["field"] =
+      field.empty() ? boost::json::value(nullptr) : boost::json::value(valid_utf8(field));
   return Response::json(json_text(boost::json::object{{"error", err}}), status);
 }
 

@@ -1,10 +1,14 @@
 #include "web/server.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 #include <stdexcept>
 
 #include "web/http_session.hpp"
+#include "web/request_guard.hpp"
 #include "web/server_context.hpp"
 
 namespace jointrig::web {
@@ -14,11 +18,19 @@ using tcp = asio::ip::tcp;
 
 namespace {
 
+// accept() failures that last until something else closes a descriptor or frees memory: retry
+// after a pause instead of at once (which would spin a core).
+bool resource_exhausted(const boost::system::error_code& ec) {
+  namespace errc = boost::system::errc;
+  return ec == asio::error::no_descriptors || ec == errc::too_many_files_open_in_system ||
+         ec == asio::error::no_buffer_space || ec == asio::error::no_memory;
+}
+
 // Accepts connections and starts one HttpSession each, on its own strand.
 class Listener : public std::enable_shared_from_this<Listener> {
  public:
   Listener(asio::io_context& ioc, tcp::endpoint endpoint, const ServerContext& ctx)
-      : ioc_(ioc), acceptor_(asio::make_strand(ioc)), ctx_(ctx) {
+      : ioc_(ioc), acceptor_(asio::make_strand(ioc)), retry_(acceptor_.get_executor()), ctx_(ctx) {
     acceptor_.open(endpoint.protocol());
     acceptor_.set_option(asio::socket_base::reuse_address(true));
     acceptor_.bind(endpoint);
@@ -36,25 +48,79 @@ class Listener : public std::enable_shared_from_this<Listener> {
     acceptor_.async_accept(
         asio::make_strand(ioc_),
         [self = shared_from_this()](boost::system::error_code ec, tcp::socket socket) {
-          if (ec) {
-            if (ec == asio::error::operation_aborted) return;
-          } else {
-            std::make_shared<HttpSession>(std::move(socket), self->ctx_)->run();
-          }
-          self->do_accept();
+          self->on_accept(ec, std::move(socket));
         });
+  }
+
+  void on_accept(boost::system::error_code ec, tcp::socket socket) {
+    if (ec == asio::error::operation_aborted || !acceptor_.is_open()) return;
+    if (resource_exhausted(ec)) {
+      if (!exhausted_) {
+        spdlog::error(
+            "http: cannot accept connections: {}; retrying every {} ms (logged once "
+            "until it recovers)",
+            ec.message(), ctx_.options.accept_retry.count());
+      }
+      exhausted_ = true;
+      retry_.expires_after(ctx_.options.accept_retry);
+      retry_.async_wait([self = shared_from_this()](boost::system::error_code wait_ec) {
+        if (!wait_ec) self->do_accept();
+      });
+      return;
+    }
+    if (!ec) {
+      if (exhausted_) spdlog::info("http: accepting connections again");
+      exhausted_ = false;
+      start_session(std::move(socket));
+    }
+    do_accept();
+  }
+
+  void start_session(tcp::socket socket) {
+    boost::system::error_code ec;
+    const auto peer = socket.remote_endpoint(ec).address();
+    auto slot = ctx_.connections.acquire(peer);
+    if (slot) {
+      std::make_shared<HttpSession>(std::move(socket), ctx_, std::move(slot))->run();
+      return;
+    }
+    // Over a cap: a short 503 and close. Logged at most once a second, with the count.
+    ++refused_;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_refusal_log_ >= std::chrono::seconds(1)) {
+      spdlog::warn(
+          "http: refused {} connection(s), the latest from {}: the caps are {} in total "
+          "and {} per client address",
+          refused_, peer.to_string(), ctx_.options.max_connections,
+          ctx_.options.max_connections_per_client);
+      refused_ = 0;
+      last_refusal_log_ = now;
+    }
+    Response res = error_response(503, "unavailable", "too many connections; try again later");
+    res.headers.emplace_back("Retry-After", "1");
+    std::make_shared<HttpSession>(std::move(socket), ctx_, nullptr)->refuse(std::move(res));
   }
 
   asio::io_context& ioc_;
   tcp::acceptor acceptor_;
+  asio::steady_timer retry_;
   const ServerContext& ctx_;
+  bool exhausted_ = false;  // the last accept failed for want of descriptors or memory
+  std::size_t refused_ = 0;
+  std::chrono::steady_clock::time_point last_refusal_log_{};
 };
 
 }  // namespace
 
 struct HttpServer::Impl {
   Impl(ServerOptions o, const Router& r, const Authenticator& a, Broadcaster& b)
-      : ctx{std::move(o), r, a, b}, ioc(ctx.options.threads) {}
+      : connections(o.max_connections, o.max_connections_per_client),
+        auth_throttle({o.auth_failures_allowed, o.auth_failure_window, o.auth_block_initial,
+                       o.auth_block_max}),
+        ctx{std::move(o), r, a, b, connections, auth_throttle, {}},
+        ioc(ctx.options.threads) {}
+  ConnectionLimiter connections;
+  AuthThrottle auth_throttle;
   ServerContext ctx;
   asio::io_context ioc;
   std::shared_ptr<Listener> listener;
@@ -74,11 +140,12 @@ void HttpServer::start() {
   boost::system::error_code ec;
   const auto address = asio::ip::make_address(o.address, ec);
   if (ec) throw std::runtime_error("http.address: '" + o.address + "' is not an IP address");
-  if (!address.is_loopback() && !impl_->ctx.auth.tokens_configured()) {
-    throw std::runtime_error("http.address: refusing to bind " + o.address +
-                             " without access tokens; create one with "
-                             "`jointrigd token create --role admin` or bind 127.0.0.1");
+  if (!address.is_loopback() && impl_->ctx.auth.mode() != AuthMode::tokens) {
+    throw std::runtime_error("http.auth: refusing to bind " + o.address +
+                             " without access tokens; set http.auth = \"tokens\" (and create one "
+                             "with `jointrigd token create --role admin`) or bind 127.0.0.1");
   }
+  impl_->ctx.bound = address;
   try {
     impl_->listener =
         std::make_shared<Listener>(impl_->ioc, tcp::endpoint(address, o.port), impl_->ctx);
@@ -89,7 +156,19 @@ void HttpServer::start() {
   bound_port_ = impl_->listener->port();
   impl_->listener->run();
   for (int i = 0; i < std::max(1, o.threads); ++i) {
-    impl_->threads.emplace_back([this] { impl_->ioc.run(); });
+    impl_->threads.emplace_back([this] {
+      // A handler's exception must not end the thread (nor the process): log it and go on.
+      for (;;) {
+        try {
+          impl_->ioc.run();
+          return;
+        } catch (const std::exception& e) {
+          spdlog::error("http: a handler failed: {}", e.what());
+        } catch (...) {
+          spdlog::error("http: a handler failed with an unknown exception");
+        }
+      }
+    });
   }
 }
 

@@ -3,6 +3,14 @@
 // One strand per connection, a body size limit, a read timeout, and static files that cannot be
 // reached outside their folder. /api/... goes to the Router, /api/v1/stream upgrades to a
 // WebSocket fed by the Broadcaster, everything else is a static file.
+//
+// Each request's header is read and screened before its body (web/request_guard.hpp): Host
+// against the bound address and the configured names (DNS rebinding), Origin on every mutating
+// request and on the WebSocket upgrade (cross-site requests), Content-Type application/json on
+// every body, then the bearer token, with a per-address back-off after failed authentications.
+// Connections are capped in total and per client address; every answer carries the security
+// headers (CSP, X-Frame-Options, nosniff, Referrer-Policy). No exception of a handler ends the
+// process: it becomes a 500 with the JSON error body.
 
 #include <boost/asio/io_context.hpp>
 #include <chrono>
@@ -28,9 +36,31 @@ struct ServerOptions {
   /// Further folders served under a URL prefix, e.g. {"/vendor/uplot/", node_modules/uplot/dist}.
   std::vector<std::pair<std::string, std::filesystem::path>> static_mounts;
   int threads = 2;
+  /// Host names accepted in the Host header besides IP literals of the bound address (any IP
+  /// literal when bound to 0.0.0.0 or ::) and "localhost" (on a loopback or any-address bind).
+  std::vector<std::string> host_names;
+  /// Origins ("scheme://host[:port]") besides the server's own that may send mutating requests
+  /// and open the stream.
+  std::vector<std::string> allowed_origins;
+  std::size_t max_connections = 256;                 ///< open connections in total (WebSockets too)
+  std::size_t max_connections_per_client = 32;       ///< open connections per client IP address
+  std::size_t websocket_message_limit_bytes = 4096;  ///< inbound; the server ignores input
+  /// Failed authentications from one address within `auth_failure_window` that block it.
+  unsigned auth_failures_allowed = 10;
+  std::chrono::seconds auth_failure_window{60};
+  std::chrono::seconds auth_block_initial{1};  ///< the first block; doubles with each further one
+  std::chrono::seconds auth_block_max{300};
+  std::chrono::milliseconds accept_retry{100};  ///< wait after accept() fails (EMFILE, ENFILE)
 };
 
-/// Who the caller is. With no tokens configured (loopback only), every caller is an admin.
+/// How callers are identified; fixed at start.
+enum class AuthMode {
+  tokens,  ///< bearer tokens; without one a caller has Role::none (even with zero tokens)
+  none,    ///< every caller is an admin; loopback addresses only
+};
+const char* auth_mode_name(AuthMode mode);
+
+/// Who the caller is.
 class Authenticator {
  public:
   virtual ~Authenticator() = default;
@@ -38,8 +68,8 @@ class Authenticator {
     Role role;
     std::string name;
   };
-  /// True once at least one token exists.
-  [[nodiscard]] virtual bool tokens_configured() const = 0;
+  /// The mode chosen at start; it does not change while the server runs.
+  [[nodiscard]] virtual AuthMode mode() const = 0;
   /// The identity of a bearer token, or nullopt if unknown.
   [[nodiscard]] virtual std::optional<Identity> verify(const std::string& token) const = 0;
 };
@@ -53,7 +83,7 @@ class HttpServer {
   HttpServer& operator=(const HttpServer&) = delete;
 
   /// Binds and starts the threads. Throws std::runtime_error when the address cannot be bound,
-  /// or when it is not a loopback address and no tokens are configured.
+  /// or when it is not a loopback address and the authenticator is not in AuthMode::tokens.
   void start();
   void stop();
   [[nodiscard]] std::uint16_t port() const { return bound_port_; }

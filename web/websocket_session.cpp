@@ -7,8 +7,12 @@ namespace jointrig::web {
 
 namespace beast = boost::beast;
 
-WebsocketSession::WebsocketSession(beast::tcp_stream&& stream, Broadcaster& broadcaster)
-    : ws_(std::move(stream)), broadcaster_(broadcaster) {}
+WebsocketSession::WebsocketSession(beast::tcp_stream&& stream, Broadcaster& broadcaster,
+                                   std::size_t inbound_limit_bytes, ConnectionLimiter::Slot slot)
+    : ws_(std::move(stream)),
+      broadcaster_(broadcaster),
+      inbound_limit_bytes_(inbound_limit_bytes),
+      slot_(std::move(slot)) {}
 
 WebsocketSession::~WebsocketSession() {
   if (joined_) broadcaster_.leave(this);
@@ -27,7 +31,9 @@ void WebsocketSession::do_read() {
 }
 
 void WebsocketSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
-  if (ec) return;  // closed or failed: the session ends when the last handler returns
+  // Closed or failed (a message above the limit fails with message_too_big and closes): the
+  // session ends when the last handler returns.
+  if (ec) return;
   buffer_.consume(buffer_.size());
   do_read();
 }

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <regex>
 #include <stdexcept>
@@ -18,6 +19,10 @@ DaemonProcess::DaemonProcess(const std::string& binary, const std::filesystem::p
                              const std::vector<std::string>& args)
     : log_(db.string() + ".log") {
   std::vector<std::string> argv_s = {binary, "--db", db.string(), "--http", "127.0.0.1:0"};
+  // Without authentication unless the test chooses (--auth tokens).
+  if (std::find(args.begin(), args.end(), "--auth") == args.end()) {
+    argv_s.insert(argv_s.end(), {"--auth", "none"});
+  }
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::filesystem::remove(log_);  // before the fork: the wait below must not read an old log
   pid_ = fork();

@@ -133,7 +133,7 @@ class FakeLab : public LabApi {
 
 class Tokens : public Authenticator {
  public:
-  [[nodiscard]] bool tokens_configured() const override { return true; }
+  [[nodiscard]] AuthMode mode() const override { return AuthMode::tokens; }
   [[nodiscard]] std::optional<Identity> verify(const std::string& t) const override {
     if (t == "view") return Identity{Role::viewer, "ann"};
     if (t == "op") return Identity{Role::operator_, "bob"};
@@ -224,6 +224,8 @@ TEST_F(ApiTest, SamplesAsJsonAndCsvWithValidation) {
   expect_error(call("GET", "/api/v1/experiments/1/samples?decimate=0", "view"), 400, "decimate");
   expect_error(call("GET", "/api/v1/experiments/1/samples?t0_s=2&t1_s=1", "view"), 400, "t1_s");
   expect_error(call("GET", "/api/v1/experiments/1/samples?t0_s=-1", "view"), 400, "t0_s");
+  // Far beyond any run: it must not overflow the conversion to a sample index.
+  expect_error(call("GET", "/api/v1/experiments/1/samples?t0_s=1e300", "view"), 400, "t0_s");
   expect_error(call("GET", "/api/v1/experiments/1/samples?channels=bogus", "view"), 400,
                "channels");
   expect_error(call("GET", "/api/v1/experiments/5/samples", "view"), 404);

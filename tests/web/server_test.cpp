@@ -1,14 +1,21 @@
 #include "web/server.hpp"
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
+#include <atomic>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
 #include <boost/json.hpp>
 #include <filesystem>
 #include <fstream>
 #include <thread>
 
 #include "tests/support/http_client.hpp"
+#include "tests/web/raw_client.hpp"
 #include "web/api_error.hpp"
+#include "web/request_guard.hpp"
 #include "web/static_files.hpp"
 
 namespace jointrig::web {
@@ -18,9 +25,11 @@ namespace http = boost::beast::http;
 
 class FakeAuth : public Authenticator {
  public:
-  bool configured = true;
-  [[nodiscard]] bool tokens_configured() const override { return configured; }
+  AuthMode auth_mode = AuthMode::tokens;
+  bool fail = false;  // verify() throws, as the token store does on a database error
+  [[nodiscard]] AuthMode mode() const override { return auth_mode; }
   [[nodiscard]] std::optional<Identity> verify(const std::string& t) const override {
+    if (fail) throw std::runtime_error("database is locked");
     if (t == "v") return Identity{Role::viewer, "viewer-token"};
     if (t == "o") return Identity{Role::operator_, "operator-token"};
     if (t == "a") return Identity{Role::admin, "admin-token"};
@@ -46,7 +55,8 @@ class ServerTest : public ::testing::Test {
       if (r.params.at("id") != "1") throw ApiError::not_found("no thing " + r.params.at("id"));
       return Response::json(R"({"id":1,"caller":")" + r.caller + "\"}");
     });
-    router_.add(http::verb::post, "/api/v1/things", Role::operator_, [](const Request& r) {
+    router_.add(http::verb::post, "/api/v1/things", Role::operator_, [this](const Request& r) {
+      ++handled_;
       const auto v = boost::json::parse(r.body).as_object();
       if (!v.contains("name")) throw ApiError::bad_request("name is required", "name");
       return Response::json(r.body, 201);
@@ -58,6 +68,7 @@ class ServerTest : public ::testing::Test {
     std::ofstream(dir_ / "vendor" / "lib.js") << "// lib";
     o.static_mounts = {{"/vendor/lib/", dir_ / "vendor"}};
     o.body_limit_bytes = 1024;
+    configure(o);
     server_ = std::make_unique<HttpServer>(o, router_, auth_, broadcaster_);
     server_->start();
   }
@@ -65,6 +76,7 @@ class ServerTest : public ::testing::Test {
     server_->stop();
     std::filesystem::remove_all(dir_);
   }
+  virtual void configure(ServerOptions& /*o*/) {}
   test::HttpResult get(const std::string& target, const std::string& token = {}) {
     std::map<std::string, std::string> h;
     if (!token.empty()) h["Authorization"] = "Bearer " + token;
@@ -79,6 +91,7 @@ class ServerTest : public ::testing::Test {
   FakeAuth auth_;
   Broadcaster broadcaster_;
   std::unique_ptr<HttpServer> server_;
+  std::atomic<int> handled_{0};  // calls of POST /api/v1/things
 };
 
 TEST_F(ServerTest, PublicRouteAnswersWithoutToken) {
@@ -157,14 +170,10 @@ TEST_F(ServerTest, WebSocketReceivesBroadcasts) {
   EXPECT_EQ(got, (std::vector<std::string>{"one", "two"}));
 }
 
-TEST(ServerBind, RefusesNonLoopbackWithoutTokens) {
+TEST(ServerBind, RefusesNonLoopbackWithoutTokenMode) {
   Router router;
-  struct NoTokens : Authenticator {
-    [[nodiscard]] bool tokens_configured() const override { return false; }
-    [[nodiscard]] std::optional<Identity> verify(const std::string&) const override {
-      return std::nullopt;
-    }
-  } auth;
+  FakeAuth auth;
+  auth.auth_mode = AuthMode::none;
   Broadcaster b;
   ServerOptions o;
   o.address = "0.0.0.0";
@@ -178,10 +187,419 @@ TEST(ServerBind, RefusesNonLoopbackWithoutTokens) {
   }
 }
 
+// Token mode with no token at all (the last one revoked) still refuses anonymous callers; it
+// does not fall back to "everyone is admin", on loopback or elsewhere.
+TEST(ServerBind, TokenModeWithZeroTokensGivesNoRights) {
+  Router router;
+  router.add(http::verb::get, "/api/v1/secret", Role::viewer,
+             [](const Request&) { return Response::json("{}"); });
+  struct ZeroTokens : Authenticator {
+    [[nodiscard]] AuthMode mode() const override { return AuthMode::tokens; }
+    [[nodiscard]] std::optional<Identity> verify(const std::string&) const override {
+      return std::nullopt;
+    }
+  } auth;
+  Broadcaster b;
+  ServerOptions o;
+  o.address = "0.0.0.0";
+  o.port = 0;
+  HttpServer s(o, router, auth, b);
+  s.start();
+  EXPECT_EQ(test::http_request(s.port(), "GET", "/api/v1/secret").status, 401u);
+}
+
 TEST(Router, QueryDecodingRejectsMalformedEscapes) {
   EXPECT_EQ(parse_query("a=1&b=x%20y+z").at("b"), "x y z");
   EXPECT_THROW((void)parse_query("a=%zz"), ApiError);
   EXPECT_THROW((void)parse_query("a=%2"), ApiError);
+}
+
+// --- Hardening against browsers and hostile clients (issue 12, "The web API") ---------------
+
+using test::raw_body;
+using test::raw_status;
+using test::RawConnection;
+
+std::string host_header(unsigned short port) {
+  return "127.0.0.1:" + std::to_string(port);
+}
+
+TEST_F(ServerTest, ForeignHostIs421AndMissingHostIs400) {
+  auto r = test::http_request(server_->port(), "GET", "/api/v1/health", {},
+                              {{"Host", "rebind.evil.example:" + std::to_string(server_->port())}});
+  EXPECT_EQ(r.status, 421u);
+  EXPECT_EQ(error_of(r).at("code").as_string(), "misdirected_request");
+  for (const std::string ok : {"localhost", "LOCALHOST:8080", "127.0.0.1", "127.0.0.1:1"}) {
+    EXPECT_EQ(
+        test::http_request(server_->port(), "GET", "/api/v1/health", {}, {{"Host", ok}}).status,
+        200u)
+        << ok;
+  }
+  EXPECT_EQ(test::http_request(server_->port(), "GET", "/", {}, {{"Host", "10.0.0.1"}}).status,
+            421u);
+  RawConnection c(server_->port());
+  c.send("GET /api/v1/health HTTP/1.1\r\n\r\n");
+  EXPECT_EQ(raw_status(c.receive()), 400u);
+}
+
+class NamedServerTest : public ServerTest {
+ protected:
+  void configure(ServerOptions& o) override {
+    o.host_names = {"rig-3.lab.example"};
+    o.allowed_origins = {"https://portal.lab.example/"};
+  }
+};
+
+TEST_F(NamedServerTest, ConfiguredNamesAndOriginsAreAccepted) {
+  EXPECT_EQ(test::http_request(server_->port(), "GET", "/api/v1/health", {},
+                               {{"Host", "Rig-3.lab.example:8080"}})
+                .status,
+            200u);
+  const auto r =
+      test::http_request(server_->port(), "POST", "/api/v1/things", R"({"name":"x"})",
+                         {{"Authorization", "Bearer o"}, {"Origin", "https://portal.lab.example"}});
+  EXPECT_EQ(r.status, 201u);
+}
+
+TEST_F(ServerTest, BodyThatIsNotJsonIs415AndNeverReachesTheHandler) {
+  for (const std::string type :
+       {"text/plain", "application/x-www-form-urlencoded", "multipart/form-data; boundary=x"}) {
+    const auto r = test::http_request(server_->port(), "POST", "/api/v1/things", R"({"name":"x"})",
+                                      {{"Authorization", "Bearer o"}, {"Content-Type", type}});
+    EXPECT_EQ(r.status, 415u) << type;
+    EXPECT_EQ(error_of(r).at("code").as_string(), "unsupported_media_type");
+  }
+  EXPECT_EQ(handled_.load(), 0);
+  const auto r = test::http_request(
+      server_->port(), "POST", "/api/v1/things", R"({"name":"x"})",
+      {{"Authorization", "Bearer o"}, {"Content-Type", "Application/JSON; charset=utf-8"}});
+  EXPECT_EQ(r.status, 201u);
+}
+
+TEST_F(ServerTest, ForeignOriginMayNotMutateButSameOriginMay) {
+  auto r = test::http_request(server_->port(), "POST", "/api/v1/things", R"({"name":"x"})",
+                              {{"Authorization", "Bearer o"}, {"Origin", "http://evil.example"}});
+  EXPECT_EQ(r.status, 403u);
+  EXPECT_EQ(error_of(r).at("code").as_string(), "forbidden_origin");
+  r = test::http_request(server_->port(), "POST", "/api/v1/things", R"({"name":"x"})",
+                         {{"Authorization", "Bearer o"}, {"Origin", "null"}});
+  EXPECT_EQ(r.status, 403u);
+  EXPECT_EQ(handled_.load(), 0);
+  r = test::http_request(server_->port(), "POST", "/api/v1/things", R"({"name":"x"})",
+                         {{"Authorization", "Bearer o"},
+                          {"Host", host_header(server_->port())},
+                          {"Origin", "http://" + host_header(server_->port())}});
+  EXPECT_EQ(r.status, 201u);
+  // Reads are not mutations (and the browser keeps a foreign page from reading the answer).
+  EXPECT_EQ(test::http_request(server_->port(), "GET", "/api/v1/health", {},
+                               {{"Origin", "http://evil.example"}})
+                .status,
+            200u);
+}
+
+// With authentication off (loopback), a page on another site must not drive the daemon: a
+// "simple" cross-site POST (text/plain, no preflight) is refused before any handler runs.
+class NoAuthServerTest : public ServerTest {
+ protected:
+  void SetUp() override {
+    auth_.auth_mode = AuthMode::none;
+    ServerTest::SetUp();
+  }
+};
+
+TEST_F(NoAuthServerTest, CrossSiteSimplePostIsRefused) {
+  auto r = test::http_request(server_->port(), "POST", "/api/v1/things", R"({"name":"x"})",
+                              {{"Content-Type", "text/plain"}, {"Origin", "http://evil.example"}});
+  EXPECT_EQ(r.status, 403u);
+  r = test::http_request(server_->port(), "POST", "/api/v1/things", R"({"name":"x"})",
+                         {{"Content-Type", "text/plain"}});
+  EXPECT_EQ(r.status, 415u);
+  EXPECT_EQ(handled_.load(), 0);
+  r = test::http_request(server_->port(), "POST", "/api/v1/things", R"({"name":"x"})");
+  EXPECT_EQ(r.status, 201u);
+}
+
+TEST_F(ServerTest, EveryAnswerCarriesTheSecurityHeaders) {
+  for (const std::string target :
+       {"/", "/js/app.js", "/api/v1/health", "/api/v1/things/1", "/nowhere"}) {
+    const auto r = get(target);
+    EXPECT_NE(r.headers.at("Content-Security-Policy").find("default-src 'self'"), std::string::npos)
+        << target;
+    EXPECT_NE(r.headers.at("Content-Security-Policy").find("frame-ancestors 'none'"),
+              std::string::npos);
+    EXPECT_EQ(r.headers.at("X-Frame-Options"), "DENY");
+    EXPECT_EQ(r.headers.at("X-Content-Type-Options"), "nosniff");
+    EXPECT_EQ(r.headers.at("Referrer-Policy"), "no-referrer");
+  }
+  const auto r = test::http_request(server_->port(), "GET", "/", {}, {{"Host", "evil.example"}});
+  EXPECT_EQ(r.headers.at("X-Frame-Options"), "DENY");
+}
+
+namespace websocket = boost::beast::websocket;
+
+// A WebSocket to the server, its handshake with `origin` (none if empty); the handshake's
+// status in `status`.
+std::unique_ptr<websocket::stream<boost::beast::tcp_stream>> open_stream(
+    boost::asio::io_context& ioc, unsigned short port, const std::string& origin,
+    unsigned& status) {
+  auto ws = std::make_unique<websocket::stream<boost::beast::tcp_stream>>(ioc);
+  boost::beast::get_lowest_layer(*ws).connect({boost::asio::ip::make_address("127.0.0.1"), port});
+  ws->set_option(websocket::stream_base::decorator([origin](websocket::request_type& req) {
+    if (!origin.empty()) req.set(http::field::origin, origin);
+  }));
+  websocket::response_type res;
+  boost::beast::error_code ec;
+  ws->handshake(res, host_header(port), "/api/v1/stream?token=v", ec);
+  status = res.result_int();
+  timeval tv{5, 0};  // a bound for the reads below, not a timed assertion
+  ::setsockopt(boost::beast::get_lowest_layer(*ws).socket().native_handle(), SOL_SOCKET,
+               SO_RCVTIMEO, &tv, sizeof tv);
+  return ws;
+}
+
+TEST_F(ServerTest, WebSocketFromForeignOriginIsRefused) {
+  boost::asio::io_context ioc;
+  unsigned status = 0;
+  (void)open_stream(ioc, server_->port(), "http://evil.example", status);
+  EXPECT_EQ(status, 403u);
+  EXPECT_EQ(broadcaster_.sessions(), 0u);
+  (void)open_stream(ioc, server_->port(), "http://" + host_header(server_->port()), status);
+  EXPECT_EQ(status, 101u);
+}
+
+TEST_F(ServerTest, WebSocketClosesOnAnOversizedInboundMessage) {
+  boost::asio::io_context ioc;
+  unsigned status = 0;
+  auto ws = open_stream(ioc, server_->port(), "", status);
+  ASSERT_EQ(status, 101u);
+  for (int i = 0; i < 500 && broadcaster_.sessions() == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_EQ(broadcaster_.sessions(), 1u);
+  boost::beast::error_code ec;
+  ws->write(boost::asio::buffer(std::string(64 * 1024, 'x')), ec);
+  // The server fails the message (close code 1009) and drops the session; the client sees the
+  // close frame or, still writing, a reset.
+  for (int i = 0; i < 500 && broadcaster_.sessions() != 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(broadcaster_.sessions(), 0u);
+  boost::beast::flat_buffer buffer;
+  if (!ec) ws->read(buffer, ec);
+  EXPECT_TRUE(ec);
+  if (ec == websocket::error::closed) {
+    EXPECT_EQ(ws->reason().code, websocket::close_code::too_big);
+  }
+}
+
+TEST_F(ServerTest, TokenIsCheckedBeforeTheBodyIsRead) {
+  RawConnection c(server_->port());
+  // A large declared body that never comes: the answer must not wait for it.
+  c.send(
+      "POST /api/v1/things HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+      "Content-Length: 1000\r\n\r\n");
+  auto answer = c.receive();
+  EXPECT_EQ(raw_status(answer), 401u) << answer;
+  RawConnection bad(server_->port());
+  bad.send(
+      "POST /api/v1/things HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+      "Authorization: Bearer nonsense\r\nContent-Length: 1000\r\n\r\n");
+  answer = bad.receive();
+  EXPECT_EQ(raw_status(answer), 401u) << answer;
+}
+
+TEST_F(ServerTest, QueryTokenIsAcceptedOnlyOnTheWebSocketUpgrade) {
+  EXPECT_EQ(get("/api/v1/things/1?token=v").status, 401u);
+  EXPECT_EQ(get("/api/v1/things/1", "v").status, 200u);
+}
+
+class CappedServerTest : public ServerTest {
+ protected:
+  void configure(ServerOptions& o) override { o.max_connections_per_client = 2; }
+};
+
+TEST_F(CappedServerTest, ConnectionsOverThePerClientCapAre503) {
+  test::LogCapture log;
+  std::vector<std::unique_ptr<RawConnection>> idle;
+  for (int i = 0; i < 2; ++i) {
+    idle.push_back(std::make_unique<RawConnection>(server_->port()));
+    // The session is up once it answers; it then waits for the next request.
+    idle.back()->send("GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+    ASSERT_EQ(raw_status(idle.back()->receive()), 200u);
+  }
+  RawConnection third(server_->port());
+  third.send("GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  const std::string answer = third.receive();
+  EXPECT_EQ(raw_status(answer), 503u) << answer;
+  EXPECT_NE(answer.find("Retry-After: 1"), std::string::npos);
+  EXPECT_EQ(log.count("refused 1 connection(s), the latest from 127.0.0.1"), 1u) << log.text();
+  idle.clear();
+  // Once the idle ones are gone, a new connection is served (their sessions end on EOF).
+  unsigned status = 0;
+  for (int i = 0; i < 500 && status != 200; ++i) {
+    status = get("/api/v1/health").status;
+    if (status != 200) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(status, 200u);
+}
+
+class ThrottledServerTest : public ServerTest {
+ protected:
+  void configure(ServerOptions& o) override {
+    o.auth_failures_allowed = 3;
+    o.auth_block_initial = std::chrono::seconds(60);
+  }
+};
+
+TEST_F(ThrottledServerTest, RepeatedFailedAuthenticationIsBlockedAndLogged) {
+  test::LogCapture log;
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(get("/api/v1/things/1", "guess").status, 401u);
+  // Blocked now, even with a good token; the anonymous public routes still answer.
+  const auto r = get("/api/v1/things/1", "v");
+  EXPECT_EQ(r.status, 429u);
+  EXPECT_EQ(r.headers.at("Retry-After"), "60");
+  EXPECT_EQ(error_of(r).at("code").as_string(), "too_many_requests");
+  EXPECT_EQ(get("/api/v1/health").status, 200u);
+  EXPECT_EQ(log.count("failed authentication from 127.0.0.1"), 3u) << log.text();
+  EXPECT_EQ(log.count("127.0.0.1 blocked from authenticating for 60 s"), 1u) << log.text();
+}
+
+TEST(AuthThrottle, BlocksDoubleUpToTheMaximumAndExpire) {
+  AuthThrottle t({2, std::chrono::seconds(60), std::chrono::seconds(1), std::chrono::seconds(3)});
+  const auto a = boost::asio::ip::make_address("192.0.2.7");
+  const auto other = boost::asio::ip::make_address("192.0.2.8");
+  auto now = AuthThrottle::Clock::now();
+  EXPECT_FALSE(t.failed(a, now));
+  EXPECT_EQ(t.failed(a, now), std::chrono::seconds(1));
+  EXPECT_EQ(t.blocked(a, now), std::chrono::seconds(1));
+  EXPECT_FALSE(t.blocked(other, now));
+  now += std::chrono::seconds(2);
+  EXPECT_FALSE(t.blocked(a, now));
+  EXPECT_FALSE(t.failed(a, now));
+  EXPECT_EQ(t.failed(a, now), std::chrono::seconds(2));
+  EXPECT_FALSE(t.failed(a, now));
+  EXPECT_EQ(t.failed(a, now), std::chrono::seconds(3));  // capped
+  t.succeeded(a);
+  EXPECT_FALSE(t.blocked(a, now));
+  // One IPv6 /64 is one client.
+  const auto v6a = boost::asio::ip::make_address("2001:db8::1");
+  const auto v6b = boost::asio::ip::make_address("2001:db8::2");
+  EXPECT_FALSE(t.failed(v6a, now));
+  EXPECT_TRUE(t.failed(v6b, now));
+}
+
+TEST(RequestGuard, HostAndOriginRules) {
+  const auto loop = boost::asio::ip::make_address("127.0.0.1");
+  const auto any = boost::asio::ip::make_address("0.0.0.0");
+  EXPECT_TRUE(host_allowed("127.0.0.1:8080", loop, {}));
+  EXPECT_TRUE(host_allowed("localhost", loop, {}));
+  EXPECT_FALSE(host_allowed("127.0.0.2", loop, {}));
+  EXPECT_FALSE(host_allowed("evil.example", loop, {}));
+  EXPECT_FALSE(host_allowed("127.0.0.1:80x", loop, {}));
+  EXPECT_FALSE(host_allowed("", loop, {}));
+  EXPECT_TRUE(host_allowed("10.1.2.3:8080", any, {}));
+  EXPECT_TRUE(host_allowed("[::1]:8080", boost::asio::ip::make_address("::1"), {}));
+  EXPECT_FALSE(host_allowed("rig.lab", any, {}));
+  EXPECT_TRUE(host_allowed("RIG.lab:8080", any, {"rig.lab"}));
+  EXPECT_TRUE(origin_allowed("http://127.0.0.1:8080", "127.0.0.1:8080", {}));
+  EXPECT_TRUE(origin_allowed("http://rig.lab", "rig.lab:80", {}));
+  EXPECT_FALSE(origin_allowed("https://127.0.0.1:8080", "127.0.0.1:8080", {}));
+  EXPECT_FALSE(origin_allowed("http://127.0.0.1:8081", "127.0.0.1:8080", {}));
+  EXPECT_TRUE(origin_allowed("https://portal.lab", "127.0.0.1:8080", {"https://portal.lab/"}));
+  EXPECT_TRUE(is_json_media_type("application/json;charset=utf-8"));
+  EXPECT_FALSE(is_json_media_type("application/jsonx"));
+  EXPECT_FALSE(is_json_media_type("text/plain; application/json"));
+}
+
+// A database error in the token store (SQLite::Exception is a std::runtime_error) must not end
+// the process: it is a 500 with the JSON error body, and the server goes on answering.
+TEST_F(ServerTest, ErrorWhileAuthenticatingIs500AndTheServerLives) {
+  auth_.fail = true;
+  const auto r = get("/api/v1/things/1", "v");
+  EXPECT_EQ(r.status, 500u);
+  EXPECT_EQ(error_of(r).at("code").as_string(), "internal");
+  EXPECT_NE(std::string(error_of(r).at("message").as_string()).find("database is locked"),
+            std::string::npos);
+  auth_.fail = false;
+  EXPECT_EQ(get("/api/v1/things/1", "v").status, 200u);
+}
+
+TEST_F(ServerTest, InvalidUtf8IsNotEchoedRaw) {
+  const auto r = get("/api/v1/no%FF%C0%AFwhere");
+  EXPECT_EQ(r.status, 404u);
+  boost::system::error_code ec;
+  const auto v = boost::json::parse(r.body, ec);  // Boost.JSON rejects invalid UTF-8
+  ASSERT_FALSE(ec) << r.body;
+  EXPECT_NE(std::string(v.at("error").at("message").as_string()).find("\xEF\xBF\xBD"),
+            std::string::npos);
+  const Response e = error_response(400, "bad_request", "a\xE2\x82", "ch\xFF");
+  EXPECT_FALSE(boost::json::parse(e.body, ec).is_null()) << e.body;
+  EXPECT_FALSE(ec);
+  EXPECT_NE(e.body.find("\xE2\x82\xAC"), std::string::npos - 1);  // no accidental euro sign
+  EXPECT_EQ(e.body.find("\xE2\x82\""), std::string::npos);
+}
+
+TEST_F(ServerTest, MalformedHttpIsAnswered400Or431) {
+  RawConnection garbage(server_->port());
+  garbage.send("GARBAGE\r\n\r\n");
+  std::string answer = garbage.receive();
+  EXPECT_EQ(raw_status(answer), 400u) << answer;
+  EXPECT_EQ(boost::json::parse(raw_body(answer)).at("error").at("code").as_string(), "bad_request");
+  RawConnection big(server_->port());
+  big.send("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Big: " + std::string(16 * 1024, 'a') +
+           "\r\n\r\n");
+  answer = big.receive();
+  EXPECT_EQ(raw_status(answer), 431u) << answer.substr(0, 200);
+}
+
+int open_descriptors() {
+  int n = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator("/proc/self/fd")) ++n;
+  return n;
+}
+
+// When accept() fails for want of descriptors, the listener logs once and retries on a timer
+// (it spun a core before, silently), and serves again once descriptors are free.
+TEST(ServerAccept, RunningOutOfDescriptorsIsLoggedOnceAndRecovers) {
+  test::LogCapture log;
+  Router router;
+  router.add(http::verb::get, "/api/v1/health", Role::none,
+             [](const Request&) { return Response::json(R"({"ok":true})"); });
+  FakeAuth auth;
+  Broadcaster b;
+  ServerOptions o;
+  o.port = 0;
+  o.accept_retry = std::chrono::milliseconds(20);
+  HttpServer server(o, router, auth, b);
+  server.start();
+
+  rlimit old{};
+  ASSERT_EQ(getrlimit(RLIMIT_NOFILE, &old), 0);
+  rlimit low = old;
+  low.rlim_cur = static_cast<rlim_t>(open_descriptors() + 32);
+  ASSERT_EQ(setrlimit(RLIMIT_NOFILE, &low), 0);
+  const int client = ::socket(AF_INET, SOCK_STREAM, 0);
+  std::vector<int> filler;  // every free descriptor, so that the server's accept() fails
+  for (int fd = 0; (fd = ::open("/dev/null", O_RDONLY)) >= 0;) filler.push_back(fd);
+  ASSERT_GE(client, 0);
+  std::unique_ptr<RawConnection> conn;
+  try {
+    conn = std::make_unique<RawConnection>(server.port(), client);  // completes in the kernel
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+  }
+  const std::string line = "cannot accept connections";
+  for (int i = 0; i < 1000 && log.count(line) == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  for (const int fd : filler) ::close(fd);
+  ASSERT_EQ(setrlimit(RLIMIT_NOFILE, &old), 0);
+  EXPECT_EQ(log.count(line), 1u) << log.text();
+  ASSERT_TRUE(conn);
+  conn->send("GET /api/v1/health HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  EXPECT_EQ(raw_status(conn->receive()), 200u);
+  EXPECT_EQ(log.count(line), 1u);
+  EXPECT_EQ(log.count("accepting connections again"), 1u) << log.text();
 }
 
 }  // namespace
