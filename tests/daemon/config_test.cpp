@@ -131,5 +131,45 @@ TEST(Config, BadOptionsAndMissingFileAreNamed) {
             std::string::npos);
 }
 
+TEST(Config, HttpSecurityKeys) {
+  EXPECT_EQ(resolve_config({}).http_auth, web::AuthMode::tokens);  // secure by default
+  const DaemonConfig c = parse_config(R"(
+[http]
+address = "127.0.0.1:8080"
+auth = "none"
+host_names = ["rig-3.lab.example", "rig-3"]
+allowed_origins = ["https://portal.lab.example"]
+max_connections = 64
+max_connections_per_client = 4
+)",
+                                      "lab.toml");
+  EXPECT_EQ(c.http_auth, web::AuthMode::none);
+  EXPECT_EQ(c.http_host_names, (std::vector<std::string>{"rig-3.lab.example", "rig-3"}));
+  EXPECT_EQ(c.http_allowed_origins, (std::vector<std::string>{"https://portal.lab.example"}));
+  EXPECT_EQ(c.http_max_connections, 64u);
+  EXPECT_EQ(c.http_max_connections_per_client, 4u);
+  struct Case {
+    const char* text;
+    const char* key;
+  };
+  const Case cases[] = {
+      {"[http]\nauth = \"off\"\n", "http.auth"},
+      {"[http]\naddress = \"0.0.0.0:8080\"\nauth = \"none\"\n", "http.auth"},
+      {"[http]\nhost_names = \"rig\"\n", "http.host_names"},
+      {"[http]\nallowed_origins = [1]\n", "http.allowed_origins"},
+      {"[http]\nmax_connections = 0\n", "http.max_connections"},
+  };
+  for (const auto& k : cases) {
+    const std::string e = error_of([&] { parse_config(k.text, "x.toml"); });
+    EXPECT_NE(e.find(k.key), std::string::npos) << k.text << " -> " << e;
+  }
+  DaemonOptions o;
+  o.http_address = "0.0.0.0:8080";
+  o.http_auth = "none";
+  EXPECT_NE(error_of([&] { resolve_config(o); }).find("--auth"), std::string::npos);
+  o.http_auth = "sometimes";
+  EXPECT_NE(error_of([&] { resolve_config(o); }).find("--auth"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace jointrig

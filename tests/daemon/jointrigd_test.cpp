@@ -1,6 +1,7 @@
 // jointrigd end to end: a real daemon on a free loopback port with a temporary database,
 // driven over HTTP (tests/support/http_client.hpp). Slow-ish: paced experiments run in real time.
 
+#include <SQLiteCpp/SQLiteCpp.h>
 #include <gtest/gtest.h>
 
 #include <boost/json.hpp>
@@ -10,6 +11,7 @@
 #include <thread>
 
 #include "db/store.hpp"
+#include "tests/daemon/run_cli.hpp"
 #include "tests/support/daemon_process.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
@@ -355,6 +357,102 @@ TEST_F(JointrigdTest, UnstableRrcTripsOnInstabilityBeforeTheLimit) {
   for (const double v : s.at("tau_s_Nm")) peak = std::max(peak, std::abs(v));
   EXPECT_LT(peak, 30.0);
   EXPECT_GT(peak, 4.0);  // it did oscillate beyond the command
+}
+
+// --- The web API's hardening (issue 12) --------------------------------------------------------
+
+// `jointrigd token ARGS --db <the test's database>`: its stdout.
+std::string token_cli(const fs::path& db, const std::string& args) {
+  const auto r = test::run_command(std::string(JOINTRIGD_PATH) + " token " + args + " --db " +
+                                   db.string() + " 2>&1");
+  EXPECT_EQ(r.status, 0) << args << ": " << r.out;
+  return r.out;
+}
+
+test::HttpResult as(unsigned short port, const std::string& token, const std::string& method,
+                    const std::string& target, const std::string& body = {}) {
+  std::map<std::string, std::string> h;
+  if (!token.empty()) h["Authorization"] = "Bearer " + token;
+  return http_request(port, method, target, body, h);
+}
+
+// Revoking the last token used to turn authentication off: every caller became admin. In token
+// mode the daemon stays in token mode with zero tokens; only the local CLI can make a new one.
+TEST_F(JointrigdTest, TokenModeSurvivesRevokingTheLastToken) {
+  start({"--auth", "tokens", "--pace", "fast"});
+  const auto port = daemon_->port();
+  EXPECT_EQ(as(port, "", "GET", "/api/v1/experiments").status, 401u);
+  EXPECT_TRUE(call("GET", "/api/v1/health").at("auth").as_bool());
+  const std::string secret(
+      json::parse(token_cli(dir_ / "lab.db", "create --role admin --name owner --json"))
+          .at("token")
+          .as_string());
+  EXPECT_EQ(as(port, secret, "GET", "/api/v1/experiments").status, 200u);
+  token_cli(dir_ / "lab.db", "revoke owner");
+  EXPECT_EQ(as(port, "", "GET", "/api/v1/experiments").status, 401u);
+  EXPECT_EQ(as(port, secret, "GET", "/api/v1/experiments").status, 401u);
+  EXPECT_EQ(as(port, "", "POST", "/api/v1/tokens", R"({"name":"intruder","role":"admin"})").status,
+            401u);
+  EXPECT_TRUE(call("GET", "/api/v1/health").at("auth").as_bool());
+}
+
+TEST_F(JointrigdTest, NoAuthOnANonLoopbackAddressIsRefusedAtStart) {
+  const auto r =
+      test::run_command(std::string(JOINTRIGD_PATH) + " --db " + (dir_ / "lab.db").string() +
+                        " --http 0.0.0.0:0 --auth none --check 2>&1");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("--auth"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("loopback"), std::string::npos) << r.out;
+}
+
+// Without tokens (loopback), a page on any site could POST text/plain (no CORS preflight) and
+// submit, reset a trip, resume the queue or create a token. Each is refused; nothing changed.
+TEST_F(JointrigdTest, CrossSitePagesCannotDriveTheNoTokenDaemon) {
+  start({"--pace", "fast"});
+  const auto port = daemon_->port();
+  const std::string plan = read_file(source_dir() / "rigs" / "plans" / "backdrive.json");
+  const std::map<std::string, std::string> cross_site = {{"Origin", "http://evil.example"},
+                                                         {"Content-Type", "text/plain"}};
+  for (const auto& [target, body] : std::vector<std::pair<std::string, std::string>>{
+           {"/api/v1/experiments", plan},
+           {"/api/v1/reset", ""},
+           {"/api/v1/queue/resume", ""},
+           {"/api/v1/tokens", R"({"name":"x","role":"admin"})"}}) {
+    const auto r = http_request(port, "POST", target, body, cross_site);
+    EXPECT_EQ(r.status, 403u) << target << ": " << r.body;
+    // The same without Origin (a form from a sandboxed frame sends "null"; curl sends none):
+    // the body is still not JSON.
+    if (!body.empty()) {
+      EXPECT_EQ(http_request(port, "POST", target, body, {{"Content-Type", "text/plain"}}).status,
+                415u)
+          << target;
+    }
+  }
+  // DNS rebinding: the attacker's name resolving to 127.0.0.1.
+  EXPECT_EQ(http_request(port, "GET", "/api/v1/experiments", {},
+                         {{"Host", "rebind.evil.example:" + std::to_string(port)}})
+                .status,
+            421u);
+  EXPECT_EQ(call("GET", "/api/v1/experiments").at("total").as_int64(), 0);
+  EXPECT_EQ(call("GET", "/api/v1/tokens").at("tokens").as_array().size(), 0u);
+}
+
+// A database error while the token is checked (SQLite::Exception) ended the daemon through
+// std::terminate. It is a 500 with the JSON error body, and the daemon goes on.
+TEST_F(JointrigdTest, DatabaseErrorWhileAuthenticatingIs500) {
+  start({"--auth", "tokens", "--pace", "fast"});
+  const std::string secret(
+      json::parse(token_cli(dir_ / "lab.db", "create --role viewer --name v --json"))
+          .at("token")
+          .as_string());
+  {
+    SQLite::Database db((dir_ / "lab.db").string(), SQLite::OPEN_READWRITE);
+    db.exec("DROP TABLE tokens");
+  }
+  const auto r = as(daemon_->port(), secret, "GET", "/api/v1/experiments");
+  EXPECT_EQ(r.status, 500u) << r.body;
+  EXPECT_EQ(json::parse(r.body).at("error").at("code").as_string(), "internal");
+  EXPECT_EQ(call("GET", "/api/v1/health", {}, 200).at("status").as_string(), "ok");
 }
 
 }  // namespace

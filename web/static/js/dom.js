@@ -2,7 +2,8 @@
 
 /**
  * h('button', {class: 'primary', onclick: f, 'data-testid': 'x'}, 'Label', child, ...)
- * Attributes: "class", "style" (string), "on<event>" (listener), boolean true/false (present or
+ * Attributes: "class", "style" (string, set through the CSSOM: the Content-Security-Policy
+ * forbids inline style attributes), "on<event>" (listener), boolean true/false (present or
  * not), null/undefined (skipped), anything else set with setAttribute. Children: nodes, strings,
  * numbers, arrays (flattened), null/false (skipped).
  */
@@ -11,6 +12,7 @@ export function h(tag, attrs = {}, ...children) {
   for (const [k, v] of Object.entries(attrs || {})) {
     if (v === null || v === undefined || v === false) continue;
     if (k.startsWith('on') && typeof v === 'function') el.addEventListener(k.slice(2), v);
+    else if (k === 'style') el.style.cssText = String(v);
     else if (k === 'value' && 'value' in el) el.value = v;
     else if (k === 'checked' || k === 'selected' || k === 'disabled' || k === 'hidden') el[k] = Boolean(v);
     else if (v === true) el.setAttribute(k, '');
