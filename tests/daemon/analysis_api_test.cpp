@@ -44,7 +44,7 @@ class AnalysisApi : public ::testing::Test {
       viewer_ = new std::string(tokens.create("ann", "viewer").token);
       operator_ = new std::string(tokens.create("bob", "operator").token);
     }
-    daemon_ = new test::DaemonProcess(JOINTRIGD_PATH, db, {"--pace", "fast"});
+    daemon_ = new test::DaemonProcess(JOINTRIGD_PATH, db, {"--auth", "tokens", "--pace", "fast"});
   }
   static void TearDownTestSuite() {
     delete daemon_;
@@ -314,8 +314,7 @@ TEST_F(AnalysisApi, DesignIsTheDesignDocument) {
   spec.type = "errc_ltc";
   spec.options["Ken_Nm_rad"] = 5184.0;
   const RigProfile profile = load_profile("default");
-  EXPECT_EQ(r.body,
-            json_text(design_document(design_controller(spec, profile.plant), profile)));
+  EXPECT_EQ(r.body, json_text(design_document(design_controller(spec, profile.plant), profile)));
   expect_bad("design", R"({"controller":"dob","options":{"g_dm_rad_s":-1}})", "options.g_dm_rad_s");
   expect_bad("design", R"({"controller":"ttc_mnc","poles_rad_s":[1]})", "poles_rad_s");
   // Poles for a controller that places none are a 400 too, not silently ignored.
