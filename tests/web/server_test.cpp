@@ -351,9 +351,6 @@ std::unique_ptr<websocket::stream<boost::beast::tcp_stream>> open_stream(
   boost::beast::error_code ec;
   ws->handshake(res, host_header(port), "/api/v1/stream?token=v", ec);
   status = res.result_int();
-  timeval tv{5, 0};  // a bound for the reads below, not a timed assertion
-  ::setsockopt(boost::beast::get_lowest_layer(*ws).socket().native_handle(), SOL_SOCKET,
-               SO_RCVTIMEO, &tv, sizeof tv);
   return ws;
 }
 
@@ -385,7 +382,7 @@ TEST_F(ServerTest, WebSocketClosesOnAnOversizedInboundMessage) {
   }
   EXPECT_EQ(broadcaster_.sessions(), 0u);
   boost::beast::flat_buffer buffer;
-  if (!ec) ws->read(buffer, ec);
+  if (!ec && broadcaster_.sessions() == 0) ws->read(buffer, ec);  // else it would wait forever
   EXPECT_TRUE(ec);
   if (ec == websocket::error::closed) {
     EXPECT_EQ(ws->reason().code, websocket::close_code::too_big);
