@@ -121,6 +121,24 @@ void HttpSession::on_header(beast::error_code ec, std::size_t /*bytes*/) {
     return reject(internal_error("unknown exception"));
   }
   if (parser_->is_done()) return handle();
+  const auto expect = parser_->get().find(http::field::expect);
+  if (expect != parser_->get().end() && beast::iequals(expect->value(), "100-continue")) {
+    // The client waits for a go-ahead before it sends the body: the header has passed.
+    auto go = std::make_shared<http::response<http::empty_body>>(http::status::continue_,
+                                                                 parser_->get().version());
+    pending_ = go;
+    http::async_write(stream_, *go,
+                      [self = shared_from_this()](beast::error_code write_ec, std::size_t) {
+                        if (write_ec) return;
+                        self->pending_.reset();
+                        self->read_body();
+                      });
+    return;
+  }
+  read_body();
+}
+
+void HttpSession::read_body() {
   http::async_read(stream_, buffer_, *parser_,
                    beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
 }

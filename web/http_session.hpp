@@ -27,6 +27,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
  private:
   void do_read();
   void on_header(boost::beast::error_code ec, std::size_t bytes);
+  /// Reads the body of a screened request (after "100 Continue" when the client asked).
+  void read_body();
   void on_read(boost::beast::error_code ec, std::size_t bytes);
   /// The checks on the header; an answer if the request is refused.
   std::optional<Response> screen();

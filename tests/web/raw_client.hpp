@@ -61,6 +61,7 @@ class RawConnection {
       // One complete answer is enough when the server keeps the connection open.
       const auto end = out.find("\r\n\r\n");
       if (end != std::string::npos) {
+        if (out.rfind("HTTP/1.1 1", 0) == 0) return out;  // an interim answer has no body
         const auto cl = out.find("Content-Length: ");
         if (cl != std::string::npos && cl < end) {
           const std::size_t len = std::stoul(out.substr(cl + 16));

@@ -405,6 +405,27 @@ TEST_F(ServerTest, TokenIsCheckedBeforeTheBodyIsRead) {
   EXPECT_EQ(raw_status(answer), 401u) << answer;
 }
 
+// The header is screened first, so a client that asks (Expect: 100-continue, as curl does for
+// larger bodies) gets the go-ahead, or the refusal, before it sends the body.
+TEST_F(ServerTest, ExpectContinueGetsTheGoAheadAfterTheHeaderPassed) {
+  RawConnection c(server_->port());
+  const std::string body = R"({"name":"x"})";
+  c.send(
+      "POST /api/v1/things HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+      "Authorization: Bearer o\r\nExpect: 100-continue\r\nContent-Length: " +
+      std::to_string(body.size()) + "\r\n\r\n");
+  std::string answer = c.receive();
+  EXPECT_EQ(raw_status(answer), 100u) << answer;
+  c.send(body);
+  answer = c.receive();
+  EXPECT_EQ(raw_status(answer), 201u) << answer;
+  RawConnection refused(server_->port());
+  refused.send(
+      "POST /api/v1/things HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: text/plain\r\n"
+      "Authorization: Bearer o\r\nExpect: 100-continue\r\nContent-Length: 12\r\n\r\n");
+  EXPECT_EQ(raw_status(refused.receive()), 415u);
+}
+
 TEST_F(ServerTest, QueryTokenIsAcceptedOnlyOnTheWebSocketUpgrade) {
   EXPECT_EQ(get("/api/v1/things/1?token=v").status, 401u);
   EXPECT_EQ(get("/api/v1/things/1", "v").status, 200u);
