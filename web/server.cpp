@@ -29,7 +29,7 @@ bool resource_exhausted(const boost::system::error_code& ec) {
 // Accepts connections and starts one HttpSession each, on its own strand.
 class Listener : public std::enable_shared_from_this<Listener> {
  public:
-  Listener(asio::io_context& ioc, tcp::endpoint endpoint, const ServerContext& ctx)
+  Listener(asio::io_context& ioc, const tcp::endpoint& endpoint, const ServerContext& ctx)
       : ioc_(ioc), acceptor_(asio::make_strand(ioc)), retry_(acceptor_.get_executor()), ctx_(ctx) {
     acceptor_.open(endpoint.protocol());
     acceptor_.set_option(asio::socket_base::reuse_address(true));
