@@ -39,8 +39,9 @@ void WebsocketSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
 }
 
 void WebsocketSession::send(std::shared_ptr<const std::string> message) {
-  boost::asio::post(ws_.get_executor(), beast::bind_front_handler(&WebsocketSession::on_send,
-                                                                  shared_from_this(), message));
+  boost::asio::post(ws_.get_executor(),
+                    beast::bind_front_handler(&WebsocketSession::on_send, shared_from_this(),
+                                              std::move(message)));
 }
 
 void WebsocketSession::on_send(std::shared_ptr<const std::string> message) {
