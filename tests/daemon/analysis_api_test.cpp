@@ -44,7 +44,7 @@ class AnalysisApi : public ::testing::Test {
       viewer_ = new std::string(tokens.create("ann", "viewer").token);
       operator_ = new std::string(tokens.create("bob", "operator").token);
     }
-    daemon_ = new test::DaemonProcess(JOINTRIGD_PATH, db, {"--pace", "fast"});
+    daemon_ = new test::DaemonProcess(JOINTRIGD_PATH, db, {"--auth", "tokens", "--pace", "fast"});
   }
   static void TearDownTestSuite() {
     delete daemon_;
