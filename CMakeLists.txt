@@ -9,6 +9,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(JOINTRIG_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(JOINTRIG_BUILD_TESTS "Build unit tests" ON)
 option(JOINTRIG_BUILD_BENCHMARKS "Build Google Benchmarks" ON)
+set(JOINTRIG_TEST_SET "all" CACHE STRING "Tests to build: all, or threads (threads_tests only)")
 option(JOINTRIG_BUILD_FUZZERS "Build the libFuzzer targets (tests/fuzz; clang only)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)

@@ -31,6 +31,30 @@ function(jointrig_test_suite name folder)
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels})
 endfunction()
 
+# JOINTRIG_TEST_SET=threads (the tsan preset) builds only threads_tests: the tests of what
+# crosses threads (the loop and its thread, the SPSC queues, the timing statistics, the
+# supervisor's signals, the engine, the scheduler, the recorder, and the daemon's processes), so
+# that ThreadSanitizer runs where races can be, not over the whole numerical core again.
+if(JOINTRIG_TEST_SET STREQUAL "threads")
+  set(sources)
+  foreach(f rt_core/rt_loop rt_core/rt_thread rt_core/spsc rt_core/timing_stats
+            rt_core/supervisor daemon/engine daemon/scheduler daemon/recorder daemon/jointrigd)
+    list(APPEND sources ${CMAKE_CURRENT_SOURCE_DIR}/${f}_test.cpp)
+  endforeach()
+  add_executable(threads_tests ${sources})
+  target_link_libraries(threads_tests PRIVATE jointrig::daemon jointrig::rigs
+                                              jointrig::test_support GTest::gtest_main
+                                              GTest::gmock jointrig::warnings)
+  target_compile_definitions(threads_tests PRIVATE JOINTRIG_CLI_PATH="$<TARGET_FILE:jointrig>"
+                                                   JOINTRIGD_PATH="$<TARGET_FILE:jointrigd>"
+                                                   JOINTRIG_SOURCE_DIR_PATH="${PROJECT_SOURCE_DIR}")
+  add_dependencies(threads_tests jointrig jointrigd)
+  gtest_discover_tests(threads_tests DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS threads
+                                  ENVIRONMENT "JOINTRIG_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  return()
+endif()
+
 jointrig_test_suite(rt_core_tests rt_core jointrig::rt_core jointrig::rigs)
 jointrig_test_suite(rigs_tests rigs jointrig::rigs)
 jointrig_test_suite(db_tests db jointrig::db)
