@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -60,6 +61,7 @@ struct NewRun {
   std::string profile_snapshot;  ///< the rig profile as used (TOML or JSON text)
   std::string software_version;
   std::uint64_t seed = 0;
+  double period_s = 0.0;  ///< the run's own sample (control) period [s]; 0 while unknown
 };
 
 struct RunRecord {
@@ -81,6 +83,16 @@ struct SampleChunk {
   std::vector<double> data;
 };
 
+/// A window of a run's samples as Store::visit_samples hands it out: `count` consecutive samples
+/// from sample index `first_sample`, one column per channel asked for, in the order asked. The
+/// columns view the store's decoded chunk and are valid only during the visit.
+struct SampleWindow {
+  std::int64_t first_sample = 0;
+  std::size_t count = 0;
+  double period_s = 0.0;
+  std::vector<std::span<const double>> columns;
+};
+
 /// Timing statistics of one run [ns].
 struct TimingRecord {
   std::uint64_t ticks = 0;
@@ -98,6 +110,13 @@ struct TripRecord {
   std::uint64_t tick = 0;
   double value = 0.0;  ///< the offending value
   std::string time;    ///< set by the store
+};
+
+/// What a run left behind, written with its experiment's final state by Store::finish_run.
+struct RunResults {
+  std::string metrics_json;            ///< empty: none
+  std::optional<TimingRecord> timing;  ///< none: not written
+  std::optional<TripRecord> trip;      ///< none: no trip (its run_id is the run's)
 };
 
 struct Event {

@@ -111,7 +111,16 @@ ALTER TABLE timing ADD COLUMN recorded_frames INTEGER NOT NULL DEFAULT 0;
 ALTER TABLE timing ADD COLUMN dropped_frames  INTEGER NOT NULL DEFAULT 0;
 )sql";
 
-constexpr Migration kMigrations[] = {{1, kVersion1}, {2, kVersion2}, {3, kVersion3}};
+// The run's own sample period (a later profile may have another), filled in for the runs
+// before it from their stored chunks.
+constexpr std::string_view kVersion4 = R"sql(
+ALTER TABLE runs ADD COLUMN period_s REAL;
+UPDATE runs SET period_s = (SELECT s.period_s FROM samples AS s WHERE s.run_id = runs.id
+                            ORDER BY s.channel, s.chunk_index LIMIT 1);
+)sql";
+
+constexpr Migration kMigrations[] = {
+    {1, kVersion1}, {2, kVersion2}, {3, kVersion3}, {4, kVersion4}};
 
 void ensure_version_table(SQLite::Database& db) {
   db.exec(

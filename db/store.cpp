@@ -3,11 +3,16 @@
 #include <SQLiteCpp/Statement.h>
 #include <SQLiteCpp/Transaction.h>
 #include <sqlite3.h>
+#include <sys/statvfs.h>
 
 #include <algorithm>
 #include <bit>
+#include <cerrno>
 #include <cstring>
+#include <filesystem>
+#include <limits>
 #include <stdexcept>
+#include <unordered_map>
 
 #include "db/schema.hpp"
 
@@ -124,82 +129,265 @@ std::string encode_float64_le(const std::vector<double>& values) {
   return bytes;
 }
 
-std::vector<double> decode_float64_le(const void* bytes, std::size_t size) {
+void decode_float64_le_into(const void* bytes, std::size_t size, std::vector<double>& values) {
   if (size % 8 != 0) throw std::runtime_error("samples.data: blob size is not a multiple of 8");
   const auto* p = static_cast<const unsigned char*>(bytes);
-  std::vector<double> values(size / 8);
+  values.resize(size / 8);
   for (std::size_t i = 0; i < values.size(); ++i) {
     std::uint64_t u = 0;
     for (std::size_t b = 0; b < 8; ++b) u |= static_cast<std::uint64_t>(p[i * 8 + b]) << (8 * b);
     values[i] = std::bit_cast<double>(u);
   }
+}
+
+std::vector<double> decode_float64_le(const void* bytes, std::size_t size) {
+  std::vector<double> values;
+  decode_float64_le_into(bytes, size, values);
   return values;
 }
 
-Store::Store(const std::string& path)
-    : db_(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE | SQLite::OPEN_FULLMUTEX) {
-  db_.exec("PRAGMA foreign_keys = ON");
-  db_.setBusyTimeout(5000);
-  if (path != ":memory:") {
-    const std::string mode = db_.execAndGet("PRAGMA journal_mode = WAL").getString();
-    if (mode != "wal") throw std::runtime_error(path + ": cannot enable WAL (mode " + mode + ")");
-    db_.exec("PRAGMA synchronous = NORMAL");
+StoreError::StoreError(const std::string& path, const std::string& message, int code)
+    : SQLite::Exception("database " + path + ": " + message, code) {}
+
+// One SQLite connection and the hot statements prepared on it. Used by one thread at a time
+// (the writer under the writer mutex, a reader while leased).
+struct Store::Connection {
+  SQLite::Database db;
+  std::unordered_map<std::string_view, std::unique_ptr<SQLite::Statement>> statements;
+
+  Connection(const std::string& path, int flags) : db(path, flags) { db.setBusyTimeout(5000); }
+
+  // `sql` must be a string literal (it keys the cache). Reset before its next use.
+  SQLite::Statement& cached(std::string_view sql) {
+    auto& s = statements[sql];
+    if (!s) s = std::make_unique<SQLite::Statement>(db, std::string(sql));
+    return *s;
   }
-  migrate(db_);
+};
+
+namespace {
+
+// Resets a cached statement when the scope ends, however it ends: a statement left stepping
+// keeps its connection's read snapshot (and, on the writer, its transaction) open.
+class Reuse {
+ public:
+  explicit Reuse(SQLite::Statement& s) : s_(s) { s_.tryReset(); }
+  ~Reuse() { s_.tryReset(); }
+  Reuse(const Reuse&) = delete;
+  Reuse& operator=(const Reuse&) = delete;
+  SQLite::Statement& operator*() const { return s_; }
+  SQLite::Statement* operator->() const { return &s_; }
+
+ private:
+  SQLite::Statement& s_;
+};
+
+constexpr std::string_view kFindExperiment =
+    "SELECT id, type, plan, status, submitted_by, created_at, started_at, finished_at, "
+    "queue_position, rerun_of, message FROM experiments WHERE id = ?";
+constexpr std::string_view kInsertChunk =
+    "INSERT INTO samples(run_id, channel, chunk_index, first_sample, period_s, count, data) "
+    "VALUES (?, ?, ?, ?, ?, ?, ?)";
+constexpr std::string_view kFindToken =
+    "SELECT name, role, created_at, revoked_at FROM tokens WHERE hash = ? AND revoked_at IS NULL";
+constexpr std::string_view kCountTokens = "SELECT COUNT(*) FROM tokens WHERE revoked_at IS NULL";
+// The first chunk at or after a chunk index that ends after a sample and begins by another.
+constexpr std::string_view kNextChunk =
+    "SELECT chunk_index, first_sample, period_s, count, data FROM samples WHERE run_id = ?1 AND "
+    "channel = ?2 AND chunk_index >= ?3 AND first_sample + count > ?4 AND first_sample <= ?5 "
+    "ORDER BY chunk_index LIMIT 1";
+constexpr std::string_view kChunkAt =
+    "SELECT chunk_index, first_sample, period_s, count, data FROM samples WHERE run_id = ? AND "
+    "channel = ? AND chunk_index = ?";
+
+}  // namespace
+
+// A pooled read-only connection, returned to the pool when the lease ends.
+class Store::ReadLease {
+ public:
+  explicit ReadLease(Store& store) : store_(store) {
+    std::unique_lock lock(store_.pool_mutex_);
+    store_.reader_free_.wait(
+        lock, [&] { return !store_.idle_readers_.empty() || store_.readers_open_ < kMaxReaders; });
+    if (!store_.idle_readers_.empty()) {
+      connection_ = std::move(store_.idle_readers_.back());
+      store_.idle_readers_.pop_back();
+      return;
+    }
+    ++store_.readers_open_;
+    lock.unlock();
+    try {
+      connection_ = std::make_unique<Connection>(store_.path_,
+                                                 SQLite::OPEN_READONLY | SQLite::OPEN_FULLMUTEX);
+    } catch (...) {
+      lock.lock();
+      --store_.readers_open_;
+      store_.reader_free_.notify_one();
+      throw;
+    }
+  }
+  ~ReadLease() {
+    {
+      const std::lock_guard lock(store_.pool_mutex_);
+      store_.idle_readers_.push_back(std::move(connection_));
+    }
+    store_.reader_free_.notify_one();
+  }
+  ReadLease(const ReadLease&) = delete;
+  ReadLease& operator=(const ReadLease&) = delete;
+  Connection& connection() { return *connection_; }
+
+ private:
+  Store& store_;
+  std::unique_ptr<Connection> connection_;
+};
+
+template <class F>
+decltype(auto) Store::guarded(F&& f) {
+  try {
+    return f();
+  } catch (const StoreError&) {
+    throw;
+  } catch (const SQLite::Exception& e) {
+    throw StoreError(path_, e.what(), e.getErrorCode());
+  }
 }
 
+template <class F>
+decltype(auto) Store::read(F&& f) {
+  return guarded([&]() -> decltype(auto) {
+    if (memory_) {
+      const std::lock_guard lock(write_mutex_);
+      return f(*writer_);
+    }
+    ReadLease lease(*this);
+    return f(lease.connection());
+  });
+}
+
+template <class F>
+decltype(auto) Store::write(F&& f) {
+  return guarded([&]() -> decltype(auto) {
+    const std::lock_guard lock(write_mutex_);
+    return f(*writer_);
+  });
+}
+
+void Store::corrupt(const std::string& what) const {
+  throw StoreError(path_, what, SQLITE_CORRUPT);
+}
+
+Store::Store(const std::string& path) : path_(path), memory_(path == ":memory:") {
+  guarded([&] {
+    writer_ = std::make_unique<Connection>(
+        path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE | SQLite::OPEN_FULLMUTEX);
+    SQLite::Database& db = writer_->db;
+    db.exec("PRAGMA foreign_keys = ON");
+    // Before anything else reads the file: a corrupt page must not be met half-way through a
+    // migration or an API read.
+    std::string problems;
+    try {
+      SQLite::Statement check(db, "PRAGMA quick_check");
+      while (check.executeStep()) {
+        const std::string line = check.getColumn(0).getString();
+        if (line == "ok") continue;
+        if (!problems.empty()) problems += "; ";
+        problems += line;
+      }
+    } catch (const SQLite::Exception& e) {
+      problems = e.what();
+    }
+    if (!problems.empty()) {
+      corrupt("the database is corrupt (PRAGMA quick_check: " + problems +
+              "); restore it from a backup or move it aside");
+    }
+    if (!memory_) {
+      const std::string mode = db.execAndGet("PRAGMA journal_mode = WAL").getString();
+      if (mode != "wal") throw SQLite::Exception("cannot enable WAL (mode " + mode + ")");
+      db.exec("PRAGMA synchronous = NORMAL");
+    }
+    migrate(db);
+  });
+}
+
+Store::~Store() = default;
+
 int Store::schema_version() {
-  const std::lock_guard lock(mutex_);
-  return db::schema_version(db_);
+  return read([](Connection& c) { return db::schema_version(c.db); });
 }
 
 std::string Store::journal_mode() {
-  const std::lock_guard lock(mutex_);
-  return db_.execAndGet("PRAGMA journal_mode").getString();
+  return write([](Connection& c) { return c.db.execAndGet("PRAGMA journal_mode").getString(); });
 }
 
 std::string Store::integrity_check() {
-  const std::lock_guard lock(mutex_);
-  return db_.execAndGet("PRAGMA integrity_check").getString();
+  return read([](Connection& c) { return c.db.execAndGet("PRAGMA integrity_check").getString(); });
+}
+
+std::optional<std::uint64_t> Store::free_bytes() const {
+  if (memory_) return std::nullopt;
+  std::filesystem::path dir = std::filesystem::absolute(path_).parent_path();
+  struct statvfs fs {};
+  if (::statvfs(dir.c_str(), &fs) != 0) {
+    throw StoreError(path_,
+                     "cannot read the free space of " + dir.string() + ": " + std::strerror(errno),
+                     SQLITE_IOERR);
+  }
+  return static_cast<std::uint64_t>(fs.f_bavail) * static_cast<std::uint64_t>(fs.f_frsize);
+}
+
+std::int64_t Store::page_count() {
+  return write([](Connection& c) { return c.db.execAndGet("PRAGMA page_count").getInt64(); });
+}
+
+void Store::set_writer_pragma(std::string_view name, std::int64_t value) {
+  if (name != "max_page_count" && name != "query_only") {
+    throw std::invalid_argument("name: only max_page_count and query_only may be set");
+  }
+  write([&](Connection& c) {
+    c.db.exec("PRAGMA " + std::string(name) + " = " + std::to_string(value));
+  });
 }
 
 std::int64_t Store::add_experiment(const NewExperiment& e) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  SQLite::Statement q(db_, std::string("INSERT INTO experiments(type, plan, status, submitted_by, "
-                                       "created_at, queue_position, rerun_of) VALUES (?, ?, "
-                                       "'queued', ?, ") +
-                               kNow +
-                               ", (SELECT COALESCE(MAX(queue_position) + 1, 0) FROM experiments "
-                               "WHERE status = 'queued'), ?)");
-  q.bind(1, e.type);
-  q.bind(2, e.plan_json);
-  q.bind(3, e.submitted_by);
-  if (e.rerun_of) {
-    q.bind(4, *e.rerun_of);
-  } else {
-    q.bind(4);
-  }
-  q.exec();
-  const std::int64_t id = db_.getLastInsertRowid();
-  insert_event(db_, "submitted",
-               e.type + (e.rerun_of ? " (re-run of " + std::to_string(*e.rerun_of) + ")" : ""), id);
-  tx.commit();
-  return id;
+  return write([&](Connection& c) {
+    SQLite::Database& db = c.db;
+    SQLite::Transaction tx(db);
+    SQLite::Statement q(db, std::string("INSERT INTO experiments(type, plan, status, "
+                                        "submitted_by, created_at, queue_position, rerun_of) "
+                                        "VALUES (?, ?, 'queued', ?, ") +
+                                kNow +
+                                ", (SELECT COALESCE(MAX(queue_position) + 1, 0) FROM "
+                                "experiments WHERE status = 'queued'), ?)");
+    q.bind(1, e.type);
+    q.bind(2, e.plan_json);
+    q.bind(3, e.submitted_by);
+    if (e.rerun_of) {
+      q.bind(4, *e.rerun_of);
+    } else {
+      q.bind(4);
+    }
+    q.exec();
+    const std::int64_t id = db.getLastInsertRowid();
+    insert_event(db, "submitted",
+                 e.type + (e.rerun_of ? " (re-run of " + std::to_string(*e.rerun_of) + ")" : ""),
+                 id);
+    tx.commit();
+    return id;
+  });
 }
 
 std::optional<ExperimentRecord> Store::find_experiment(std::int64_t id) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(
-      db_, std::string("SELECT ") + kExperimentColumns + " FROM experiments WHERE id = ?");
-  q.bind(1, id);
-  if (!q.executeStep()) return std::nullopt;
-  return read_experiment(q);
+  return read([&](Connection& c) -> std::optional<ExperimentRecord> {
+    const Reuse q(c.cached(kFindExperiment));
+    q->bind(1, id);
+    if (!q->executeStep()) return std::nullopt;
+    return read_experiment(*q);
+  });
 }
 
 std::int64_t Store::revision() {
-  const std::lock_guard lock(mutex_);
-  return sqlite3_total_changes64(db_.getHandle());
+  return sqlite3_total_changes64(writer_->db.getHandle());
 }
 
 ExperimentRecord Store::experiment(std::int64_t id) {
@@ -209,50 +397,56 @@ ExperimentRecord Store::experiment(std::int64_t id) {
 }
 
 std::vector<ExperimentRecord> Store::experiments(std::int64_t limit) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, std::string("SELECT ") + kExperimentColumns +
-                               " FROM experiments ORDER BY id DESC LIMIT ?");
-  q.bind(1, limit);
-  return read_experiments(q);
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db, std::string("SELECT ") + kExperimentColumns +
+                                  " FROM experiments ORDER BY id DESC LIMIT ?");
+    q.bind(1, limit);
+    return read_experiments(q);
+  });
 }
 
 ExperimentPage Store::experiment_page(const ExperimentFilter& f) {
-  const std::lock_guard lock(mutex_);
-  const std::string where =
-      " FROM experiments WHERE (?1 IS NULL OR status = ?1) AND "
-      "(?2 IS NULL OR type = ?2)";
-  const auto bind_filter = [&](SQLite::Statement& q) {
-    if (f.status) q.bind(1, std::string(to_string(*f.status)));
-    if (f.type) q.bind(2, *f.type);
-  };
-  // Under the mutex nothing writes between the count and the page.
-  SQLite::Statement count(db_, "SELECT COUNT(*)" + where);
-  bind_filter(count);
-  ExperimentPage page;
-  if (count.executeStep()) page.total = count.getColumn(0).getInt64();
-  SQLite::Statement q(db_, std::string("SELECT ") + kExperimentColumns + where +
-                               " ORDER BY id DESC LIMIT ?3 OFFSET ?4");
-  bind_filter(q);
-  q.bind(3, f.limit);
-  q.bind(4, f.offset);
-  page.items = read_experiments(q);
-  return page;
+  return read([&](Connection& c) {
+    const std::string where =
+        " FROM experiments WHERE (?1 IS NULL OR status = ?1) AND "
+        "(?2 IS NULL OR type = ?2)";
+    const auto bind_filter = [&](SQLite::Statement& q) {
+      if (f.status) q.bind(1, std::string(to_string(*f.status)));
+      if (f.type) q.bind(2, *f.type);
+    };
+    // One read transaction: the count and the page see the same snapshot.
+    SQLite::Transaction snapshot(c.db);
+    SQLite::Statement count(c.db, "SELECT COUNT(*)" + where);
+    bind_filter(count);
+    ExperimentPage page;
+    if (count.executeStep()) page.total = count.getColumn(0).getInt64();
+    SQLite::Statement q(c.db, std::string("SELECT ") + kExperimentColumns + where +
+                                  " ORDER BY id DESC LIMIT ?3 OFFSET ?4");
+    bind_filter(q);
+    q.bind(3, f.limit);
+    q.bind(4, f.offset);
+    page.items = read_experiments(q);
+    snapshot.commit();
+    return page;
+  });
 }
 
 std::vector<ExperimentRecord> Store::queue() {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, std::string("SELECT ") + kExperimentColumns +
-                               " FROM experiments WHERE status = 'queued' "
-                               "ORDER BY queue_position, id");
-  return read_experiments(q);
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db, std::string("SELECT ") + kExperimentColumns +
+                                  " FROM experiments WHERE status = 'queued' "
+                                  "ORDER BY queue_position, id");
+    return read_experiments(q);
+  });
 }
 
 std::vector<ExperimentRecord> Store::with_status(ExperimentStatus status) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, std::string("SELECT ") + kExperimentColumns +
-                               " FROM experiments WHERE status = ? ORDER BY id");
-  q.bind(1, std::string(to_string(status)));
-  return read_experiments(q);
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db, std::string("SELECT ") + kExperimentColumns +
+                                  " FROM experiments WHERE status = ? ORDER BY id");
+    q.bind(1, std::string(to_string(status)));
+    return read_experiments(q);
+  });
 }
 
 namespace {
@@ -285,208 +479,15 @@ bool apply_transition(SQLite::Database& db, std::int64_t id, ExperimentStatus fr
   return true;
 }
 
-}  // namespace
-
-bool Store::transition(std::int64_t id, ExperimentStatus from, ExperimentStatus to,
-                       const std::string& message) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  if (!apply_transition(db_, id, from, to, message)) return false;
-  tx.commit();
-  return true;
-}
-
-std::optional<std::int64_t> Store::start_experiment(std::int64_t id, const NewRun& run) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  if (!apply_transition(db_, id, ExperimentStatus::queued, ExperimentStatus::running, {})) {
-    return std::nullopt;
-  }
-  SQLite::Statement q(db_, std::string("INSERT INTO runs(experiment_id, gains, profile, "
-                                       "software_version, seed, started_at) VALUES (?, ?, ?, ?, "
-                                       "?, ") +
-                               kNow + ")");
-  q.bind(1, id);
-  q.bind(2, run.gains_json);
-  q.bind(3, run.profile_snapshot);
-  q.bind(4, run.software_version);
-  q.bind(5, static_cast<std::int64_t>(run.seed));
-  q.exec();
-  const std::int64_t run_id = db_.getLastInsertRowid();
-  tx.commit();
-  return run_id;
-}
-
-void Store::reorder_queue(const std::vector<std::int64_t>& ids) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  std::vector<std::int64_t> queued;
-  {
-    SQLite::Statement q(db_, "SELECT id FROM experiments WHERE status = 'queued'");
-    while (q.executeStep()) queued.push_back(q.getColumn(0).getInt64());
-  }
-  std::vector<std::int64_t> wanted = ids;
-  std::sort(queued.begin(), queued.end());
-  std::sort(wanted.begin(), wanted.end());
-  if (queued != wanted) throw Conflict("queue order must list exactly the queued experiments");
-  SQLite::Statement q(db_, "UPDATE experiments SET queue_position = ? WHERE id = ?");
-  for (std::size_t i = 0; i < ids.size(); ++i) {
-    q.bind(1, static_cast<std::int64_t>(i));
-    q.bind(2, ids[i]);
-    q.exec();
-    q.reset();
-  }
-  insert_event(db_, "queue", "queue reordered", std::nullopt);
-  tx.commit();
-}
-
-std::vector<std::int64_t> Store::interrupt_running(const std::string& message) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  std::vector<std::int64_t> ids;
-  {
-    SQLite::Statement q(db_, "SELECT id FROM experiments WHERE status = 'running' ORDER BY id");
-    while (q.executeStep()) ids.push_back(q.getColumn(0).getInt64());
-  }
-  for (const auto id : ids) {
-    apply_transition(db_, id, ExperimentStatus::running, ExperimentStatus::interrupted, message);
-  }
-  tx.commit();
-  return ids;
-}
-
-namespace {
-RunRecord read_run(SQLite::Statement& q) {
-  RunRecord r;
-  r.id = q.getColumn(0).getInt64();
-  r.experiment_id = q.getColumn(1).getInt64();
-  r.info.gains_json = text(q.getColumn(2));
-  r.info.profile_snapshot = text(q.getColumn(3));
-  r.info.software_version = text(q.getColumn(4));
-  r.info.seed = static_cast<std::uint64_t>(q.getColumn(5).getInt64());
-  r.started_at = text(q.getColumn(6));
-  r.finished_at = text(q.getColumn(7));
-  return r;
-}
-constexpr const char* kRunColumns =
-    "id, experiment_id, gains, profile, software_version, seed, started_at, finished_at";
-}  // namespace
-
-std::vector<RunRecord> Store::runs(std::int64_t experiment_id) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(
-      db_, std::string("SELECT ") + kRunColumns + " FROM runs WHERE experiment_id = ? ORDER BY id");
-  q.bind(1, experiment_id);
-  std::vector<RunRecord> out;
-  while (q.executeStep()) out.push_back(read_run(q));
-  return out;
-}
-
-RunRecord Store::run(std::int64_t run_id) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, std::string("SELECT ") + kRunColumns + " FROM runs WHERE id = ?");
-  q.bind(1, run_id);
-  if (!q.executeStep()) throw NotFound("run " + std::to_string(run_id) + " does not exist");
-  return read_run(q);
-}
-
-void Store::update_run(std::int64_t run_id, const NewRun& info) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_,
-                      "UPDATE runs SET gains = ?, profile = ?, software_version = ?, seed = ? "
-                      "WHERE id = ?");
-  q.bind(1, info.gains_json);
-  q.bind(2, info.profile_snapshot);
-  q.bind(3, info.software_version);
-  q.bind(4, static_cast<std::int64_t>(info.seed));
-  q.bind(5, run_id);
-  if (q.exec() == 0) throw NotFound("run " + std::to_string(run_id) + " does not exist");
-}
-
-void Store::finish_run(std::int64_t run_id) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, std::string("UPDATE runs SET finished_at = ") + kNow +
-                               " WHERE id = ? AND finished_at IS NULL");
-  q.bind(1, run_id);
-  q.exec();
-}
-
-void Store::write_chunks(const std::vector<SampleChunk>& chunks) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  SQLite::Statement q(db_,
-                      "INSERT INTO samples(run_id, channel, chunk_index, first_sample, period_s, "
-                      "count, data) VALUES (?, ?, ?, ?, ?, ?, ?)");
-  for (const SampleChunk& c : chunks) {
-    const std::string blob = encode_float64_le(c.data);
-    q.bind(1, c.run_id);
-    q.bind(2, c.channel);
-    q.bind(3, c.chunk_index);
-    q.bind(4, c.first_sample);
-    q.bind(5, c.period_s);
-    q.bind(6, static_cast<std::int64_t>(c.data.size()));
-    q.bind(7, blob.data(), static_cast<int>(blob.size()));
-    q.exec();
-    q.reset();
-  }
-  tx.commit();
-}
-
-std::vector<SampleChunk> Store::chunks(std::int64_t run_id, const std::string& channel) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_,
-                      "SELECT chunk_index, first_sample, period_s, count, data FROM samples "
-                      "WHERE run_id = ? AND channel = ? ORDER BY chunk_index");
-  q.bind(1, run_id);
-  q.bind(2, channel);
-  std::vector<SampleChunk> out;
-  while (q.executeStep()) {
-    SampleChunk c;
-    c.run_id = run_id;
-    c.channel = channel;
-    c.chunk_index = q.getColumn(0).getInt64();
-    c.first_sample = q.getColumn(1).getInt64();
-    c.period_s = q.getColumn(2).getDouble();
-    const SQLite::Column data = q.getColumn(4);
-    c.data = decode_float64_le(data.getBlob(), static_cast<std::size_t>(data.getBytes()));
-    if (static_cast<std::int64_t>(c.data.size()) != q.getColumn(3).getInt64()) {
-      throw std::runtime_error("samples: chunk " + std::to_string(c.chunk_index) + " of " +
-                               channel + " holds a different number of samples than its count");
-    }
-    out.push_back(std::move(c));
-  }
-  return out;
-}
-
-std::vector<std::string> Store::channels(std::int64_t run_id) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_,
-                      "SELECT DISTINCT channel FROM samples WHERE run_id = ? ORDER BY channel");
-  q.bind(1, run_id);
-  std::vector<std::string> out;
-  while (q.executeStep()) out.push_back(q.getColumn(0).getString());
-  return out;
-}
-
-void Store::set_metrics(std::int64_t run_id, const std::string& metrics_json) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, "INSERT OR REPLACE INTO metrics(run_id, metrics) VALUES (?, ?)");
+void insert_metrics(SQLite::Database& db, std::int64_t run_id, const std::string& metrics_json) {
+  SQLite::Statement q(db, "INSERT OR REPLACE INTO metrics(run_id, metrics) VALUES (?, ?)");
   q.bind(1, run_id);
   q.bind(2, metrics_json);
   q.exec();
 }
 
-std::optional<std::string> Store::metrics(std::int64_t run_id) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, "SELECT metrics FROM metrics WHERE run_id = ?");
-  q.bind(1, run_id);
-  if (!q.executeStep()) return std::nullopt;
-  return q.getColumn(0).getString();
-}
-
-void Store::set_timing(std::int64_t run_id, const TimingRecord& t) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_,
+void insert_timing(SQLite::Database& db, std::int64_t run_id, const TimingRecord& t) {
+  SQLite::Statement q(db,
                       "INSERT OR REPLACE INTO timing(run_id, ticks, overruns, latency_p50_ns, "
                       "latency_p99_ns, latency_p999_ns, latency_max_ns, compute_p50_ns, "
                       "compute_p99_ns, compute_p999_ns, compute_max_ns, recorded_frames, "
@@ -503,33 +504,10 @@ void Store::set_timing(std::int64_t run_id, const TimingRecord& t) {
   q.exec();
 }
 
-std::optional<TimingRecord> Store::timing(std::int64_t run_id) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_,
-                      "SELECT ticks, overruns, latency_p50_ns, latency_p99_ns, latency_p999_ns, "
-                      "latency_max_ns, compute_p50_ns, compute_p99_ns, compute_p999_ns, "
-                      "compute_max_ns, recorded_frames, dropped_frames FROM timing "
-                      "WHERE run_id = ?");
-  q.bind(1, run_id);
-  if (!q.executeStep()) return std::nullopt;
-  TimingRecord t;
-  t.ticks = static_cast<std::uint64_t>(q.getColumn(0).getInt64());
-  t.overruns = static_cast<std::uint64_t>(q.getColumn(1).getInt64());
-  std::int64_t* fields[] = {&t.latency_p50_ns,  &t.latency_p99_ns, &t.latency_p999_ns,
-                            &t.latency_max_ns,  &t.compute_p50_ns, &t.compute_p99_ns,
-                            &t.compute_p999_ns, &t.compute_max_ns};
-  for (int i = 0; i < 8; ++i) *fields[i] = q.getColumn(2 + i).getInt64();
-  t.recorded_frames = static_cast<std::uint64_t>(q.getColumn(10).getInt64());
-  t.dropped_frames = static_cast<std::uint64_t>(q.getColumn(11).getInt64());
-  return t;
-}
-
-void Store::add_trip(const TripRecord& trip) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  SQLite::Statement q(db_, std::string("INSERT INTO trips(run_id, reason, tick, value, time) "
-                                       "VALUES (?, ?, ?, ?, ") +
-                               kNow + ")");
+void insert_trip(SQLite::Database& db, const TripRecord& trip) {
+  SQLite::Statement q(db, std::string("INSERT INTO trips(run_id, reason, tick, value, time) "
+                                      "VALUES (?, ?, ?, ?, ") +
+                              kNow + ")");
   q.bind(1, trip.run_id);
   q.bind(2, trip.reason);
   q.bind(3, static_cast<std::int64_t>(trip.tick));
@@ -537,66 +515,395 @@ void Store::add_trip(const TripRecord& trip) {
   q.exec();
   std::optional<std::int64_t> experiment;
   {
-    SQLite::Statement e(db_, "SELECT experiment_id FROM runs WHERE id = ?");
+    SQLite::Statement e(db, "SELECT experiment_id FROM runs WHERE id = ?");
     e.bind(1, trip.run_id);
     if (e.executeStep()) experiment = e.getColumn(0).getInt64();
   }
-  insert_event(db_, "trip",
+  insert_event(db, "trip",
                trip.reason + " at tick " + std::to_string(trip.tick) + " (value " +
                    std::to_string(trip.value) + ")",
                experiment);
-  tx.commit();
+}
+
+}  // namespace
+
+bool Store::transition(std::int64_t id, ExperimentStatus from, ExperimentStatus to,
+                       const std::string& message) {
+  return write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    if (!apply_transition(c.db, id, from, to, message)) return false;
+    tx.commit();
+    return true;
+  });
+}
+
+std::optional<std::int64_t> Store::start_experiment(std::int64_t id, const NewRun& run) {
+  return write([&](Connection& c) -> std::optional<std::int64_t> {
+    SQLite::Database& db = c.db;
+    SQLite::Transaction tx(db);
+    if (!apply_transition(db, id, ExperimentStatus::queued, ExperimentStatus::running, {})) {
+      return std::nullopt;
+    }
+    SQLite::Statement q(db, std::string("INSERT INTO runs(experiment_id, gains, profile, "
+                                        "software_version, seed, period_s, started_at) VALUES "
+                                        "(?, ?, ?, ?, ?, ?, ") +
+                                kNow + ")");
+    q.bind(1, id);
+    q.bind(2, run.gains_json);
+    q.bind(3, run.profile_snapshot);
+    q.bind(4, run.software_version);
+    q.bind(5, static_cast<std::int64_t>(run.seed));
+    if (run.period_s > 0.0) {
+      q.bind(6, run.period_s);
+    } else {
+      q.bind(6);
+    }
+    q.exec();
+    const std::int64_t run_id = db.getLastInsertRowid();
+    tx.commit();
+    return run_id;
+  });
+}
+
+void Store::reorder_queue(const std::vector<std::int64_t>& ids) {
+  write([&](Connection& c) {
+    SQLite::Database& db = c.db;
+    SQLite::Transaction tx(db);
+    std::vector<std::int64_t> queued;
+    {
+      SQLite::Statement q(db, "SELECT id FROM experiments WHERE status = 'queued'");
+      while (q.executeStep()) queued.push_back(q.getColumn(0).getInt64());
+    }
+    std::vector<std::int64_t> wanted = ids;
+    std::sort(queued.begin(), queued.end());
+    std::sort(wanted.begin(), wanted.end());
+    if (queued != wanted) throw Conflict("queue order must list exactly the queued experiments");
+    SQLite::Statement q(db, "UPDATE experiments SET queue_position = ? WHERE id = ?");
+    for (std::size_t i = 0; i < ids.size(); ++i) {
+      q.bind(1, static_cast<std::int64_t>(i));
+      q.bind(2, ids[i]);
+      q.exec();
+      q.reset();
+    }
+    insert_event(db, "queue", "queue reordered", std::nullopt);
+    tx.commit();
+  });
+}
+
+std::vector<std::int64_t> Store::interrupt_running(const std::string& message) {
+  return write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    std::vector<std::int64_t> ids;
+    {
+      SQLite::Statement q(c.db, "SELECT id FROM experiments WHERE status = 'running' ORDER BY id");
+      while (q.executeStep()) ids.push_back(q.getColumn(0).getInt64());
+    }
+    for (const auto id : ids) {
+      apply_transition(c.db, id, ExperimentStatus::running, ExperimentStatus::interrupted, message);
+    }
+    tx.commit();
+    return ids;
+  });
+}
+
+namespace {
+RunRecord read_run(SQLite::Statement& q) {
+  RunRecord r;
+  r.id = q.getColumn(0).getInt64();
+  r.experiment_id = q.getColumn(1).getInt64();
+  r.info.gains_json = text(q.getColumn(2));
+  r.info.profile_snapshot = text(q.getColumn(3));
+  r.info.software_version = text(q.getColumn(4));
+  r.info.seed = static_cast<std::uint64_t>(q.getColumn(5).getInt64());
+  r.started_at = text(q.getColumn(6));
+  r.finished_at = text(q.getColumn(7));
+  r.info.period_s = q.getColumn(8).isNull() ? 0.0 : q.getColumn(8).getDouble();
+  return r;
+}
+constexpr const char* kRunColumns =
+    "id, experiment_id, gains, profile, software_version, seed, started_at, finished_at, "
+    "period_s";
+}  // namespace
+
+std::vector<RunRecord> Store::runs(std::int64_t experiment_id) {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db, std::string("SELECT ") + kRunColumns +
+                                  " FROM runs WHERE experiment_id = ? ORDER BY id");
+    q.bind(1, experiment_id);
+    std::vector<RunRecord> out;
+    while (q.executeStep()) out.push_back(read_run(q));
+    return out;
+  });
+}
+
+RunRecord Store::run(std::int64_t run_id) {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db, std::string("SELECT ") + kRunColumns + " FROM runs WHERE id = ?");
+    q.bind(1, run_id);
+    if (!q.executeStep()) throw NotFound("run " + std::to_string(run_id) + " does not exist");
+    return read_run(q);
+  });
+}
+
+void Store::update_run(std::int64_t run_id, const NewRun& info) {
+  write([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        "UPDATE runs SET gains = ?, profile = ?, software_version = ?, seed = ?, "
+                        "period_s = ? WHERE id = ?");
+    q.bind(1, info.gains_json);
+    q.bind(2, info.profile_snapshot);
+    q.bind(3, info.software_version);
+    q.bind(4, static_cast<std::int64_t>(info.seed));
+    if (info.period_s > 0.0) {
+      q.bind(5, info.period_s);
+    } else {
+      q.bind(5);
+    }
+    q.bind(6, run_id);
+    if (q.exec() == 0) throw NotFound("run " + std::to_string(run_id) + " does not exist");
+  });
+}
+
+bool Store::finish_run(std::int64_t experiment_id, std::int64_t run_id, const RunResults& results,
+                       ExperimentStatus to, const std::string& message) {
+  return write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    if (!results.metrics_json.empty()) insert_metrics(c.db, run_id, results.metrics_json);
+    if (results.timing) insert_timing(c.db, run_id, *results.timing);
+    if (results.trip) {
+      TripRecord trip = *results.trip;
+      trip.run_id = run_id;
+      insert_trip(c.db, trip);
+    }
+    const bool written =
+        apply_transition(c.db, experiment_id, ExperimentStatus::running, to, message);
+    tx.commit();
+    return written;
+  });
+}
+
+void Store::write_chunks(const std::vector<SampleChunk>& chunks) {
+  write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    const Reuse q(c.cached(kInsertChunk));
+    std::string blob;
+    for (const SampleChunk& chunk : chunks) {
+      blob = encode_float64_le(chunk.data);
+      q->bind(1, chunk.run_id);
+      q->bind(2, chunk.channel);
+      q->bind(3, chunk.chunk_index);
+      q->bind(4, chunk.first_sample);
+      q->bind(5, chunk.period_s);
+      q->bind(6, static_cast<std::int64_t>(chunk.data.size()));
+      q->bindNoCopy(7, blob.data(), static_cast<int>(blob.size()));
+      q->exec();
+      q->reset();
+    }
+    tx.commit();
+  });
+}
+
+namespace {
+// One row of kNextChunk / kChunkAt / the chunks() query, decoded into `c`. Returns false when
+// the blob does not hold `count` float64 values.
+bool read_chunk(SQLite::Statement& q, SampleChunk& c) {
+  c.chunk_index = q.getColumn(0).getInt64();
+  c.first_sample = q.getColumn(1).getInt64();
+  c.period_s = q.getColumn(2).getDouble();
+  const SQLite::Column data = q.getColumn(4);
+  const auto bytes = static_cast<std::size_t>(data.getBytes());
+  if (bytes % 8 != 0) return false;
+  decode_float64_le_into(data.getBlob(), bytes, c.data);
+  return static_cast<std::int64_t>(c.data.size()) == q.getColumn(3).getInt64();
+}
+}  // namespace
+
+std::vector<SampleChunk> Store::chunks(std::int64_t run_id, const std::string& channel) {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        "SELECT chunk_index, first_sample, period_s, count, data FROM samples "
+                        "WHERE run_id = ? AND channel = ? ORDER BY chunk_index");
+    q.bind(1, run_id);
+    q.bind(2, channel);
+    std::vector<SampleChunk> out;
+    while (q.executeStep()) {
+      SampleChunk chunk;
+      chunk.run_id = run_id;
+      chunk.channel = channel;
+      if (!read_chunk(q, chunk)) {
+        corrupt("samples: chunk " + std::to_string(chunk.chunk_index) + " of " + channel +
+                " holds a different number of samples than its count");
+      }
+      out.push_back(std::move(chunk));
+    }
+    return out;
+  });
+}
+
+void Store::visit_samples(std::int64_t run_id, const std::vector<std::string>& channels,
+                          const std::function<bool(const SampleWindow&)>& visit,
+                          std::int64_t first_sample, std::int64_t last_sample) {
+  if (channels.empty()) return;
+  std::vector<SampleChunk> chunks(channels.size());
+  SampleWindow window;
+  window.columns.resize(channels.size());
+  std::int64_t next_index = 0;
+  std::int64_t from = first_sample;
+  for (;;) {
+    // One window per lease: the connection goes back to the pool before the visit.
+    const bool found = read([&](Connection& c) {
+      SQLite::Transaction snapshot(c.db);  // the channels' chunks from one snapshot
+      {
+        const Reuse q(c.cached(kNextChunk));
+        q->bind(1, run_id);
+        q->bind(2, channels[0]);
+        q->bind(3, next_index);
+        q->bind(4, from);
+        q->bind(5, last_sample);
+        if (!q->executeStep()) return false;
+        if (!read_chunk(*q, chunks[0])) {
+          corrupt("samples: chunk " + std::to_string(chunks[0].chunk_index) + " of " + channels[0] +
+                  " of run " + std::to_string(run_id) +
+                  " holds a different number of samples than its count");
+        }
+      }
+      for (std::size_t k = 1; k < channels.size(); ++k) {
+        const Reuse q(c.cached(kChunkAt));
+        q->bind(1, run_id);
+        q->bind(2, channels[k]);
+        q->bind(3, chunks[0].chunk_index);
+        if (!q->executeStep() || !read_chunk(*q, chunks[k]) ||
+            chunks[k].first_sample != chunks[0].first_sample ||
+            chunks[k].data.size() != chunks[0].data.size()) {
+          corrupt("samples: chunk " + std::to_string(chunks[0].chunk_index) + " of run " +
+                  std::to_string(run_id) + ": channel " + channels[k] + " does not line up with " +
+                  channels[0]);
+        }
+      }
+      snapshot.commit();
+      return true;
+    });
+    if (!found) return;
+    window.first_sample = chunks[0].first_sample;
+    window.count = chunks[0].data.size();
+    window.period_s = chunks[0].period_s;
+    for (std::size_t k = 0; k < channels.size(); ++k) window.columns[k] = chunks[k].data;
+    if (!visit(window)) return;
+    next_index = chunks[0].chunk_index + 1;
+    from = std::numeric_limits<std::int64_t>::min();
+  }
+}
+
+std::vector<std::string> Store::channels(std::int64_t run_id) {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        "SELECT DISTINCT channel FROM samples WHERE run_id = ? ORDER BY channel");
+    q.bind(1, run_id);
+    std::vector<std::string> out;
+    while (q.executeStep()) out.push_back(q.getColumn(0).getString());
+    return out;
+  });
+}
+
+void Store::set_metrics(std::int64_t run_id, const std::string& metrics_json) {
+  write([&](Connection& c) { insert_metrics(c.db, run_id, metrics_json); });
+}
+
+std::optional<std::string> Store::metrics(std::int64_t run_id) {
+  return read([&](Connection& c) -> std::optional<std::string> {
+    SQLite::Statement q(c.db, "SELECT metrics FROM metrics WHERE run_id = ?");
+    q.bind(1, run_id);
+    if (!q.executeStep()) return std::nullopt;
+    return q.getColumn(0).getString();
+  });
+}
+
+void Store::set_timing(std::int64_t run_id, const TimingRecord& t) {
+  write([&](Connection& c) { insert_timing(c.db, run_id, t); });
+}
+
+std::optional<TimingRecord> Store::timing(std::int64_t run_id) {
+  return read([&](Connection& c) -> std::optional<TimingRecord> {
+    SQLite::Statement q(c.db,
+                        "SELECT ticks, overruns, latency_p50_ns, latency_p99_ns, "
+                        "latency_p999_ns, latency_max_ns, compute_p50_ns, compute_p99_ns, "
+                        "compute_p999_ns, compute_max_ns, recorded_frames, dropped_frames FROM "
+                        "timing WHERE run_id = ?");
+    q.bind(1, run_id);
+    if (!q.executeStep()) return std::nullopt;
+    TimingRecord t;
+    t.ticks = static_cast<std::uint64_t>(q.getColumn(0).getInt64());
+    t.overruns = static_cast<std::uint64_t>(q.getColumn(1).getInt64());
+    std::int64_t* fields[] = {&t.latency_p50_ns,  &t.latency_p99_ns, &t.latency_p999_ns,
+                              &t.latency_max_ns,  &t.compute_p50_ns, &t.compute_p99_ns,
+                              &t.compute_p999_ns, &t.compute_max_ns};
+    for (int i = 0; i < 8; ++i) *fields[i] = q.getColumn(2 + i).getInt64();
+    t.recorded_frames = static_cast<std::uint64_t>(q.getColumn(10).getInt64());
+    t.dropped_frames = static_cast<std::uint64_t>(q.getColumn(11).getInt64());
+    return t;
+  });
+}
+
+void Store::add_trip(const TripRecord& trip) {
+  write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    insert_trip(c.db, trip);
+    tx.commit();
+  });
 }
 
 std::vector<TripRecord> Store::trips(std::int64_t run_id) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_,
-                      "SELECT reason, tick, value, time FROM trips WHERE run_id = ? ORDER BY id");
-  q.bind(1, run_id);
-  std::vector<TripRecord> out;
-  while (q.executeStep()) {
-    out.push_back({run_id, q.getColumn(0).getString(),
-                   static_cast<std::uint64_t>(q.getColumn(1).getInt64()),
-                   q.getColumn(2).getDouble(), q.getColumn(3).getString()});
-  }
-  return out;
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        "SELECT reason, tick, value, time FROM trips WHERE run_id = ? ORDER BY id");
+    q.bind(1, run_id);
+    std::vector<TripRecord> out;
+    while (q.executeStep()) {
+      out.push_back({run_id, q.getColumn(0).getString(),
+                     static_cast<std::uint64_t>(q.getColumn(1).getInt64()),
+                     q.getColumn(2).getDouble(), q.getColumn(3).getString()});
+    }
+    return out;
+  });
 }
 
 void Store::log_event(const std::string& kind, const std::string& message,
                       std::optional<std::int64_t> experiment_id) {
-  const std::lock_guard lock(mutex_);
-  insert_event(db_, kind, message, experiment_id);
+  write([&](Connection& c) { insert_event(c.db, kind, message, experiment_id); });
 }
 
 std::vector<Event> Store::events(std::int64_t limit) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_,
-                      "SELECT id, time, kind, experiment_id, message FROM events "
-                      "ORDER BY id DESC LIMIT ?");
-  q.bind(1, limit);
-  std::vector<Event> out;
-  while (q.executeStep()) {
-    out.push_back({q.getColumn(0).getInt64(), q.getColumn(1).getString(),
-                   q.getColumn(2).getString(), optional_int(q.getColumn(3)),
-                   q.getColumn(4).getString()});
-  }
-  return out;
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        "SELECT id, time, kind, experiment_id, message FROM events "
+                        "ORDER BY id DESC LIMIT ?");
+    q.bind(1, limit);
+    std::vector<Event> out;
+    while (q.executeStep()) {
+      out.push_back({q.getColumn(0).getInt64(), q.getColumn(1).getString(),
+                     q.getColumn(2).getString(), optional_int(q.getColumn(3)),
+                     q.getColumn(4).getString()});
+    }
+    return out;
+  });
 }
 
 void Store::set_setting(const std::string& key, const std::string& value) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, "INSERT OR REPLACE INTO settings(key, value) VALUES (?, ?)");
-  q.bind(1, key);
-  q.bind(2, value);
-  q.exec();
+  write([&](Connection& c) {
+    SQLite::Statement q(c.db, "INSERT OR REPLACE INTO settings(key, value) VALUES (?, ?)");
+    q.bind(1, key);
+    q.bind(2, value);
+    q.exec();
+  });
 }
 
 std::optional<std::string> Store::setting(const std::string& key) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, "SELECT value FROM settings WHERE key = ?");
-  q.bind(1, key);
-  if (!q.executeStep()) return std::nullopt;
-  return q.getColumn(0).getString();
+  return read([&](Connection& c) -> std::optional<std::string> {
+    SQLite::Statement q(c.db, "SELECT value FROM settings WHERE key = ?");
+    q.bind(1, key);
+    if (!q.executeStep()) return std::nullopt;
+    return q.getColumn(0).getString();
+  });
 }
 
 namespace {
@@ -608,53 +915,61 @@ TokenRecord read_token(SQLite::Statement& q) {
 
 void Store::add_token(const std::string& name, const std::string& role, const std::string& hash) {
   if (hash.size() != 32) throw std::invalid_argument("hash: must be 32 bytes (SHA-256)");
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  SQLite::Statement q(db_, std::string("INSERT INTO tokens(name, role, hash, created_at) "
-                                       "VALUES (?1, ?2, ?3, ") +
-                               kNow +
-                               ") ON CONFLICT(name) DO UPDATE SET role = excluded.role, "
-                               "hash = excluded.hash, created_at = excluded.created_at, "
-                               "revoked_at = NULL WHERE tokens.revoked_at IS NOT NULL");
-  q.bind(1, name);
-  q.bind(2, role);
-  q.bind(3, hash.data(), static_cast<int>(hash.size()));
-  if (q.exec() == 0) throw Conflict("name: a token named '" + name + "' already exists");
-  insert_event(db_, "token", "created token " + name + " (" + role + ")", std::nullopt);
-  tx.commit();
+  write([&](Connection& c) {
+    SQLite::Database& db = c.db;
+    SQLite::Transaction tx(db);
+    SQLite::Statement q(db, std::string("INSERT INTO tokens(name, role, hash, created_at) "
+                                        "VALUES (?1, ?2, ?3, ") +
+                                kNow +
+                                ") ON CONFLICT(name) DO UPDATE SET role = excluded.role, "
+                                "hash = excluded.hash, created_at = excluded.created_at, "
+                                "revoked_at = NULL WHERE tokens.revoked_at IS NOT NULL");
+    q.bind(1, name);
+    q.bind(2, role);
+    q.bind(3, hash.data(), static_cast<int>(hash.size()));
+    if (q.exec() == 0) throw Conflict("name: a token named '" + name + "' already exists");
+    insert_event(db, "token", "created token " + name + " (" + role + ")", std::nullopt);
+    tx.commit();
+  });
 }
 
 std::vector<TokenRecord> Store::tokens() {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, std::string("SELECT ") + kTokenColumns + " FROM tokens ORDER BY name");
-  std::vector<TokenRecord> out;
-  while (q.executeStep()) out.push_back(read_token(q));
-  return out;
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        std::string("SELECT ") + kTokenColumns + " FROM tokens ORDER BY name");
+    std::vector<TokenRecord> out;
+    while (q.executeStep()) out.push_back(read_token(q));
+    return out;
+  });
 }
 
 std::optional<TokenRecord> Store::find_token_by_hash(const std::string& hash) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Statement q(db_, std::string("SELECT ") + kTokenColumns +
-                               " FROM tokens WHERE hash = ? AND revoked_at IS NULL");
-  q.bind(1, hash.data(), static_cast<int>(hash.size()));
-  if (!q.executeStep()) return std::nullopt;
-  return read_token(q);
+  return read([&](Connection& c) -> std::optional<TokenRecord> {
+    const Reuse q(c.cached(kFindToken));
+    q->bind(1, hash.data(), static_cast<int>(hash.size()));
+    if (!q->executeStep()) return std::nullopt;
+    return read_token(*q);
+  });
 }
 
 void Store::revoke_token(const std::string& name) {
-  const std::lock_guard lock(mutex_);
-  SQLite::Transaction tx(db_);
-  SQLite::Statement q(db_, std::string("UPDATE tokens SET revoked_at = ") + kNow +
-                               " WHERE name = ? AND revoked_at IS NULL");
-  q.bind(1, name);
-  if (q.exec() == 0) throw NotFound("name: no active token named '" + name + "'");
-  insert_event(db_, "token", "revoked token " + name, std::nullopt);
-  tx.commit();
+  write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    SQLite::Statement q(c.db, std::string("UPDATE tokens SET revoked_at = ") + kNow +
+                                  " WHERE name = ? AND revoked_at IS NULL");
+    q.bind(1, name);
+    if (q.exec() == 0) throw NotFound("name: no active token named '" + name + "'");
+    insert_event(c.db, "token", "revoked token " + name, std::nullopt);
+    tx.commit();
+  });
 }
 
 std::int64_t Store::count_active_tokens() {
-  const std::lock_guard lock(mutex_);
-  return db_.execAndGet("SELECT COUNT(*) FROM tokens WHERE revoked_at IS NULL").getInt64();
+  return read([&](Connection& c) {
+    const Reuse q(c.cached(kCountTokens));
+    q->executeStep();
+    return q->getColumn(0).getInt64();
+  });
 }
 
 }  // namespace jointrig::db

@@ -1,19 +1,44 @@
 #pragma once
 // The SQLite store: experiments and their queue, runs, chunked samples, metrics, timing
-// statistics, trips, an event log and a few settings. One connection, one writer: every method
-// takes the store's mutex and does its work in one RAII transaction (SQLite::Transaction, rolled
-// back unless committed), so a method either happens completely or not at all, and it has been
-// committed when it returns. File databases use WAL with synchronous=NORMAL: a killed process
-// loses at most the transaction it was in, never a committed one, and the file stays consistent.
+// statistics, trips, an event log and a few settings.
+//
+// Connection model (WAL: one writer, many readers):
+// - One writer connection, behind the writer mutex, does every write: the recorder's chunks and
+//   the scheduler's states. Each write method is one RAII transaction (SQLite::Transaction,
+//   rolled back unless committed), so it happens completely or not at all, and it has been
+//   committed when it returns.
+// - Reads run on read-only connections from a small pool (at most kMaxReaders, opened on
+//   demand, each used by one thread at a time). Under WAL a reader sees the last committed
+//   state and neither waits for the writer nor holds it up, so an API read or a sample export
+//   never blocks the recorder. A read that needs two queries to agree runs them in one read
+//   transaction. A reader that has to wait waits for a free pooled connection, not the writer.
+// - A ":memory:" database exists only inside its one connection: there every read runs on the
+//   writer, under the writer mutex.
+// - The hot statements (chunk insert, experiment by id, token lookup and count) are prepared
+//   once per connection and reset after each use (a statement left stepping would pin its
+//   reader's snapshot).
+// File databases use WAL with synchronous=NORMAL: a killed process loses at most the
+// transaction it was in, never a committed one, and the file stays consistent. Opening runs
+// PRAGMA quick_check and refuses a corrupt file. Every SQLite error leaves the store as a
+// StoreError whose message begins with the database's path.
+//
+// The store does not keep a second daemon off its file (the token CLI opens it beside the
+// daemon): jointrigd takes a DatabaseLock (db/database_lock.hpp) for that.
 //
 // Nothing here is ever called from the tick.
 
 #include <SQLiteCpp/Database.h>
+#include <SQLiteCpp/Exception.h>
 
+#include <condition_variable>
 #include <cstdint>
+#include <functional>
+#include <limits>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "db/errors.hpp"
@@ -21,20 +46,45 @@
 
 namespace jointrig::db {
 
+/// An SQLite error of the store, its message prefixed with "database <path>: ". It is an
+/// SQLite::Exception (same error code), so callers that catch those still do.
+class StoreError : public SQLite::Exception {
+ public:
+  StoreError(const std::string& path, const std::string& message, int code);
+};
+
 class Store {
  public:
-  /// Opens (creating if needed) and migrates. `path` may be ":memory:".
+  /// Read-only connections at most (each opened when first needed).
+  static constexpr std::size_t kMaxReaders = 4;
+
+  /// Opens (creating if needed), checks (PRAGMA quick_check: a corrupt file is refused with a
+  /// StoreError naming the path) and migrates. `path` may be ":memory:".
   explicit Store(const std::string& path);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  [[nodiscard]] const std::string& path() const { return path_; }
 
   [[nodiscard]] int schema_version();
   /// Grows with every row this store has inserted, changed or deleted (SQLite's total changes
-  /// of its one connection): an unchanged revision means unchanged data, so readers may cache
+  /// of its writer connection): an unchanged revision means unchanged data, so readers may cache
   /// what they derived from it. Other processes write only tokens.
   [[nodiscard]] std::int64_t revision();
   /// "wal" for files, "memory" for :memory:.
   [[nodiscard]] std::string journal_mode();
   /// PRAGMA integrity_check's answer ("ok" when sound).
   [[nodiscard]] std::string integrity_check();
+  /// Bytes free to an unprivileged writer on the database's filesystem (statvfs); none for
+  /// ":memory:".
+  [[nodiscard]] std::optional<std::uint64_t> free_bytes() const;
+  /// Pages in the database (PRAGMA page_count on the writer).
+  [[nodiscard]] std::int64_t page_count();
+  /// For tests and fault campaigns: sets PRAGMA `name` = `value` on the writer. Only
+  /// "max_page_count" (a database that cannot grow: "database or disk is full") and
+  /// "query_only" (every write refused) are accepted (std::invalid_argument otherwise).
+  void set_writer_pragma(std::string_view name, std::int64_t value);
 
   // --- experiments and the queue -------------------------------------------------------------
   /// Inserts a queued experiment at the end of the queue; returns its id.
@@ -72,12 +122,28 @@ class Store {
   [[nodiscard]] RunRecord run(std::int64_t run_id);
   /// Replaces the description of a run (known once the experiment is prepared).
   void update_run(std::int64_t run_id, const NewRun& info);
-  void finish_run(std::int64_t run_id);
+  /// The end of a run, in one transaction: its metrics, timing and trip (those given), and its
+  /// experiment running -> `to` with `message` if it is still running (an abort or a shutdown
+  /// has written its own state; the results are written all the same). Returns whether the
+  /// state was written.
+  bool finish_run(std::int64_t experiment_id, std::int64_t run_id, const RunResults& results,
+                  ExperimentStatus to, const std::string& message);
 
   /// Writes chunks in one transaction (all or none).
   void write_chunks(const std::vector<SampleChunk>& chunks);
   /// The chunks of one channel in chunk order.
   [[nodiscard]] std::vector<SampleChunk> chunks(std::int64_t run_id, const std::string& channel);
+  /// Visits the samples of `channels` of `run_id` one stored chunk at a time, in time order:
+  /// the windows that hold samples first_sample .. last_sample (whole chunks: a window may
+  /// begin before first_sample or end after last_sample). Each window is read and decoded on a
+  /// read connection, which is returned to the pool before `visit` is called, so a slow
+  /// consumer (a download) holds neither a connection nor the writer. `visit` returns false to
+  /// stop. The channels' chunks must line up (the recorder writes them so); a StoreError names
+  /// the channel that does not. A channel without samples gives no windows.
+  void visit_samples(std::int64_t run_id, const std::vector<std::string>& channels,
+                     const std::function<bool(const SampleWindow&)>& visit,
+                     std::int64_t first_sample = 0,
+                     std::int64_t last_sample = std::numeric_limits<std::int64_t>::max());
   [[nodiscard]] std::vector<std::string> channels(std::int64_t run_id);
 
   void set_metrics(std::int64_t run_id, const std::string& metrics_json);
@@ -110,12 +176,32 @@ class Store {
   [[nodiscard]] std::int64_t count_active_tokens();
 
  private:
-  std::mutex mutex_;
-  SQLite::Database db_;
+  struct Connection;
+  class ReadLease;
+  template <class F>
+  decltype(auto) guarded(F&& f);
+  template <class F>
+  decltype(auto) read(F&& f);
+  template <class F>
+  decltype(auto) write(F&& f);
+  [[noreturn]] void corrupt(const std::string& what) const;
+
+  std::string path_;
+  bool memory_ = false;
+
+  std::mutex write_mutex_;  // the writer's; taken by every read too for ":memory:"
+  std::unique_ptr<Connection> writer_;
+
+  std::mutex pool_mutex_;  // guards the two below
+  std::condition_variable reader_free_;
+  std::vector<std::unique_ptr<Connection>> idle_readers_;
+  std::size_t readers_open_ = 0;
 };
 
 /// Encodes doubles as little-endian IEEE-754 float64 bytes, and back.
 std::string encode_float64_le(const std::vector<double>& values);
 std::vector<double> decode_float64_le(const void* bytes, std::size_t size);
+/// The same into `values` (resized; its capacity is reused).
+void decode_float64_le_into(const void* bytes, std::size_t size, std::vector<double>& values);
 
 }  // namespace jointrig::db

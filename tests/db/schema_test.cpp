@@ -84,9 +84,25 @@ TEST(Schema, UpgradesAVersionTwoDatabaseToRecorderFigures) {
       "VALUES ('step', '{}', 'completed', 'then');"
       "INSERT INTO runs(experiment_id, started_at) VALUES (1, 'then');"
       "INSERT INTO timing VALUES (1, 8000, 0, 1, 2, 3, 4, 5, 6, 7, 8)");
-  EXPECT_EQ(migrate(db), 3);
+  EXPECT_EQ(migrate(db, migrations().first(3)), 3);
   EXPECT_EQ(db.execAndGet("SELECT ticks FROM timing").getInt(), 8000);
   EXPECT_EQ(db.execAndGet("SELECT recorded_frames + dropped_frames FROM timing").getInt(), 0);
+}
+
+// A version-3 database's runs get their own period from their stored chunks (none for a run
+// without samples).
+TEST(Schema, UpgradesAVersionThreeDatabaseToRunPeriodsFromTheirChunks) {
+  auto db = memory();
+  ASSERT_EQ(migrate(db, migrations().first(3)), 3);
+  db.exec(
+      "INSERT INTO experiments(type, plan, status, created_at) "
+      "VALUES ('step', '{}', 'completed', 'then');"
+      "INSERT INTO runs(experiment_id, started_at) VALUES (1, 'then');"
+      "INSERT INTO runs(experiment_id, started_at) VALUES (1, 'then');"
+      "INSERT INTO samples VALUES (1, 'iq_A', 0, 0, 0.00025, 1, zeroblob(8))");
+  EXPECT_EQ(migrate(db), 4);
+  EXPECT_EQ(db.execAndGet("SELECT period_s FROM runs WHERE id = 1").getDouble(), 0.00025);
+  EXPECT_TRUE(db.execAndGet("SELECT period_s FROM runs WHERE id = 2").isNull());
 }
 
 TEST(Schema, AFailingStepLeavesTheLastCompletedVersion) {
