@@ -12,6 +12,7 @@
 // returns; whatever it returns then, the state the scheduler already wrote (cancelled or
 // interrupted) stands.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -28,6 +29,9 @@ struct RunSetup {
   db::NewRun run;                     ///< gains, profile snapshot, software version, seed
   std::vector<std::string> channels;  ///< telemetry channel names, in frame order
   double period_s = 0.0;              ///< sample period of the telemetry [s]
+  /// Frames the run will record (ticks of all its points); 0 when unknown. The scheduler
+  /// refuses the run when the database's filesystem cannot hold them.
+  std::uint64_t expected_samples = 0;
 };
 
 struct RunContext {
@@ -36,6 +40,10 @@ struct RunContext {
   std::stop_token stop;                 ///< abort or shutdown requested
   TelemetryQueue* telemetry = nullptr;  ///< where the tick pushes frames (null: not recorded)
   std::function<void()> alive = [] {};  ///< heartbeat; call it while waiting
+  /// Frames of this run the store has refused so far (null: not recorded). Nonzero means the
+  /// samples cannot all be kept: the run will end failed whatever it returns, so a runner
+  /// should stop it safely (commands ramped to zero) as soon as it sees this grow.
+  const std::atomic<std::uint64_t>* unstored_samples = nullptr;
 };
 
 struct ExperimentOutcome {
@@ -54,7 +62,8 @@ class ExperimentRunner {
   /// experiment then fails with the exception's message.
   virtual RunSetup prepare(const db::ExperimentRecord& experiment) = 0;
   /// Runs a prepared experiment to its end. Exceptions count as a failure.
-  virtual ExperimentOutcome run(const db::ExperimentRecord& experiment, const RunContext& context) = 0;
+  virtual ExperimentOutcome run(const db::ExperimentRecord& experiment,
+                                const RunContext& context) = 0;
 };
 
 }  // namespace jointrig

@@ -20,6 +20,7 @@
 #include "daemon/recorder.hpp"
 #include "daemon/scheduler.hpp"
 #include "daemon/token_store.hpp"
+#include "db/database_lock.hpp"
 #include "db/store.hpp"
 #include "rigs/profile.hpp"
 #include "web/api_routes.hpp"
@@ -100,6 +101,7 @@ int main(int argc, char** argv) {
     if (const auto warning = set_thread_stack_size(kDaemonThreadStackBytes)) {
       spdlog::warn("{}", *warning);
     }
+    const db::DatabaseLock lock(config.database_path);  // one daemon per database
     db::Store store(config.database_path);
     spdlog::info("jointrigd: rig {} with profile {} (Ts = {} s), database {} (schema {}, {})",
                  config.rig, profile.source, profile.period_s, config.database_path,

@@ -1,5 +1,7 @@
 #include "daemon/lab_service.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -162,7 +164,7 @@ json::object LabService::build_experiment_json(const db::ExperimentRecord& e) {
                 {"software_version", run->info.software_version},
                 {"gains", parse_or_null(run->info.gains_json)},
                 {"channels", std::move(channels)},
-                {"period_s", runner_.profile().period_s},
+                {"period_s", period_of(*run)},
                 {"profile", runner_.profile().name}};
     o["run"].as_object()["timing"] = nullptr;
     o["run"].as_object()["samples"] = nullptr;  // known when the run has ended
@@ -321,6 +323,12 @@ json::value LabService::move(std::int64_t id, std::size_t position, const std::s
   });
 }
 
+double LabService::period_of(const db::RunRecord& run) const {
+  // A run from before the store kept periods, and with no samples: nothing to stamp but the
+  // profile's.
+  return run.info.period_s > 0.0 ? run.info.period_s : runner_.profile().period_s;
+}
+
 web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
   return api([&] {
     (void)store_.experiment(id);
@@ -334,7 +342,7 @@ web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
       }
     }
     web::SampleSet s;
-    s.period_s = runner_.profile().period_s;
+    s.period_s = period_of(*run);
     s.decimate = q.decimate;
     s.channels = names;
     std::size_t first = 0;
@@ -342,18 +350,29 @@ web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
     if (q.t0_s) first = static_cast<std::size_t>(std::ceil(*q.t0_s / s.period_s - 1e-9));
     if (q.t1_s) last = static_cast<std::size_t>(std::floor(*q.t1_s / s.period_s + 1e-9));
     s.first_index = first;
-    for (const auto& n : names) {
-      std::vector<double> all;
-      for (const auto& c : store_.chunks(run->id, n)) {
-        const auto start = static_cast<std::size_t>(c.first_sample);
-        if (all.size() < start) all.resize(start, std::nan(""));
-        all.insert(all.end(), c.data.begin(), c.data.end());
-      }
-      std::vector<double> col;
-      for (std::size_t i = first; i < all.size() && i <= last; i += q.decimate)
-        col.push_back(all[i]);
-      s.columns.push_back(std::move(col));
-    }
+    s.columns.resize(names.size());
+    // Sample `next` is the next one out; a gap before a stored window reads as NaN.
+    std::size_t next = first;
+    const auto to_index = [](std::size_t i) {
+      return static_cast<std::int64_t>(
+          std::min<std::size_t>(i, std::numeric_limits<std::int64_t>::max()));
+    };
+    store_.visit_samples(
+        run->id, names,
+        [&](const db::SampleWindow& w) {
+          const auto start = static_cast<std::size_t>(w.first_sample);
+          const std::size_t end = start + w.count;
+          for (; next < start && next <= last; next += q.decimate) {
+            for (auto& col : s.columns) col.push_back(std::nan(""));
+          }
+          for (; next >= start && next < end && next <= last; next += q.decimate) {
+            for (std::size_t c = 0; c < names.size(); ++c) {
+              s.columns[c].push_back(w.columns[c][next - start]);
+            }
+          }
+          return next <= last;
+        },
+        to_index(first), to_index(last));
     return s;
   });
 }
@@ -475,10 +494,16 @@ json::value LabService::plan_schema() {
   return jointrig::plan_schema();
 }
 
+// The trip and the pause happen in memory before anything is written: a store that refuses
+// writes (a full disk) is logged by the scheduler and changes neither the answer nor the state.
 json::value LabService::estop(const std::string& who) {
   runner_.estop();
   scheduler_.pause("e-stop by " + who);
-  event("paused", std::nullopt);
+  try {
+    event("paused", std::nullopt);
+  } catch (const std::exception& e) {
+    spdlog::error("e-stop: cannot publish the paused queue: {}", e.what());
+  }
   return health();
 }
 

@@ -61,6 +61,8 @@ class LabService : public web::LabApi {
   boost::json::object experiment_json(const db::ExperimentRecord& e);
   boost::json::object build_experiment_json(const db::ExperimentRecord& e);
   std::optional<db::RunRecord> last_run(std::int64_t id);
+  /// The run's own sample period (the profile's only for a run that never stored one).
+  [[nodiscard]] double period_of(const db::RunRecord& run) const;
   RigProfile profile_of(const boost::json::object& params) const;
   void event(const std::string& name, std::optional<std::int64_t> id);
 

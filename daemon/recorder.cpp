@@ -64,6 +64,7 @@ void Recorder::begin_run(std::int64_t run_id, std::vector<std::string> channels,
   chunk_index_ = 0;
   drops_at_begin_ = queue_.dropped();
   stats_ = {};
+  unstored_.store(0, std::memory_order_relaxed);
 }
 
 RecorderStats Recorder::end_run() {
@@ -137,6 +138,9 @@ void Recorder::write_locked(std::vector<db::SampleChunk>& batch) {
     stats_.chunks_written += batch.size();
   } catch (const std::exception& e) {
     ++stats_.write_errors;
+    stats_.unstored += batch.front().data.size();
+    unstored_.fetch_add(batch.front().data.size(), std::memory_order_release);
+    if (stats_.write_error.empty()) stats_.write_error = e.what();
     spdlog::error("recorder: run {}: cannot write chunk {}: {}", run_id_, batch.front().chunk_index,
                   e.what());
   }

@@ -8,6 +8,11 @@
 // (frames were dropped), the open chunks are closed and the next chunk starts at the new index,
 // so the stored first_sample of every chunk places it in time exactly.
 //
+// A batch the store refuses (a full disk, an I/O error) is lost: the recorder logs it, counts
+// its frames (unstored_samples(), an atomic that the runner may poll to stop a run whose samples
+// cannot be kept) and keeps the store's first error, so that the scheduler can fail the run
+// with the loss named instead of completing it.
+//
 // begin_run() / end_run() are called by the scheduler around an experiment; frames that arrive
 // outside a run are discarded and counted. drain() may also be called directly (tests, or a
 // recorder without its thread); all methods are mutually exclusive.
@@ -34,6 +39,8 @@ struct RecorderStats {
   std::uint64_t malformed = 0;       ///< frames whose channel count did not match the run's
   std::uint64_t discarded = 0;       ///< frames outside any run (since construction)
   std::uint64_t write_errors = 0;    ///< batches the store refused (logged; samples lost)
+  std::uint64_t unstored = 0;        ///< frames recorded whose samples the store refused
+  std::string write_error;           ///< the store's first refusal in the run, if any
 };
 
 class Recorder {
@@ -63,6 +70,9 @@ class Recorder {
 
   [[nodiscard]] TelemetryQueue& queue() { return queue_; }
   [[nodiscard]] bool in_run() const;
+  /// Frames of the current run (since begin_run) whose samples the store refused. Grows as
+  /// soon as a batch fails; readable from any thread without the recorder's lock.
+  [[nodiscard]] const std::atomic<std::uint64_t>& unstored_samples() const { return unstored_; }
 
  private:
   std::size_t drain_locked();
@@ -86,6 +96,8 @@ class Recorder {
   RecorderStats stats_;
   std::uint64_t discarded_ = 0;
   std::vector<TelemetryFrame> scratch_;
+
+  std::atomic<std::uint64_t> unstored_{0};
 
   std::thread thread_;
   std::condition_variable wake_;

@@ -39,11 +39,27 @@ ExperimentOutcome failure(const std::string& message) {
   return o;
 }
 
+// "N of M samples were not stored: <why>" when the recorder lost any of the run's frames.
+std::optional<std::string> loss(const RecorderStats& r) {
+  const std::uint64_t lost = r.unstored + r.dropped + r.malformed;
+  if (lost == 0) return std::nullopt;
+  std::string why;
+  const auto add = [&why](const std::string& cause) { why += (why.empty() ? "" : "; ") + cause; };
+  if (r.unstored > 0) add(r.write_error);
+  if (r.dropped > 0) add(std::to_string(r.dropped) + " frames dropped on a full recorder queue");
+  if (r.malformed > 0) add(std::to_string(r.malformed) + " malformed frames");
+  return std::to_string(lost) + " of " + std::to_string(r.frames + r.dropped + r.malformed) +
+         " samples were not stored: " + why;
+}
+
+constexpr std::uint64_t kMiB = 1024 * 1024;
+
 }  // namespace
 
 Scheduler::Scheduler(db::Store& store, ExperimentRunner& runner, Recorder* recorder,
                      std::atomic<std::uint64_t>* heartbeat)
     : store_(store), runner_(runner), recorder_(recorder), heartbeat_(heartbeat) {
+  paused_ = store_.setting(kPausedKey).value_or("false") == "true";
   recovered_ = store_.interrupt_running("the daemon stopped while it ran; partial samples kept");
   for (const auto id : recovered_) {
     store_.log_event("recovery", name(id) + " was running at startup: interrupted", id);
@@ -123,18 +139,41 @@ std::int64_t Scheduler::rerun(std::int64_t id, const std::string& submitted_by) 
 }
 
 void Scheduler::pause(const std::string& why) {
-  store_.set_setting(kPausedKey, "true");
-  store_.log_event("queue", "paused: " + why);
+  paused_.store(true, std::memory_order_release);
+  try {
+    store_.set_setting(kPausedKey, "true");
+    store_.log_event("queue", "paused: " + why);
+  } catch (const std::exception& e) {
+    spdlog::error("scheduler: queue paused ({}), but the pause is not stored: {}", why, e.what());
+  }
 }
 
 void Scheduler::resume() {
   store_.set_setting(kPausedKey, "false");
-  store_.log_event("queue", "resumed");
+  paused_.store(false, std::memory_order_release);
+  try {
+    store_.log_event("queue", "resumed");
+  } catch (const std::exception& e) {
+    spdlog::error("scheduler: queue resumed, but the event is not stored: {}", e.what());
+  }
   wake_.notify_all();
 }
 
-bool Scheduler::paused() {
-  return store_.setting(kPausedKey).value_or("false") == "true";
+std::optional<std::string> Scheduler::no_room_for(const RunSetup& setup) const {
+  if (setup.expected_samples == 0) return std::nullopt;
+  const auto free = store_.free_bytes();
+  if (!free) return std::nullopt;
+  const long double data = static_cast<long double>(setup.expected_samples) *
+                           static_cast<long double>(setup.channels.size()) * sizeof(double);
+  const long double needed = data * 1.25L + static_cast<long double>(16 * kMiB);
+  if (needed <= static_cast<long double>(*free)) return std::nullopt;
+  const auto mib = [](long double bytes) {
+    return std::to_string(static_cast<std::uint64_t>(bytes / static_cast<long double>(kMiB)));
+  };
+  return "not enough free space for the run's samples: the database's filesystem (" +
+         store_.path() + ") has " + mib(*free) + " MiB free, the run needs about " + mib(needed) +
+         " MiB (" + std::to_string(setup.expected_samples) + " samples x " +
+         std::to_string(setup.channels.size()) + " channels x 8 bytes, plus a quarter and 16 MiB)";
 }
 
 std::optional<std::int64_t> Scheduler::current() const {
@@ -167,7 +206,12 @@ bool Scheduler::run_next() {
   std::optional<RunSetup> setup;
   try {
     setup = runner_.prepare(experiment);
+    if (setup->run.period_s <= 0.0) setup->run.period_s = setup->period_s;
     store_.update_run(run_id, setup->run);
+    if (const auto refusal = no_room_for(*setup)) {
+      outcome = failure(*refusal);
+      setup.reset();
+    }
   } catch (const std::exception& e) {
     outcome = failure(std::string("prepare: ") + e.what());
     setup.reset();
@@ -179,8 +223,12 @@ bool Scheduler::run_next() {
         recorder_->begin_run(run_id, setup->channels, setup->period_s);
         recording = true;
       }
-      const RunContext context{experiment.id, run_id, stop,
-                               recording ? &recorder_->queue() : nullptr, [this] { beat(); }};
+      const RunContext context{experiment.id,
+                               run_id,
+                               stop,
+                               recording ? &recorder_->queue() : nullptr,
+                               [this] { beat(); },
+                               recording ? &recorder_->unstored_samples() : nullptr};
       outcome = runner_.run(experiment, context);
     } catch (const std::exception& e) {
       outcome = failure(e.what());
@@ -191,13 +239,26 @@ bool Scheduler::run_next() {
         outcome.timing->recorded_frames = r.frames;
         outcome.timing->dropped_frames = r.dropped;
       }
+      if (const auto lost = loss(r)) {
+        if (outcome.kind == ExperimentOutcome::Kind::completed) {
+          outcome.kind = ExperimentOutcome::Kind::failed;
+          outcome.message = *lost;
+        } else {
+          outcome.message += (outcome.message.empty() ? "" : "; ") + *lost;
+        }
+      }
       if (r.dropped > 0 || r.gaps > 0 || r.malformed > 0 || r.write_errors > 0) {
-        store_.log_event("recorder",
-                         "run " + std::to_string(run_id) + ": " + std::to_string(r.dropped) +
-                             " frames dropped, " + std::to_string(r.gaps) + " gaps, " +
-                             std::to_string(r.malformed) + " malformed, " +
-                             std::to_string(r.write_errors) + " write errors",
-                         experiment.id);
+        try {
+          store_.log_event("recorder",
+                           "run " + std::to_string(run_id) + ": " + std::to_string(r.dropped) +
+                               " frames dropped, " + std::to_string(r.gaps) + " gaps, " +
+                               std::to_string(r.malformed) + " malformed, " +
+                               std::to_string(r.write_errors) + " write errors",
+                           experiment.id);
+        } catch (const std::exception& e) {
+          spdlog::error("scheduler: run {}: cannot log the recorder's figures: {}", run_id,
+                        e.what());
+        }
       }
     }
   }
@@ -210,23 +271,27 @@ bool Scheduler::run_next() {
   return true;
 }
 
+// Never throws: the queue's state in memory is right whatever the store does.
 void Scheduler::finish(const db::ExperimentRecord& experiment, std::int64_t run_id,
                        const ExperimentOutcome& outcome) {
-  if (!outcome.metrics_json.empty()) store_.set_metrics(run_id, outcome.metrics_json);
-  if (outcome.timing) store_.set_timing(run_id, *outcome.timing);
-  if (outcome.trip) {
-    db::TripRecord trip = *outcome.trip;
-    trip.run_id = run_id;
-    store_.add_trip(trip);
-  }
   std::string message = outcome.message;
   if (outcome.kind == ExperimentOutcome::Kind::tripped && message.empty() && outcome.trip) {
     message = outcome.trip->reason;
   }
-  const bool written = store_.transition(experiment.id, ExperimentStatus::running,
-                                         final_status(outcome.kind), message);
-  if (written && outcome.kind == ExperimentOutcome::Kind::tripped) {
+  // In memory first: the next experiment must not start on a tripped rig, stored or not.
+  if (outcome.kind == ExperimentOutcome::Kind::tripped) {
     pause(name(experiment.id) + " tripped (" + message + ")");
+  }
+  try {
+    store_.finish_run(experiment.id, run_id, {outcome.metrics_json, outcome.timing, outcome.trip},
+                      final_status(outcome.kind), message);
+  } catch (const std::exception& e) {
+    // A store that cannot record the end of a run cannot record the next one either: hold the
+    // queue until an operator has looked. The experiment stays `running` in the file and
+    // becomes `interrupted` at the next start.
+    spdlog::error("scheduler: cannot store the end of {} ({}): {}", name(experiment.id),
+                  std::string(db::to_string(final_status(outcome.kind))), e.what());
+    pause("the store refused the end of " + name(experiment.id));
   }
 }
 
@@ -255,9 +320,18 @@ void Scheduler::stop() {
   {
     const std::lock_guard lock(mutex_);
     stopping_ = true;
-    if (current_ && store_.transition(*current_, ExperimentStatus::running,
-                                      ExperimentStatus::interrupted, "the daemon was stopped")) {
-      stop_source_.request_stop();
+    if (current_) {
+      bool written = false;
+      try {
+        written = store_.transition(*current_, ExperimentStatus::running,
+                                    ExperimentStatus::interrupted, "the daemon was stopped");
+      } catch (const std::exception& e) {
+        // Still running in the file: the next start marks it interrupted.
+        spdlog::error("scheduler: cannot store the interruption of {}: {}", name(*current_),
+                      e.what());
+        written = true;
+      }
+      if (written) stop_source_.request_stop();
     }
   }
   wake_.notify_all();

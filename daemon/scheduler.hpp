@@ -12,6 +12,18 @@
 // stay. A trip pauses the queue (persisted, like pause()), so that nothing else runs until an
 // operator has looked and resumed; the supervisor's latch itself is cleared only by its reset.
 //
+// The pause lives in memory first: pause() and a trip take effect at once and then try to write
+// it to the store; a store that refuses (a full disk) is logged and changes neither the answer
+// nor the state. resume() writes first and resumes only once it is stored (a resume that is
+// lost is safe, a pause that is lost is not).
+//
+// No silent loss: a run whose samples were not all stored (the store refused a batch, the tick
+// dropped frames on a full recorder queue, frames were malformed) is never `completed`: it ends
+// `failed` with "N of M samples were not stored: <why>". Before a run starts, the database's
+// filesystem must have room for its expected samples (RunSetup::expected_samples x channels x
+// 8 bytes, plus a quarter and 16 MiB), or the run fails unrun. A run's metrics, timing, trip and
+// final state are written in one transaction (Store::finish_run).
+//
 // Errors: an unknown id throws db::NotFound, a request that does not fit the experiment's state
 // (cancel a running or finished one, abort one that is not running, move one that is not
 // queued, re-run one that has not finished) throws db::Conflict; both name the experiment and
@@ -59,9 +71,11 @@ class Scheduler {
   /// Queues a copy of a finished experiment (same type and plan); returns the new id.
   std::int64_t rerun(std::int64_t id, const std::string& submitted_by);
 
+  /// Pauses at once; never throws for a store that cannot record it (logged).
   void pause(const std::string& why = "paused by operator");
+  /// Writes the resume, then resumes; a store error propagates and the queue stays paused.
   void resume();
-  [[nodiscard]] bool paused();
+  [[nodiscard]] bool paused() const { return paused_.load(std::memory_order_acquire); }
   /// The experiment being run, if any.
   [[nodiscard]] std::optional<std::int64_t> current() const;
 
@@ -77,6 +91,8 @@ class Scheduler {
  private:
   void finish(const db::ExperimentRecord& experiment, std::int64_t run_id,
               const ExperimentOutcome& outcome);
+  /// Why a run with `setup` does not fit on the database's filesystem, if it does not.
+  [[nodiscard]] std::optional<std::string> no_room_for(const RunSetup& setup) const;
   void beat();
 
   db::Store& store_;
@@ -84,6 +100,7 @@ class Scheduler {
   Recorder* recorder_;
   std::atomic<std::uint64_t>* heartbeat_;
   std::vector<std::int64_t> recovered_;
+  std::atomic<bool> paused_{false};
 
   mutable std::mutex mutex_;  // queue decisions; never held while the runner runs
   std::optional<std::int64_t> current_;

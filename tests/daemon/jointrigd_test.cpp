@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "db/store.hpp"
+#include "tests/daemon/run_cli.hpp"
 #include "tests/support/daemon_process.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
@@ -297,6 +298,24 @@ TEST_F(JointrigdTest, CrashDuringAnExperimentLosesNothing) {
   EXPECT_EQ(q.at("order").as_array()[1].as_int64(), q2);
   EXPECT_EQ(status(done), "completed");
   EXPECT_EQ(samples(done), done_samples);
+}
+
+// One daemon per database: a second jointrigd on the same file refuses to start, names the
+// first one's PID, exits non-zero, and leaves the first one's running experiment alone.
+TEST_F(JointrigdTest, ASecondDaemonOnTheSameDatabaseRefusesNamingTheHolder) {
+  start({"--pace", "realtime"});
+  json::value longer = json::parse(read_file(source_dir() / "rigs/plans/backdrive.json"));
+  longer.as_object()["duration_s"] = 20.0;
+  const std::int64_t running = submit(json::serialize(longer));
+  wait_status(running, "running");
+  const auto second =
+      test::run_command(std::string(JOINTRIGD_PATH) + " --db " + (dir_ / "lab.db").string() +
+                        " --http 127.0.0.1:0 2>&1 < /dev/null");
+  EXPECT_NE(second.status, 0) << second.out;
+  EXPECT_NE(second.out.find("PID " + std::to_string(daemon_->pid())), std::string::npos)
+      << second.out;
+  EXPECT_EQ(status(running), "running");
+  call("POST", "/api/v1/experiments/" + std::to_string(running) + "/abort", {}, 200);
 }
 
 // An e-stop over HTTP trips the running experiment: from the trip tick on, both commands are

@@ -383,6 +383,119 @@ TEST(Scheduler, FramesDroppedOnAFullTelemetryQueueAreCountedInTheRun) {
   ASSERT_TRUE(t.has_value());
   EXPECT_EQ(t->dropped_frames, 7u);
   EXPECT_EQ(t->recorded_frames, kTelemetryQueueCapacity);
+  // Samples were lost: the run is not completed, and its error says how many.
+  const auto rec = store.experiment(a);
+  EXPECT_EQ(rec.status, S::failed);
+  EXPECT_EQ(rec.message, "7 of " + std::to_string(kTelemetryQueueCapacity + 7) +
+                             " samples were not stored: 7 frames dropped on a full recorder queue");
+}
+
+// 3000 frames of two channels: three chunks of 1000 samples (8 kB a channel).
+ExperimentOutcome push_frames(const RunContext& ctx) {
+  for (std::uint64_t k = 0; k < 3000; ++k) {
+    TelemetryFrame f;
+    f.sample = k;
+    f.count = 2;
+    f.values[0] = static_cast<double>(k);
+    (void)ctx.telemetry->push(f);
+  }
+  ExperimentOutcome o;
+  o.metrics_json = R"({"metrics": {}})";
+  o.timing = db::TimingRecord{};
+  o.timing->ticks = 3000;
+  return o;
+}
+
+// The disk fills during a run: the recorder cannot store a chunk, so the run must not be
+// completed, and the runner can see the loss while the run is still going.
+TEST(Scheduler, ARunWhoseSamplesTheStoreRefusedFailsNamingTheLoss) {
+  db::Store store(":memory:");
+  auto queue = std::make_unique<TelemetryQueue>();
+  Recorder recorder(store, *queue, {1000, std::chrono::milliseconds(5)});
+  FakeRunner runner;
+  std::uint64_t seen_during_run = 0;
+  runner.on_run = [&](const db::ExperimentRecord&, const RunContext& ctx) {
+    // Room for the final state's few rows, not for a chunk's 8 kB blobs: "disk full".
+    store.set_writer_pragma("max_page_count", store.page_count() + 2);
+    ExperimentOutcome o = push_frames(ctx);
+    recorder.drain();  // what the recorder's thread does
+    EXPECT_NE(ctx.unstored_samples, nullptr);
+    if (ctx.unstored_samples != nullptr) seen_during_run = ctx.unstored_samples->load();
+    return o;
+  };
+  Scheduler s(store, runner, &recorder);
+  const auto a = s.submit("step", "{}", "");
+  s.run_next();
+  EXPECT_EQ(seen_during_run, 3000u);  // before the run ended
+  const auto rec = store.experiment(a);
+  EXPECT_EQ(rec.status, S::failed);
+  EXPECT_EQ(rec.message.rfind("3000 of 3000 samples were not stored: ", 0), 0u) << rec.message;
+  EXPECT_NE(rec.message.find("database or disk is full"), std::string::npos) << rec.message;
+  EXPECT_NE(rec.message.find(":memory:"), std::string::npos) << rec.message;
+  EXPECT_TRUE(store.channels(store.runs(a).at(0).id).empty());
+}
+
+// A run that cannot fit on the database's filesystem is refused before it starts.
+TEST(Scheduler, ARunThatDoesNotFitOnTheDiskIsRefusedUnrun) {
+  test::TempDir dir;
+  db::Store store(dir.file("lab.db"));
+  FakeRunner runner;
+  const auto prepare = runner.on_prepare;
+  runner.on_prepare = [&](const db::ExperimentRecord& e) {
+    RunSetup setup = prepare(e);
+    setup.expected_samples = std::uint64_t{1} << 55;  // 2^55 x 2 channels x 8 bytes = 512 PiB
+    return setup;
+  };
+  Scheduler s(store, runner);
+  const auto a = s.submit("step", "{}", "");
+  s.run_next();
+  EXPECT_TRUE(runner.ran.empty());
+  const auto rec = store.experiment(a);
+  EXPECT_EQ(rec.status, S::failed);
+  EXPECT_NE(rec.message.find("not enough free space"), std::string::npos) << rec.message;
+  EXPECT_NE(rec.message.find(dir.file("lab.db")), std::string::npos) << rec.message;
+
+  runner.on_prepare = prepare;  // no size known: nothing to check
+  const auto b = s.submit("step", "{}", "");
+  s.run_next();
+  EXPECT_EQ(store.experiment(b).status, S::completed);
+}
+
+// A store that refuses writes (a full disk) must not keep the queue running: a pause and a trip
+// take effect in memory, whatever the store says.
+TEST(Scheduler, PauseAndTripHoldTheQueueWhenTheStoreRefusesWrites) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  const auto b = fx.scheduler.submit("step", "{}", "");
+  fx.runner.on_run = [&](const db::ExperimentRecord&, const RunContext&) {
+    fx.store.set_writer_pragma("query_only", 1);
+    ExperimentOutcome o;
+    o.kind = ExperimentOutcome::Kind::tripped;
+    o.trip = db::TripRecord{0, "estop", 12, 0.0, {}};
+    return o;
+  };
+  EXPECT_NO_THROW(fx.scheduler.run_next());
+  EXPECT_TRUE(fx.scheduler.paused());
+  EXPECT_FALSE(fx.scheduler.current().has_value());
+  EXPECT_FALSE(fx.scheduler.run_next());  // b waits
+  EXPECT_EQ(fx.store.experiment(b).status, S::queued);
+  EXPECT_EQ(fx.store.experiment(a).status, S::running);  // the end could not be stored
+
+  EXPECT_NO_THROW(fx.scheduler.pause("by operator"));
+  EXPECT_TRUE(fx.scheduler.paused());
+  EXPECT_THROW(fx.scheduler.resume(), db::StoreError);  // a resume that is not stored is none
+  EXPECT_TRUE(fx.scheduler.paused());
+  fx.store.set_writer_pragma("query_only", 0);
+  fx.scheduler.resume();
+  EXPECT_FALSE(fx.scheduler.paused());
+}
+
+// The run's own period is stored with it, from what prepare() said.
+TEST(Scheduler, ARunKeepsItsOwnSamplePeriod) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  fx.scheduler.run_next();
+  EXPECT_EQ(fx.store.runs(a).at(0).info.period_s, 125e-6);
 }
 
 TEST(Scheduler, AliveBumpsTheWatchdogHeartbeat) {

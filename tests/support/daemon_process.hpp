@@ -20,6 +20,7 @@ class DaemonProcess {
   DaemonProcess& operator=(const DaemonProcess&) = delete;
 
   [[nodiscard]] unsigned short port() const { return port_; }
+  [[nodiscard]] pid_t pid() const { return pid_; }
   /// SIGTERM and wait; returns the exit status.
   int stop();
   /// SIGKILL and wait.
