@@ -308,10 +308,11 @@ TEST_F(JointrigdTest, ASecondDaemonOnTheSameDatabaseRefusesNamingTheHolder) {
   longer.as_object()["duration_s"] = 20.0;
   const std::int64_t running = submit(json::serialize(longer));
   wait_status(running, "running");
+  // A second daemon that did start would run until killed: `timeout` ends it (status 124).
   const auto second =
-      test::run_command(std::string(JOINTRIGD_PATH) + " --db " + (dir_ / "lab.db").string() +
-                        " --http 127.0.0.1:0 2>&1 < /dev/null");
-  EXPECT_NE(second.status, 0) << second.out;
+      test::run_command("timeout -s KILL 20 " + std::string(JOINTRIGD_PATH) + " --db " +
+                        (dir_ / "lab.db").string() + " --http 127.0.0.1:0 2>&1 < /dev/null");
+  EXPECT_EQ(second.status, 1) << second.out;  // jointrigd's "failed" exit status
   EXPECT_NE(second.out.find("PID " + std::to_string(daemon_->pid())), std::string::npos)
       << second.out;
   EXPECT_EQ(status(running), "running");
