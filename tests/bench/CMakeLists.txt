@@ -6,3 +6,7 @@ target_link_libraries(jointrig_bench PRIVATE daemon rigs rt_core benchmark::benc
 # The real-time loop's wake-up latency, run by scripts/bench-latency next to cyclictest.
 add_executable(jointrig_rt_latency rt_latency_main.cpp)
 target_link_libraries(jointrig_rt_latency PRIVATE rt_core CLI11::CLI11 jointrig_warnings)
+
+# The store's read latency beside a busy writer (one writer, pooled readers under WAL).
+add_executable(jointrig_store_read_latency store_read_latency_main.cpp)
+target_link_libraries(jointrig_store_read_latency PRIVATE db jointrig_warnings)
