@@ -52,7 +52,7 @@ std::optional<std::string> loss(const RecorderStats& r) {
          " samples were not stored: " + why;
 }
 
-constexpr std::uint64_t kMiB = 1024 * 1024;
+constexpr std::uint64_t kMiB = std::uint64_t{1024} * 1024;
 
 }  // namespace
 

@@ -127,6 +127,7 @@ TEST(StoreConnections, ConcurrentReadersSeeCommittedWrites) {
   std::atomic<std::int64_t> written{0};
   std::atomic<int> errors{0};
   std::vector<std::thread> readers;
+  readers.reserve(6);
   for (int t = 0; t < 6; ++t) {
     readers.emplace_back([&] {
       std::size_t seen = 0;
@@ -217,7 +218,7 @@ TEST(StoreConnections, ACorruptDatabaseIsRefusedAtOpenNamingItsPath) {
   ASSERT_GT(std::filesystem::file_size(path), 40u * 4096u);
   {
     std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
-    f.seekp(20 * 4096);
+    f.seekp(std::streamoff{20} * 4096);
     const std::string garbage(4096, '\x5a');
     f.write(garbage.data(), static_cast<std::streamsize>(garbage.size()));
   }
