@@ -7,3 +7,7 @@ target_link_libraries(jointrig_bench PRIVATE jointrig::daemon jointrig::rigs joi
 add_executable(jointrig_rt_latency rt_latency_main.cpp)
 target_link_libraries(jointrig_rt_latency PRIVATE jointrig::rt_core CLI11::CLI11
                                                   jointrig::warnings)
+
+# The store's read latency beside a busy writer (one writer, pooled readers under WAL).
+add_executable(jointrig_store_read_latency store_read_latency_main.cpp)
+target_link_libraries(jointrig_store_read_latency PRIVATE jointrig::db jointrig::warnings)

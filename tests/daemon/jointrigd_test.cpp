@@ -306,6 +306,25 @@ TEST_F(JointrigdPacedTest, CrashDuringAnExperimentLosesNothing) {
   EXPECT_EQ(samples(done), done_samples);
 }
 
+// One daemon per database: a second jointrigd on the same file refuses to start, names the
+// first one's PID, exits non-zero, and leaves the first one's running experiment alone.
+TEST_F(JointrigdTest, ASecondDaemonOnTheSameDatabaseRefusesNamingTheHolder) {
+  start({"--pace", "realtime"});
+  json::value longer = json::parse(read_file(source_dir() / "rigs/plans/backdrive.json"));
+  longer.as_object()["duration_s"] = 20.0;
+  const std::int64_t running = submit(json::serialize(longer));
+  wait_status(running, "running");
+  // A second daemon that did start would run until killed: `timeout` ends it (status 124).
+  const auto second =
+      test::run_command("timeout -s KILL 20 " + std::string(JOINTRIGD_PATH) + " --db " +
+                        (dir_ / "lab.db").string() + " --http 127.0.0.1:0 2>&1 < /dev/null");
+  EXPECT_EQ(second.status, 1) << second.out;  // jointrigd's "failed" exit status
+  EXPECT_NE(second.out.find("PID " + std::to_string(daemon_->pid())), std::string::npos)
+      << second.out;
+  EXPECT_EQ(status(running), "running");
+  call("POST", "/api/v1/experiments/" + std::to_string(running) + "/abort", {}, 200);
+}
+
 // An e-stop over HTTP trips the running experiment: from the trip tick on, both commands are
 // zero; the trip is latched, the queue will not resume until an admin resets it.
 TEST_F(JointrigdPacedTest, EstopZeroesCommandsAndLatchesUntilReset) {
