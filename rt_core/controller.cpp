@@ -65,6 +65,15 @@ double Controller::step(const Sensors& s, double reference) noexcept {
   return iq_ref;
 }
 
+double Controller::step(const Sensors& s, double reference, const CommandLimit& limit) noexcept {
+  const double commanded = step(s, reference) + limit.offset_A;
+  if (!std::isfinite(commanded)) return commanded;
+  // min/max rather than std::clamp: defined for any limit, and exact when nothing is limited.
+  const double applied = std::min(std::max(commanded, -limit.max_abs_A), limit.max_abs_A);
+  runtime_.feed_back(applied - commanded);
+  return applied;
+}
+
 double OptionReader::positive(const std::string& key, double fallback) {
   used_.push_back(key);
   const auto it = spec_.options.find(key);
@@ -99,6 +108,7 @@ Diagram controller_skeleton() {
   Diagram d;
   for (const auto name : kControllerInputs) d.input(std::string(name));
   d.output(std::string(kControllerOutput));
+  d.applied_command(std::string(kControllerOutput));  // observers reading it see the limit
   return d;
 }
 

@@ -4,8 +4,29 @@
 // a ControllerSpec, the nominal plant parameters and Ts; step() is noexcept and allocation-free.
 // Controllers do not use the measured current: each feeds its own i_q^ref back to its observers,
 // which is the current the drive is commanded to hold over the coming period.
+//
+// Saturation. The diagram is linear; the tick limits its output u after it (CommandLimit). The
+// three-argument step() applies the limit itself and feeds the applied command back, so that the
+// controller's states follow what the drive was actually told:
+//  - observers (DOB, MNC, FPIDO: the blocks that read "iq_ref_A", see Diagram::applied_command)
+//    see the applied current. In the compiled state space (diagram.hpp) the next state is linear
+//    in what they read, so the correction is x[k+1] += s_obs e, e = applied - (u + offset_A), with
+//    s_obs the states' sensitivity to that signal, computed once at build time from the same
+//    diagram with those reads cut (DiagramRuntime::feed_back). Observers that do not read the
+//    command (LTOB, VDO, LVOB) need nothing.
+//  - integrators that act on the command (the PI velocity loop, the I-P and PID TTCs, the RRC
+//    loop's torque integral) get back-calculation anti-windup, x' += column * e
+//    (Diagram::back_calculation; each block's model says which column and why): a term linear
+//    in e, so it joins s_obs in the same precomputed column. The outer loops of errc_ltc and
+//    force_impulse(_ltc) (integrators on tau_s and P_s that command omega_m^ref) are not tracked.
+// Unlimited (e == 0) the state is bit for bit that of the two-argument step(), which is the
+// linear diagram that the analysis sees. offset_A (identification excitation) is added to u before
+// the limit and is not fed back: as before the limit existed, the observers take it as a
+// disturbance; only what the limit removes is fed back. A tick costs one comparison more when
+// unlimited, and nx multiply-adds when limited; it stays noexcept and allocation-free.
 
 #include <array>
+#include <limits>
 #include <map>
 #include <string>
 #include <string_view>
@@ -41,12 +62,26 @@ struct Design {
   [[nodiscard]] double gain(const std::string& name) const;  ///< throws if absent
 };
 
+/// The command limit the tick applies after the controller:
+/// i_q = clamp(u + offset_A, -max_abs_A, max_abs_A).
+struct CommandLimit {
+  double offset_A = 0.0;  ///< added to the controller's output before the limit (excitation) [A]
+  double max_abs_A = std::numeric_limits<double>::infinity();  ///< |i_q^ref| limit [A], >= 0
+};
+
 class Controller {
  public:
   Controller(Diagram diagram, double period_s, Design design);
 
-  /// One tick: the current reference i_q^ref [A] for these sensors and this reference.
+  /// One tick, unlimited: the current reference i_q^ref [A] for these sensors and this reference.
   double step(const Sensors& s, double reference) noexcept;
+  /// One tick with saturation: returns the applied command clamp(u + offset_A, +-max_abs_A), where
+  /// u is the controller's own output; the observers see the applied current, the integrators do
+  /// not wind up (see the top of this file). Not limited, it returns u + offset_A of the
+  /// two-argument step() bit for bit and leaves the same state. A non-finite u + offset_A is
+  /// returned as it is (nothing fed back), for the supervisor to trip on. signal() reports the
+  /// diagram's signals of this tick as computed (e.g. "iq_ref_A" is u, not the applied value).
+  double step(const Sensors& s, double reference, const CommandLimit& limit) noexcept;
   void reset() noexcept { runtime_.reset(); }
 
   /// Any internal signal of the diagram after the last step (e.g. an observer's estimate).

@@ -101,6 +101,29 @@ Diagram& Diagram::include(const Diagram& sub, const std::string& prefix,
     for (const auto& s : node.outputs) out.push_back(rename(s));
     block(prefix + node.name, node.model, std::move(in), std::move(out));
   }
+  for (const auto& s : sub.applied_commands_) applied_command(rename(s));
+  for (const auto& b : sub.back_calculations_) back_calculation(prefix + b.block, b.column);
+  return *this;
+}
+
+Diagram& Diagram::applied_command(const std::string& signal) {
+  if (signal.empty()) fail("empty applied command signal name");
+  if (std::find(applied_commands_.begin(), applied_commands_.end(), signal) ==
+      applied_commands_.end()) {
+    applied_commands_.push_back(signal);
+  }
+  return *this;
+}
+
+Diagram& Diagram::back_calculation(const std::string& block_name, Eigen::VectorXd column) {
+  const Node* node = find(block_name);
+  if (node == nullptr) fail("back calculation for unknown block '" + block_name + "'");
+  if (column.size() != node->model.states() || column.size() == 0) {
+    fail("back calculation for block '" + block_name + "' has " + std::to_string(column.size()) +
+         " entries for " + std::to_string(node->model.states()) + " states");
+  }
+  if (!column.allFinite()) fail("back calculation for block '" + block_name + "' is not finite");
+  back_calculations_.push_back({block_name, std::move(column)});
   return *this;
 }
 
@@ -243,6 +266,62 @@ void reject_algebraic_loops(const Diagram& diagram, const SignalTable& table) {
   }
 }
 
+// d x[k+1] / d e for the output applied as y + e (Diagram::applied_command and
+// Diagram::back_calculation). `sys` is linear_model(period_s) with every signal as an extra
+// output, in signal-index order after the diagram's outputs.
+Eigen::VectorXd saturation_feedback(const Diagram& diagram, const SignalTable& table,
+                                    const StateSpace& sys, double period_s) {
+  Eigen::VectorXd column = Eigen::VectorXd::Zero(sys.states());
+  const auto& applied = diagram.applied_commands();
+  if (!applied.empty()) {
+    if (diagram.outputs().size() != 1) fail("an applied command needs a single diagram output");
+    const auto ny = static_cast<Eigen::Index>(diagram.outputs().size());
+    const auto equal_to_output = [&](Eigen::Index row) {
+      const double scale = std::max(1.0, sys.C.row(0).norm() + sys.D.row(0).norm());
+      return (sys.C.row(row) - sys.C.row(0)).norm() + (sys.D.row(row) - sys.D.row(0)).norm() <=
+             1e-9 * scale;
+    };
+    for (const auto& s : applied) {
+      if (!equal_to_output(ny + table.at(s, "the applied commands"))) {
+        fail("applied command '" + s + "' is not a copy of the output '" +
+             diagram.outputs().front() + "'");
+      }
+    }
+    // The same diagram with every read of an applied command fed from one more input: the
+    // column of that input is the states' sensitivity to what the observers are told.
+    const std::string fed = "<applied command>";
+    Diagram cut;
+    for (const auto& name : diagram.inputs()) cut.input(name);
+    cut.input(fed);
+    for (const auto& node : diagram.nodes()) {
+      std::vector<std::string> in = node.inputs;
+      for (auto& s : in) {
+        if (std::find(applied.begin(), applied.end(), s) != applied.end()) s = fed;
+      }
+      cut.block(node.name, node.model, std::move(in), node.outputs);
+    }
+    for (const auto& name : diagram.outputs()) cut.output(name);
+    const StateSpace m = cut.linear_model(period_s);
+    column += m.B.col(m.inputs() - 1);
+  }
+  // Back-calculation: the block's continuous column, held over the period (exact ZOH like the
+  // block itself), at the block's states (linear_model() stacks them in node order).
+  for (const auto& b : diagram.back_calculations()) {
+    Eigen::Index offset = 0;
+    for (const auto& node : diagram.nodes()) {
+      const Eigen::Index n = node.model.states();
+      if (node.name == b.block) {
+        const StateSpace tracking{node.model.A, b.column, Eigen::MatrixXd::Zero(1, n),
+                                  Eigen::MatrixXd::Zero(1, 1)};
+        column.segment(offset, n) += discretize_zoh(tracking, period_s).B.col(0);
+        break;
+      }
+      offset += n;
+    }
+  }
+  return column;
+}
+
 }  // namespace
 
 DiagramRuntime::DiagramRuntime(const Diagram& diagram, double period_s) : period_s_(period_s) {
@@ -289,6 +368,7 @@ DiagramRuntime::DiagramRuntime(const Diagram& diagram, double period_s) : period
   signals_ = permuted.bottomRows(sys.outputs() - ny_);
   z_ = Eigen::VectorXd::Zero(nx_ + nw);
   next_ = Eigen::VectorXd::Zero(padded);
+  feedback_ = saturation_feedback(diagram, table, sys, period_s);
 }
 
 namespace {
@@ -328,6 +408,13 @@ void DiagramRuntime::step(std::span<const double> inputs, std::span<double> outp
       next_.noalias() = step_ * z_.head(nz_);
   }
   std::copy_n(next + nx_, ny_, outputs.data());
+}
+
+void DiagramRuntime::feed_back(double excess) noexcept {
+  if (excess == 0.0) return;  // not limited: the state stays exactly as step() left it
+  double* next = next_.data();
+  const double* column = feedback_.data();
+  for (Eigen::Index i = 0; i < nx_; ++i) next[i] += column[i] * excess;
 }
 
 void DiagramRuntime::reset() noexcept {

@@ -43,8 +43,34 @@ class Diagram {
   /// Copies the nodes of `sub` into this diagram. Signals of `sub` are renamed prefix + name,
   /// except its inputs, which are bound to signals of this diagram by `bind` (sub input -> signal
   /// here). The outputs of `sub` are then available here as prefix + name.
+  /// The blocks (and the anti-windup entries) of `sub` come along, renamed the same way.
   Diagram& include(const Diagram& sub, const std::string& prefix,
                    const std::map<std::string, std::string>& bind);
+
+  // Saturation feedback: what the tick does when it applies the diagram's (single) output
+  // limited, u_applied = u + e. None of it is part of linear_model(): the linear analysis is that
+  // of the unlimited loop. DiagramRuntime::feed_back() applies it (see controller.hpp).
+
+  /// Declares that `signal` is the command as the tick applies it, a copy of the diagram's
+  /// output: when the output is limited, the blocks that read `signal` (the observers fed with
+  /// the controller's own i_q^ref) are told u + e instead of u. The runtime checks that `signal`
+  /// equals the output.
+  Diagram& applied_command(const std::string& signal);
+  /// Back-calculation anti-windup: while the output is limited by e, the state derivative of
+  /// block `block_name` gets `column` * e (`column` in the block's continuous state coordinates,
+  /// per unit of the output; the block's model documents what it is and why).
+  Diagram& back_calculation(const std::string& block_name, Eigen::VectorXd column);
+
+  struct BackCalculation {
+    std::string block;
+    Eigen::VectorXd column;
+  };
+  [[nodiscard]] const std::vector<std::string>& applied_commands() const {
+    return applied_commands_;
+  }
+  [[nodiscard]] const std::vector<BackCalculation>& back_calculations() const {
+    return back_calculations_;
+  }
 
   [[nodiscard]] const std::vector<std::string>& inputs() const { return inputs_; }
   [[nodiscard]] const std::vector<std::string>& outputs() const { return outputs_; }
@@ -68,6 +94,8 @@ class Diagram {
   std::vector<std::string> outputs_;
   std::vector<Node> nodes_;
   std::map<std::string, int> defined_;  // signal -> count of definitions
+  std::vector<std::string> applied_commands_;
+  std::vector<BackCalculation> back_calculations_;
 };
 
 /// Runs a Diagram sample by sample. Built (and allocated) outside the tick; step() is noexcept
@@ -93,6 +121,11 @@ class DiagramRuntime {
 
   /// One sample: reads inputs (in Diagram::inputs() order), writes outputs, advances states.
   void step(std::span<const double> inputs, std::span<double> outputs) noexcept;
+  /// After step(): the output was applied as y + excess (limited). Corrects the state step just
+  /// taken, x[k+1] += s excess, s the precomputed column of the diagram's saturation feedback
+  /// (Diagram::applied_command, Diagram::back_calculation). excess == 0 leaves every state bit
+  /// for bit as step() left it. The signals of the last step (signal()) are not changed.
+  void feed_back(double excess) noexcept;
   void reset() noexcept;
 
   /// Index of a named signal, for reading internal signals (estimates) after step(); -1 if none.
@@ -107,13 +140,14 @@ class DiagramRuntime {
  private:
   static constexpr int kLanes = 4;  // step_ has a multiple of kLanes rows
   double period_s_ = 0.0;
-  Eigen::Index nx_ = 0;      // states
-  Eigen::Index ny_ = 0;      // outputs
-  Eigen::Index nz_ = 0;      // states + inputs that some block reads
-  Eigen::MatrixXd step_;     // [[Ad Bd]; [C D]] over the first nz_ entries of z_, zero-padded rows
-  Eigen::MatrixXd signals_;  // one row [C_s D_s] per signal, over all of z_
-  Eigen::VectorXd z_;        // [x[k]; used inputs; unused inputs] of the last sample
-  Eigen::VectorXd next_;     // [x[k+1]; y[k]; padding]
+  Eigen::Index nx_ = 0;       // states
+  Eigen::Index ny_ = 0;       // outputs
+  Eigen::Index nz_ = 0;       // states + inputs that some block reads
+  Eigen::MatrixXd step_;      // [[Ad Bd]; [C D]] over the first nz_ entries of z_, zero-padded rows
+  Eigen::MatrixXd signals_;   // one row [C_s D_s] per signal, over all of z_
+  Eigen::VectorXd z_;         // [x[k]; used inputs; unused inputs] of the last sample
+  Eigen::VectorXd next_;      // [x[k+1]; y[k]; padding]
+  Eigen::VectorXd feedback_;  // d x[k+1] / d excess (feed_back())
   std::vector<Eigen::Index> input_slot_;  // position of each diagram input in z_
   std::map<std::string, int> index_;
 };

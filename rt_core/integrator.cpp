@@ -14,6 +14,12 @@ StateSpace Integrator::model(const Params& p) {
           Eigen::MatrixXd::Ones(1, 1), Eigen::MatrixXd::Zero(1, 1)};
 }
 
+Eigen::VectorXd Integrator::back_calculation(double command_gain, double tracking_time_s) {
+  require_positive("integrator.command_gain", command_gain);
+  require_positive("integrator.tracking_time_s", tracking_time_s);
+  return Eigen::VectorXd::Constant(1, 1.0 / (command_gain * tracking_time_s));
+}
+
 Integrator::Integrator(const Params& p, double period_s)
     : lti_(discretize_zoh(model(p), period_s)) {}
 

@@ -16,6 +16,15 @@ class Integrator {
 
   /// x' = k u, y = x. Input u, output y.
   static StateSpace model(const Params& p);
+  /// Back-calculation anti-windup for an integrator whose output y enters the controller's
+  /// command with the gain `command_gain` (Diagram::back_calculation; see
+  /// rt_core/controller.hpp): while the command is limited by e = i_applied - i_commanded,
+  ///   x' = k u + e / (command_gain T_t),
+  /// so that its share of the command tracks the applied one with the time constant
+  /// `tracking_time_s` (rrc_ltc: the torque integral, command_gain = alpha, T_t = tau_c of the
+  /// binomial design). Linear in e, so it joins the controller's one precomputed saturation
+  /// column.
+  static Eigen::VectorXd back_calculation(double command_gain, double tracking_time_s);
 
   Integrator(const Params& p, double period_s);
   /// Returns y at this sample (the integral of all earlier inputs), then integrates u.

@@ -20,6 +20,12 @@ StateSpace TtcIp::model(const Params& p) {
   return {a, b, c, d};
 }
 
+Eigen::VectorXd TtcIp::back_calculation(const Params& p, double tracking_time_s) {
+  p.validate();
+  require_positive("ttc_ip.tracking_time_s", tracking_time_s);
+  return Eigen::VectorXd::Constant(1, 1.0 / tracking_time_s);  // x is the integral current [A]
+}
+
 TtcIp::TtcIp(const Params& p, double period_s) : lti_(discretize_zoh(model(p), period_s)) {}
 
 double TtcIp::step(double error_Nm, double tau_s_Nm, double omega_s_rad_s) noexcept {

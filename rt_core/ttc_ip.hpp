@@ -43,6 +43,15 @@ class TtcIp {
   };
 
   static StateSpace model(const Params& p);
+  /// Back-calculation anti-windup (Diagram::back_calculation; see rt_core/controller.hpp): while
+  /// the controller's command is limited by e = i_applied - i_commanded [A],
+  ///   x' = K_i1 (tau_s^ref - tau_s) + e / T_t,
+  /// the integral current x tracking the applied current with the time constant
+  /// `tracking_time_s` (ttc_mnc uses 1 / g_ts, the time constant of the placed poles). An I-P
+  /// controller has no integral time K_pt / K_i1 to use instead (K_pt may be negative). Back-
+  /// calculation rather than conditional integration: linear in e, so it joins the controller's
+  /// one precomputed saturation column.
+  static Eigen::VectorXd back_calculation(const Params& p, double tracking_time_s);
 
   TtcIp(const Params& p, double period_s);
   /// Current reference i_q' [A] of this sample.

@@ -23,6 +23,14 @@ StateSpace TtcPid::model(const Params& p) {
   return {a, b, c, d};
 }
 
+Eigen::VectorXd TtcPid::back_calculation(const Params& p, double tracking_time_s) {
+  p.validate();
+  require_positive("ttc_pid.tracking_time_s", tracking_time_s);
+  Eigen::VectorXd column = Eigen::VectorXd::Zero(2);
+  column(0) = 1.0 / (p.K_i * tracking_time_s);  // x1 is the error integral [N m s]
+  return column;
+}
+
 TtcPid::TtcPid(const Params& p, double period_s) : lti_(discretize_zoh(model(p), period_s)) {}
 
 double TtcPid::step(double error_Nm) noexcept {

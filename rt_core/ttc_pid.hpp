@@ -35,6 +35,15 @@ class TtcPid {
   };
 
   static StateSpace model(const Params& p);
+  /// Back-calculation anti-windup (Diagram::back_calculation; see rt_core/controller.hpp): while
+  /// the controller's command is limited by e = i_applied - i_commanded [A],
+  ///   x1' = e_tau + e / (K_i T_t),   x2 unchanged,
+  /// so that the integral part K_i x1 tracks the applied current with the time constant
+  /// `tracking_time_s` (ttc_pid uses 1 / g_ts of the placed poles; Astrom's sqrt(T_i T_d) is not
+  /// available, K_p may be negative). The pseudo differentiator's state is a filter of the error
+  /// and does not wind up. Back-calculation rather than conditional integration: linear in e, so
+  /// it joins the controller's one precomputed saturation column.
+  static Eigen::VectorXd back_calculation(const Params& p, double tracking_time_s);
 
   TtcPid(const Params& p, double period_s);
   /// Current reference i_q' [A] for this sample's error [N m].

@@ -19,6 +19,11 @@ StateSpace VelocityPi::model(const Params& p) {
   return {a, b, c, d};
 }
 
+Eigen::VectorXd VelocityPi::back_calculation(const Params& p) {
+  p.validate();
+  return Eigen::VectorXd::Constant(1, 1.0 / p.Kps_A_s_rad);  // K_is x at rate e / T_i
+}
+
 VelocityPi::VelocityPi(const Params& p, double period_s)
     : lti_(discretize_zoh(model(p), period_s)) {}
 

@@ -26,6 +26,15 @@ class VelocityPi {
   };
 
   static StateSpace model(const Params& p);
+  /// Back-calculation anti-windup (Diagram::back_calculation; see rt_core/controller.hpp): while
+  /// the controller's command is limited by e = i_applied - i_commanded [A],
+  ///   x' = omega_m^ref - omega_m + e / K_ps,
+  /// i.e. the integral part K_is x tracks the applied current with the time constant
+  /// T_t = T_i = K_ps / K_is, the PI's own integral time (the usual choice for a PI without a D
+  /// part; about 2 zeta / omega_n with (4.2)-(4.3)). Back-calculation rather than conditional
+  /// integration: it is linear in e, so it joins the controller's one precomputed saturation
+  /// column, and it unwinds the integral smoothly rather than freezing it where it was.
+  static Eigen::VectorXd back_calculation(const Params& p);
 
   VelocityPi(const Params& p, double period_s);
   /// Current command i_q^ctrl [A] for this sample.

@@ -24,6 +24,9 @@ BuiltController build_rrc_ltc(const ControllerSpec& spec, const PlantParams& pla
   d.gain("loop_feedback", 1.0, "tau_ext_hat_Nm");
   d.sum("torque_error_Nm", {{1.0, "ref"}, {-1.0, "loop_feedback"}});
   d.block("torque_integral", Integrator::model({g.K_if}), {"torque_error_Nm"}, {"iq_integral_A"});
+  // Anti-windup under the current limit (controller.hpp): the integral reaches i_q^ref through
+  // the RRC's alpha, and tracks the applied command with T_t = tau_c.
+  d.back_calculation("torque_integral", Integrator::back_calculation(g.alpha, g.tau_c_s));
   d.sum("iq_tilde_A",
         {{1.0, "iq_integral_A"}, {-g.K_pf, "tau_ext_hat_Nm"}, {-g.K_vf, "omega_m_rad_s"}});
   d.block("rrc", Rrc::model({g.alpha, plant.Kt_Nm_A, plant.Rg}), {"iq_tilde_A", "tau_s_Nm"},

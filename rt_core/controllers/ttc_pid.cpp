@@ -10,6 +10,8 @@ namespace jointrig {
 
 // Fig. A.2: PID-type TTC with a pseudo differentiator (ttc_pid.hpp), gains from (A.5)-(A.9), on
 // the motor normalised by the MNC (Appendix A.2 assumes friction compensated). Closed form (A.2).
+// Under the current limit the integral tracks the applied command (back-calculation,
+// T_t = 1 / g_ts) and the MNC sees the applied current (controller.hpp).
 BuiltController build_ttc_pid(const ControllerSpec& spec, const PlantParams& plant) {
   OptionReader options(spec);
   const double g_dm = options.positive("g_dm_rad_s", 628.0);
@@ -20,8 +22,9 @@ BuiltController build_ttc_pid(const ControllerSpec& spec, const PlantParams& pla
   Diagram d = controller_skeleton();
   d.gain("loop_feedback", 1.0, "tau_s_Nm");
   d.sum("torque_error_Nm", {{1.0, "ref"}, {-1.0, "loop_feedback"}});
-  d.block("ttc", TtcPid::model({g.K_p, g.K_i, g.K_d, g.g_pd_rad_s}), {"torque_error_Nm"},
-          {"iq_ttc_A"});
+  const TtcPid::Params ttc{g.K_p, g.K_i, g.K_d, g.g_pd_rad_s};
+  d.block("ttc", TtcPid::model(ttc), {"torque_error_Nm"}, {"iq_ttc_A"});
+  d.back_calculation("ttc", TtcPid::back_calculation(ttc, 1.0 / std::pow(g.g_t0, 0.25)));
   add_mnc_stage(d, plant, g_dm, "iq_ttc_A");
 
   Design design{"ttc_pid",

@@ -16,6 +16,7 @@ VelocityLoop read_velocity_loop(OptionReader& options, const PlantParams& plant)
 void wire_velocity_loop(Diagram& d, const VelocityLoop& loop, const std::string& omega_ref,
                         const std::string& omega_fb) {
   d.block("velocity_pi", VelocityPi::model(loop.pi), {omega_ref, omega_fb}, {"iq_pi_A"});
+  d.back_calculation("velocity_pi", VelocityPi::back_calculation(loop.pi));
   d.block("fpido", Fpido::model(loop.fpido), {"iq_ref_A", "omega_m_rad_s", "tau_s_Nm"},
           {"tau_dis_hat_Nm"});
   d.sum("iq_ref_A", {{1.0, "iq_pi_A"}, {1.0 / loop.fpido.Kt_Nm_A, "tau_dis_hat_Nm"}});

@@ -24,8 +24,9 @@ struct VelocityLoop {
 /// gain margins of Table 4.2, see rt_core/LVOB.md); gains by (4.2)-(4.3).
 VelocityLoop read_velocity_loop(OptionReader& options, const PlantParams& plant);
 
-/// Adds the PI (omega_m^ref = `omega_ref`, velocity feedback `omega_fb`) and the FPIDO, and
-/// defines "iq_pi_A", "tau_dis_hat_Nm" and "iq_ref_A" = iq_pi_A + tau_dis_hat_Nm / K_tn.
+/// Adds the PI (omega_m^ref = `omega_ref`, velocity feedback `omega_fb`, with back-calculation
+/// anti-windup) and the FPIDO, and defines "iq_pi_A", "tau_dis_hat_Nm" and
+/// "iq_ref_A" = iq_pi_A + tau_dis_hat_Nm / K_tn.
 void wire_velocity_loop(Diagram& d, const VelocityLoop& loop, const std::string& omega_ref,
                         const std::string& omega_fb);
 
