@@ -18,7 +18,10 @@
 //    loop's torque integral) get back-calculation anti-windup, x' += column * e
 //    (Diagram::back_calculation; each block's model says which column and why): a term linear
 //    in e, so it joins s_obs in the same precomputed column. The outer loops of errc_ltc and
-//    force_impulse(_ltc) (integrators on tau_s and P_s that command omega_m^ref) are not tracked.
+//    force_impulse(_ltc), which command omega_m^ref (the ERRC's torque integral, P^cmd - P_s),
+//    are not tracked: their inner PI is, which is enough for a limit that lets the loop move
+//    (controller_saturation_test: errc_ltc), but a limit held long against them still winds them
+//    up.
 // Unlimited (e == 0) the state is bit for bit that of the two-argument step(), which is the
 // linear diagram that the analysis sees. offset_A (identification excitation) is added to u before
 // the limit and is not fed back: as before the limit existed, the observers take it as a

@@ -85,6 +85,44 @@ std::vector<std::size_t> saturated(const LimitedRun& r, double limit_A) {
   return at;
 }
 
+// tau_s after a torque pulse (tau^ref = height until end_s, then 0) into a current limit: the
+// rise the wrong way after the drop (above tau_s at the drop), the swing below zero, the value at
+// the end; for the unlimited loop, the old way (clamped outside) and the new (fed back).
+struct PulseEnd {
+  double rise_Nm = 0.0;
+  double swing_Nm = 0.0;
+  double final_Nm = 0.0;
+};
+struct PulseOutcome {
+  PulseEnd linear, clamped_outside, fed_back;
+  double linear_peak_A = 0.0;
+  std::size_t saturated_samples = 0;  // fed back
+};
+
+PulseOutcome torque_pulse(const std::string& type, const PlantParams& plant, double period_s,
+                          double height, double end_s, double total_s, double limit_A) {
+  const int n = static_cast<int>(total_s / period_s);
+  const auto drop = static_cast<std::size_t>(end_s / period_s);
+  auto pulse = [&](double t) { return t < end_s ? height : 0.0; };
+  auto after_drop = [&](const LimitedRun& r) {
+    const auto begin = r.tau_s_Nm.begin() + static_cast<std::ptrdiff_t>(drop);
+    const auto [lo, hi] = std::minmax_element(begin, r.tau_s_Nm.end());
+    return PulseEnd{*hi - r.tau_s_Nm[drop], -*lo, r.tau_s_Nm.back()};
+  };
+  auto make = [&] { return make_controller({type, {}, {}}, plant, period_s); };
+  Controller c_lin = make();
+  Controller c_old = make();
+  Controller c_new = make();
+  const double inf = std::numeric_limits<double>::infinity();
+  const LimitedRun lin = run(c_lin, plant, pulse, inf, Limiting::fed_back, n);
+  const LimitedRun old = run(c_old, plant, pulse, limit_A, Limiting::clamped_outside, n);
+  const LimitedRun now = run(c_new, plant, pulse, limit_A, Limiting::fed_back, n);
+  PulseOutcome out{after_drop(lin), after_drop(old), after_drop(now), 0.0,
+                   saturated(now, limit_A).size()};
+  for (const double i : lin.applied_A) out.linear_peak_A = std::max(out.linear_peak_A, std::abs(i));
+  return out;
+}
+
 RigProfile profile() {
   return load_profile("default");
 }
@@ -178,49 +216,53 @@ TEST(ControllerSaturation, VelocityPiRecoversFromTheCurrentLimitWithoutWindup) {
 // I-P TTC with VDO and MNC (Fig. 3.4) on the free, friction-free joint: a torsion torque pulse
 // (10 N m for 0.1 s, then 0) under a current limit (1 A) below what holding 10 N m against the
 // accelerating load takes, so that the loop sits at the limit until the pulse ends. Clamped
-// outside, the I-P integral (and the MNC) wound up meanwhile: after the pulse tau_s swings the
-// wrong way, then far below zero, and has not settled 0.2 s later. Fed back, tau_s returns to zero
-// with no swing below it and settles; the unlimited linear loop does not swing at all.
+// outside, the I-P integral (and the MNC) wound up meanwhile: after the pulse tau_s rises the
+// wrong way, then swings far below zero, and has not settled 0.2 s later. Fed back, tau_s
+// returns to zero with no swing below it and settles; the unlimited linear loop does not swing.
 TEST(ControllerSaturation, TtcMncRecoversFromTheCurrentLimitWithoutWindup) {
   RigProfile prof = profile();
   prof.plant.Dm_Nms_rad = 0.0;
-  const double limit = 1.0;    // [A]
   const double height = 10.0;  // tau_s^ref [N m]
-  const double end_s = 0.1;
-  const int n = static_cast<int>(0.3 / prof.period_s);
-  const auto drop = static_cast<std::size_t>(end_s / prof.period_s);
-  auto pulse = [&](double t) { return t < end_s ? height : 0.0; };
-  const double inf = std::numeric_limits<double>::infinity();
-  auto make = [&] { return make_controller({"ttc_mnc", {}, {}}, prof.plant, prof.period_s); };
-  Controller c_lin = make();
-  Controller c_old = make();
-  Controller c_new = make();
-  const LimitedRun lin = run(c_lin, prof.plant, pulse, inf, Limiting::fed_back, n);
-  const LimitedRun old = run(c_old, prof.plant, pulse, limit, Limiting::clamped_outside, n);
-  const LimitedRun now = run(c_new, prof.plant, pulse, limit, Limiting::fed_back, n);
-  ASSERT_GT(*std::max_element(lin.applied_A.begin(), lin.applied_A.end()), limit);
-  ASSERT_GT(saturated(now, limit).size(), 100u) << "the pulse must drive into the limit";
-  // After the pulse: the rise the wrong way (above the value at the drop) and the swing below 0.
-  auto after_drop = [&](const LimitedRun& r) {
-    const auto begin = r.tau_s_Nm.begin() + static_cast<std::ptrdiff_t>(drop);
-    const auto [lo, hi] = std::minmax_element(begin, r.tau_s_Nm.end());
-    return std::pair{*hi - r.tau_s_Nm[drop], -*lo};
-  };
-  const auto [rise_lin, swing_lin] = after_drop(lin);
-  const auto [rise_old, swing_old] = after_drop(old);
-  const auto [rise_new, swing_new] = after_drop(now);
-  RecordProperty("swing_below_zero_linear_Nm", std::to_string(swing_lin));
-  RecordProperty("swing_below_zero_clamped_outside_Nm", std::to_string(swing_old));
-  RecordProperty("swing_below_zero_fed_back_Nm", std::to_string(swing_new));
-  RecordProperty("wrong_way_rise_clamped_outside_Nm", std::to_string(rise_old));
-  RecordProperty("wrong_way_rise_fed_back_Nm", std::to_string(rise_new));
-  EXPECT_LT(swing_lin, 0.01 * height);
-  EXPECT_LT(rise_lin, 0.01 * height);
-  EXPECT_GT(swing_old, 0.5 * height) << "the old way must show the windup";
-  EXPECT_GT(std::abs(old.tau_s_Nm.back()), 0.1 * height) << "and must not have settled";
-  EXPECT_LT(swing_new, 0.01 * height);
-  EXPECT_LT(rise_new, 0.1 * height);
-  EXPECT_LT(std::abs(now.tau_s_Nm.back()), 1e-3 * height);
+  const double limit = 1.0;    // [A]
+  const PulseOutcome r =
+      torque_pulse("ttc_mnc", prof.plant, prof.period_s, height, 0.1, 0.3, limit);
+  ASSERT_GT(r.linear_peak_A, limit);
+  ASSERT_GT(r.saturated_samples, 100u) << "the pulse must drive into the limit";
+  RecordProperty("swing_below_zero_linear_Nm", std::to_string(r.linear.swing_Nm));
+  RecordProperty("swing_below_zero_clamped_outside_Nm", std::to_string(r.clamped_outside.swing_Nm));
+  RecordProperty("swing_below_zero_fed_back_Nm", std::to_string(r.fed_back.swing_Nm));
+  RecordProperty("wrong_way_rise_clamped_outside_Nm", std::to_string(r.clamped_outside.rise_Nm));
+  RecordProperty("wrong_way_rise_fed_back_Nm", std::to_string(r.fed_back.rise_Nm));
+  EXPECT_LT(r.linear.swing_Nm, 0.01 * height);
+  EXPECT_LT(r.linear.rise_Nm, 0.01 * height);
+  EXPECT_GT(r.clamped_outside.swing_Nm, 0.5 * height) << "the old way must show the windup";
+  EXPECT_GT(std::abs(r.clamped_outside.final_Nm), 0.1 * height) << "and must not have settled";
+  EXPECT_LT(r.fed_back.swing_Nm, 0.01 * height);
+  EXPECT_LT(r.fed_back.rise_Nm, 0.1 * height);
+  EXPECT_LT(std::abs(r.fed_back.final_Nm), 1e-3 * height);
+}
+
+// Load-side torque control on the ERRC (Fig. 4.12) on the free joint, a 30 N m pulse for 0.15 s
+// into a 1 A limit: only its inner PI velocity loop is tracked (and the FPIDO fed back), not the
+// ERRC's torque integral (controller.hpp). Clamped outside, tau_s swings far below zero after the
+// pulse and has not settled 0.25 s later; fed back, it does neither.
+TEST(ControllerSaturation, ErrcLtcRecoversFromTheCurrentLimitWithoutWindup) {
+  const RigProfile prof = profile();
+  const double height = 30.0;  // tau_l^cmd [N m]
+  const double limit = 1.0;    // [A]
+  const PulseOutcome r =
+      torque_pulse("errc_ltc", prof.plant, prof.period_s, height, 0.15, 0.4, limit);
+  ASSERT_GT(r.linear_peak_A, limit);
+  ASSERT_GT(r.saturated_samples, 100u) << "the pulse must drive into the limit";
+  RecordProperty("errc_swing_below_zero_linear_Nm", std::to_string(r.linear.swing_Nm));
+  RecordProperty("errc_swing_below_zero_clamped_outside_Nm",
+                 std::to_string(r.clamped_outside.swing_Nm));
+  RecordProperty("errc_swing_below_zero_fed_back_Nm", std::to_string(r.fed_back.swing_Nm));
+  EXPECT_LT(r.linear.swing_Nm, 0.01 * height);
+  EXPECT_GT(r.clamped_outside.swing_Nm, 0.5 * height) << "the old way must show the windup";
+  EXPECT_GT(std::abs(r.clamped_outside.final_Nm), 0.05 * height) << "and must not have settled";
+  EXPECT_LT(r.fed_back.swing_Nm, 0.01 * height);
+  EXPECT_LT(std::abs(r.fed_back.final_Nm), 1e-3 * height);
 }
 
 // The MNC of ttc_mnc on a friction-free, free joint, where the disturbance it estimates (tau_dm of
