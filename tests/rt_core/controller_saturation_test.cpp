@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "rigs/profile.hpp"
+#include "rigs/sim_rig.hpp"
 #include "rt_core/controller.hpp"
 #include "rt_core/plant_model.hpp"
 #include "tests/support/alloc_counter.hpp"
@@ -211,6 +212,43 @@ TEST(ControllerSaturation, VelocityPiRecoversFromTheCurrentLimitWithoutWindup) {
   EXPECT_GT(os_old, os_lin + 0.1 * ref) << "the old way must show the windup";
   EXPECT_LT(os_new, std::max(os_lin, 0.0) + 0.01 * ref);
   EXPECT_LT(std::abs(now.omega_m_rad_s.back() - ref), 1e-3 * ref);
+}
+
+// The velocity step of VelocityPiRecoversFromTheCurrentLimitWithoutWindup on the simulated rig as
+// the profile describes it (Coulomb friction, 2 kHz current loop, the drive's own 15 A limit,
+// sensor noise and quantisation), with the free load: the profile's 12 A limit clamped outside
+// winds up (omega_m overshoots by more than half the step), fed back it does not (below 10 %, and
+// omega_m ends within 1 % of the step).
+TEST(ControllerSaturation, VelocityPiOnTheSimulatedRigRecoversWithoutWindup) {
+  const RigProfile prof = profile();
+  SimConfig sim = prof.sim;
+  sim.environment.mode = EnvironmentMode::none;
+  const double limit = prof.limits.current_A;
+  const double ref = 200.0;  // omega_m^ref [rad/s]
+  const int n = static_cast<int>(0.2 / prof.period_s);
+  auto omega_m = [&](Limiting limiting) {
+    SimRig rig(sim, prof.period_s);
+    rig.activate();
+    Controller c = make_controller({"velocity_pi", {}, {}}, prof.plant, prof.period_s);
+    std::vector<double> out;
+    Sensors s;
+    for (int k = 0; k < n; ++k) {
+      EXPECT_EQ(rig.read(s), RigStatus::ok);
+      const double iq = limiting == Limiting::fed_back ? c.step(s, ref, {0.0, limit})
+                                                       : std::clamp(c.step(s, ref), -limit, limit);
+      EXPECT_EQ(rig.write({iq, 0.0}), RigStatus::ok);
+      out.push_back(s.omega_m_rad_s);
+    }
+    rig.deactivate();
+    return out;
+  };
+  const std::vector<double> old = omega_m(Limiting::clamped_outside);
+  const std::vector<double> now = omega_m(Limiting::fed_back);
+  RecordProperty("sim_overshoot_clamped_outside_rad_s", std::to_string(overshoot(old, ref)));
+  RecordProperty("sim_overshoot_fed_back_rad_s", std::to_string(overshoot(now, ref)));
+  EXPECT_GT(overshoot(old, ref), 0.5 * ref) << "the old way must show the windup";
+  EXPECT_LT(overshoot(now, ref), 0.1 * ref);
+  EXPECT_LT(std::abs(now.back() - ref), 0.01 * ref);
 }
 
 // I-P TTC with VDO and MNC (Fig. 3.4) on the free, friction-free joint: a torsion torque pulse
