@@ -43,7 +43,7 @@ class Diagram {
   /// Copies the nodes of `sub` into this diagram. Signals of `sub` are renamed prefix + name,
   /// except its inputs, which are bound to signals of this diagram by `bind` (sub input -> signal
   /// here). The outputs of `sub` are then available here as prefix + name.
-  /// The blocks (and the anti-windup entries) of `sub` come along, renamed the same way.
+  /// Its applied commands and back-calculations come along, renamed the same way.
   Diagram& include(const Diagram& sub, const std::string& prefix,
                    const std::map<std::string, std::string>& bind);
 
