@@ -129,7 +129,12 @@ class LoopExecutor final : public RunExecutor {
     for (;;) {
       if (PreparedRun* done = loop_.take_finished(); done == &run) return;
       context_.alive();
-      if (context_.stop.stop_requested()) run.abort.store(true);
+      // Stopped, or the store cannot keep the samples (the run fails whatever it returns):
+      // the loop ends the run at its next tick and ramps to zero.
+      if (context_.stop.stop_requested() ||
+          (context_.unstored_samples != nullptr && context_.unstored_samples->load() > 0)) {
+        run.abort.store(true);
+      }
       std::this_thread::sleep_for(std::chrono::milliseconds(5));
     }
   }
@@ -303,6 +308,8 @@ RunSetup DaemonRunner::prepare(const db::ExperimentRecord& e) {
   }
   setup.channels = recording_channels(rig_->channels());
   setup.period_s = rig_->period_s();
+  const auto ticks = static_cast<std::uint64_t>(std::llround(plan->duration_s / setup.period_s));
+  setup.expected_samples = ticks * std::max<std::size_t>(1, plan->points.size());
   return setup;
 }
 

@@ -158,7 +158,10 @@ TickNext RtLoop::tick(std::int64_t now_ns) noexcept {
     x.reference = run->signals.reference(t);
     x.excitation_A = run->signals.current_excitation_A(t);
     if (ok) {
-      command.iq_ref_A = run->controller->step(sensors_, x.reference) + x.excitation_A;
+      // The controller applies the supervisor's current limit itself, so that its observers
+      // see the current that is applied and its integrators do not wind up.
+      const CommandLimit limit{x.excitation_A, supervisor_.params().limits.current_A};
+      command.iq_ref_A = run->controller->step(sensors_, x.reference, limit);
       command.tau_d_cmd_Nm = run->signals.disturbance_Nm(t);
     }
   } else {

@@ -5,7 +5,8 @@
 // mode and the plain offline loop of `jointrig run` (run_offline() below), so all of them give
 // bit-identical samples for the same plan and seed:
 //
-//   rig.read() -> supervisor.check() -> the active run's compute(), or idle (zero, after the
+//   rig.read() -> supervisor.check() -> the active run's controller (saturation-aware: it is
+//   given the supervisor's current limit, rt_core/controller.hpp), or idle (zero, after the
 //   end-of-run ramp) -> supervisor.limit() -> rig.write() -> record (the run's memory) and emit
 //   (the TickSink: telemetry for the store, the live stream)
 //
