@@ -383,11 +383,22 @@ json::value LabService::frf(std::int64_t id) {
     const web::SampleSet s = samples(id, q);
     const std::vector<double>& x = s.columns[0];
     const std::vector<double>& y = s.columns[1];
-    std::size_t segment = 1;
-    while (segment * 2 <= x.size() / 4) segment *= 2;
-    segment = std::clamp<std::size_t>(segment, 256, 16384);
-    if (x.size() < segment) throw ApiError::conflict("the run is too short for a response");
-    const FrequencyResponse h = h1_estimate(x, y, 1.0 / s.period_s, segment, SpectralWindow::hann);
+    // An frf run is cut as its metrics are (the plan's start_s, segment and window); a
+    // backdrive run, which has no such settings, by the record's length (rt_core/frf.hpp).
+    std::shared_ptr<const ExperimentPlan> plan;
+    std::string plan_error;
+    try {
+      plan = plan_from_json(json::parse(e.plan_json));
+    } catch (const std::exception& ex) {
+      plan_error = ex.what();
+    }
+    const H1Spec spec = plan && plan->type == ExperimentType::frf ? plan->frf.h1() : H1Spec{};
+    FrequencyResponse h;
+    try {
+      h = h1_estimate(x, y, 1.0 / s.period_s, spec);
+    } catch (const std::invalid_argument&) {
+      throw ApiError::conflict("the run is too short for a response");
+    }
     // G_bf = a_l / tau_l^ext with tau_l^ext = -tau_d (rt_core/types.hpp).
     const RigProfile& profile = runner_.profile();
     std::vector<double> w;
@@ -402,7 +413,8 @@ json::value LabService::frf(std::int64_t id) {
     }
     AnalyticGbf analytic_curve;
     try {
-      analytic_curve = analytic_gbf(*plan_from_json(json::parse(e.plan_json)), profile, w);
+      if (!plan) throw std::invalid_argument(plan_error);
+      analytic_curve = analytic_gbf(*plan, profile, w);
     } catch (const std::exception& ex) {
       analytic_curve = {
           {}, std::string("none: the run's plan does not fit the daemon's profile: ") + ex.what()};

@@ -1,9 +1,11 @@
 #include "rt_core/frf.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
+#include <string>
 
 #include "rt_core/fft.hpp"
 
@@ -70,6 +72,37 @@ FrequencyResponse h1_estimate(std::span<const double> x, std::span<const double>
     r.coherence.push_back(syy[k] > 0.0 ? std::norm(syx[k]) / (sxx[k] * syy[k]) : 0.0);
   }
   return r;
+}
+
+std::size_t h1_segment(std::size_t samples, std::size_t requested) {
+  std::size_t segment = requested;
+  if (requested == 0) {
+    segment = 1;
+    while (segment * 2 <= samples / 4) segment *= 2;
+    segment = std::clamp<std::size_t>(segment, 256, 16384);
+  } else {
+    while (segment + 1 > samples && segment > 8) segment /= 2;
+  }
+  if (samples < segment) {
+    throw std::invalid_argument("h1_estimate: the record (" + std::to_string(samples) +
+                                " samples) is shorter than a segment (" + std::to_string(segment) +
+                                ")");
+  }
+  return segment;
+}
+
+std::size_t first_index_at(double t_s, double sample_rate_hz, std::size_t n) {
+  if (!(t_s > 0.0)) return 0;
+  return std::min(n, static_cast<std::size_t>(std::ceil(t_s * sample_rate_hz - 1e-9)));
+}
+
+FrequencyResponse h1_estimate(std::span<const double> x, std::span<const double> y,
+                              double sample_rate_hz, const H1Spec& spec) {
+  if (x.size() != y.size()) throw std::invalid_argument("h1_estimate: records differ in length");
+  const std::size_t k0 = first_index_at(spec.start_s, sample_rate_hz, x.size());
+  const auto xs = x.subspan(k0);
+  return h1_estimate(xs, y.subspan(k0), sample_rate_hz, h1_segment(xs.size(), spec.segment),
+                     spec.window);
 }
 
 FrequencyResponse dft_ratio(std::span<const double> x, std::span<const double> y,

@@ -1,7 +1,8 @@
 #pragma once
 // Frequency-response estimation and a parametric fit, for the frf and backdrive experiments.
 //
-// H1 estimate (Welch): the records are cut into segments of length L (power of two), either
+// H1 estimate (Welch): the records, from start_s on, are cut into segments of length L (a power
+// of two, chosen by h1_segment below), either
 // Hann-windowed with 50 % overlap after removing each segment's least-squares line, or (for
 // periodic excitations whose period divides L) rectangular, without overlap, after removing the
 // mean; each is transformed and with S_xx = <|X|^2>, S_yy = <|Y|^2>, S_yx = <Y X*> averaged over
@@ -32,6 +33,31 @@ enum class SpectralWindow { hann, rectangular };
 /// mismatched records, a segment that is not a power of two or longer than the records.
 FrequencyResponse h1_estimate(std::span<const double> x, std::span<const double> y,
                               double sample_rate_hz, std::size_t segment, SpectralWindow window);
+
+/// How an H1 estimate cuts its records: the one rule of the metrics (frf_metrics) and of the
+/// API's measured response (GET /experiments/{id}/frf).
+struct H1Spec {
+  double start_s = 0.0;     ///< the records are used from here (after the start transient)
+  std::size_t segment = 0;  ///< the L asked for; 0: chosen from the record's length
+  SpectralWindow window = SpectralWindow::hann;
+};
+
+/// The segment length L used for a record of `samples` samples (those from start_s on):
+///   requested > 0: the requested L, halved while L >= samples (but not below 8), so that a
+///                  rectangular window's L still holds whole periods of the excitation;
+///   requested 0:   the largest power of two <= samples / 4 (seven half-overlapping Hann
+///                  segments), within [256, 16384].
+/// Throws std::invalid_argument if the record is shorter than that L.
+std::size_t h1_segment(std::size_t samples, std::size_t requested);
+
+/// The H1 estimate of y/x from the samples at and after spec.start_s (the first index
+/// ceil(start_s fs)), in segments of h1_segment(those samples, spec.segment). Throws
+/// std::invalid_argument as h1_segment and h1_estimate above do.
+FrequencyResponse h1_estimate(std::span<const double> x, std::span<const double> y,
+                              double sample_rate_hz, const H1Spec& spec);
+
+/// The first sample at or after t_s (0 for t_s <= 0 or NaN, n beyond the record).
+std::size_t first_index_at(double t_s, double sample_rate_hz, std::size_t n);
 
 /// The ratio of the DFTs of y and x over the whole record at the given frequencies.
 FrequencyResponse dft_ratio(std::span<const double> x, std::span<const double> y,

@@ -39,11 +39,6 @@ double max_abs(std::span<const double> x) {
   return m;
 }
 
-std::size_t index_at(double t_s, double fs, std::size_t n) {
-  if (!(t_s > 0.0)) return 0;
-  return std::min(n, static_cast<std::size_t>(std::ceil(t_s * fs - 1e-9)));
-}
-
 // The frequency [rad/s] of the largest spectral peak of x with at least two cycles in the
 // record: linear trend removed, no window (the oscillations analysed are transients that start
 // with the record), zero padded, refined by parabolic interpolation; NaN for fewer than 16
@@ -177,7 +172,7 @@ StepMetrics step_metrics(std::span<const double> y, std::span<const double> tau_
     throw std::invalid_argument("step: target must differ from the initial value");
   }
   StepMetrics m;
-  const std::size_t k0 = index_at(spec.start_s, fs, y.size());
+  const std::size_t k0 = first_index_at(spec.start_s, fs, y.size());
   if (k0 >= y.size()) throw std::invalid_argument("step: the step lies beyond the record");
   const std::vector<double> ys =
       moving_average(y, static_cast<std::size_t>(std::max(1.0, std::round(spec.smoothing_s * fs))));
@@ -211,7 +206,8 @@ StepMetrics step_metrics(std::span<const double> y, std::span<const double> tau_
   m.peak_torsion_torque_Nm = max_abs(tau_s);
   std::vector<double> e(y.begin(), y.end());
   for (auto& v : e) v -= spec.target;
-  m.oscillation = oscillation(e, fs, index_at(spec.start_s + spec.analysis_delay_s, fs, y.size()));
+  m.oscillation =
+      oscillation(e, fs, first_index_at(spec.start_s + spec.analysis_delay_s, fs, y.size()));
   const bool growing = m.oscillation.growth_rate_1_s > kUnstableGrowth_1_s &&
                        m.oscillation.rms_last > kUnstableResidual * std::abs(a);
   m.stable = completed && finite && !growing;
@@ -265,9 +261,9 @@ BackdriveMetrics backdrive_metrics(std::span<const double> a_l, std::span<const 
   m.gbf_low_db = low_count > 0 ? low_db / low_count : kNaN;
   m.gbf_low_kgm2_inv = low_count > 0 ? low_abs / low_count : kNaN;
   const double from_s = spec.excitation_end_s + spec.residual_delay_s;
-  const std::size_t kr = index_at(from_s, fs, a_l.size());
+  const std::size_t kr = first_index_at(from_s, fs, a_l.size());
   const std::size_t ke = spec.residual_window_s > 0.0
-                             ? index_at(from_s + spec.residual_window_s, fs, a_l.size())
+                             ? first_index_at(from_s + spec.residual_window_s, fs, a_l.size())
                              : a_l.size();
   if (ke > kr && ke - kr >= 64) {
     const auto w = a_l.subspan(kr, ke - kr);
@@ -277,7 +273,7 @@ BackdriveMetrics backdrive_metrics(std::span<const double> a_l, std::span<const 
     m.residual_rms_rad_s2 = kNaN;
     m.residual_frequency_rad_s = kNaN;
   }
-  const std::size_t kn = index_at(spec.excitation_start_s, fs, a_l.size());
+  const std::size_t kn = first_index_at(spec.excitation_start_s, fs, a_l.size());
   m.noise_rms_rad_s2 = kn >= 64 ? rms_about_mean(a_l.subspan(0, kn)) : kNaN;
   const double noise = std::isnan(m.noise_rms_rad_s2) ? 0.0 : m.noise_rms_rad_s2;
   m.residual_vibration_rms_rad_s2 =
@@ -310,27 +306,26 @@ FrfIdentification identify(const ResonanceFit& fit, FrfInput input, double rg) {
 FrfMetrics frf_metrics(std::span<const double> x, std::span<const double> y, double fs,
                        const FrfSpec& spec) {
   if (x.size() != y.size()) throw std::invalid_argument("frf: records of different lengths");
-  const std::size_t k0 = index_at(spec.start_s, fs, x.size());
-  const auto xs = x.subspan(k0);
-  const auto ys = y.subspan(k0);
-  if (xs.size() < 64) throw std::invalid_argument("frf: the record after start_s is too short");
-  std::size_t segment = spec.segment;
-  while (segment + 1 > xs.size() && segment > 8) segment /= 2;
+  const std::size_t k0 = first_index_at(spec.start_s, fs, x.size());
+  if (x.size() - k0 < 64) throw std::invalid_argument("frf: the record after start_s is too short");
   FrfMetrics m;
   if (spec.input == FrfInput::current) {
     // The mean motor velocity over each period, (theta_m[k] - theta_m[k-1]) / Ts, against the
     // current held over that same period: a_m / tau_m = j w (omega_m / i_q) / K_tn, without the
-    // half-period offset that theta_m itself would have, and with no rigid-body ramp.
+    // half-period offset that theta_m itself would have, and with no rigid-body ramp. The
+    // segment is the one for the whole record from start_s (that of the disturbance input).
+    const auto xs = x.subspan(k0);
+    const auto ys = y.subspan(k0);
     std::vector<double> v(ys.size(), 0.0);
     for (std::size_t k = 1; k < ys.size(); ++k) v[k] = (ys[k] - ys[k - 1]) * fs;
-    m.response =
-        h1_estimate(xs.subspan(1), std::span<const double>(v).subspan(1), fs, segment, spec.window);
+    m.response = h1_estimate(xs.subspan(1), std::span<const double>(v).subspan(1), fs,
+                             h1_segment(xs.size(), spec.segment), spec.window);
     for (std::size_t i = 0; i < m.response.h.size(); ++i) {
       const double w = kTwoPi * m.response.frequency_hz[i];
       m.response.h[i] *= std::complex<double>(0.0, w) / spec.nominal.Kt_Nm_A;
     }
   } else {
-    m.response = h1_estimate(xs, ys, fs, segment, spec.window);
+    m.response = h1_estimate(x, y, fs, spec.h1());
   }
   double coh = 0.0;
   int count = 0;

@@ -110,6 +110,8 @@ struct FrfSpec {
   SpectralWindow window = SpectralWindow::hann;
   double min_coherence = 0.8;
   PlantParams nominal;  ///< K_tn and R_g are taken from here
+  /// How the records are cut (rt_core/frf.hpp's rule, shared with the API's measured response).
+  [[nodiscard]] H1Spec h1() const { return {start_s, segment, window}; }
 };
 /// Two-inertia parameters from a fitted response (omega_m0^2 = K_s / (J_m R_g^2)):
 ///   current:     J_m = 1/K, omega_a = omega_z, omega_r = omega_p,

@@ -76,7 +76,8 @@ class AnalysisApi : public ::testing::Test {
   static std::string expected(const AnalysisRequest& r, const std::string& profile = "default") {
     return json_text(analyze(r, load_profile(profile)).document);
   }
-  static json::value completed_frf(const std::string& plan) {
+  // Submits the plan and waits for its end; the experiment's id.
+  static std::string completed(const std::string& plan) {
     const HttpResult s = call("POST", "/api/v1/experiments", plan, *operator_);
     EXPECT_EQ(s.status, 201u) << s.body;
     const std::string id = std::to_string(json::parse(s.body).at("id").as_int64());
@@ -89,6 +90,10 @@ class AnalysisApi : public ::testing::Test {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     EXPECT_EQ(status, "completed") << daemon_->log();
+    return id;
+  }
+  static json::value completed_frf(const std::string& plan) {
+    const std::string id = completed(plan);
     const HttpResult f = call("GET", "/api/v1/experiments/" + id + "/frf", {}, *viewer_);
     EXPECT_EQ(f.status, 200u) << f.body;
     return json::parse(f.body);
@@ -314,8 +319,7 @@ TEST_F(AnalysisApi, DesignIsTheDesignDocument) {
   spec.type = "errc_ltc";
   spec.options["Ken_Nm_rad"] = 5184.0;
   const RigProfile profile = load_profile("default");
-  EXPECT_EQ(r.body,
-            json_text(design_document(design_controller(spec, profile.plant), profile)));
+  EXPECT_EQ(r.body, json_text(design_document(design_controller(spec, profile.plant), profile)));
   expect_bad("design", R"({"controller":"dob","options":{"g_dm_rad_s":-1}})", "options.g_dm_rad_s");
   expect_bad("design", R"({"controller":"ttc_mnc","poles_rad_s":[1]})", "poles_rad_s");
   // Poles for a controller that places none are a 400 too, not silently ignored.
@@ -433,16 +437,51 @@ TEST_F(AnalysisApi, FrfOfADisturbanceMultisineMatchesTheAnalyticCurve) {
     EXPECT_NEAR(at(f, "measured", "mag_db", i), at(f, "analytic", "mag_db", i), tolerance_db) << hz;
     EXPECT_NEAR(at(f, "measured", "phase_deg", i), at(f, "analytic", "phase_deg", i), 15.0) << hz;
   }
-  EXPECT_GT(compared, 90u);  // 0.49 Hz bins from 1.46 Hz
-  // At the lowest frequency, 1.46 Hz, the analytic curve is the ideal -1/J_ln to 0.05 dB and
+  // The plan's 8192-sample segments hold one period of the multisine each: 0.98 Hz bins, one
+  // per line of the multisine, from 1.95 Hz (the 0.98 Hz bin is below the 1 Hz of the answer).
+  EXPECT_GT(compared, 45u);
+  // At the lowest frequency, 1.95 Hz, the analytic curve is the ideal -1/J_ln to 0.05 dB and
   // the measurement to 0.2 dB.
   const double ideal = f.at("ideal_mag_db").to_number<double>();
   EXPECT_NEAR(ideal, 20.0 * std::log10(1.0 / 0.1552), 1e-9);
-  EXPECT_LT(w[0].to_number<double>(), 2.0 * std::numbers::pi * 1.5);
+  EXPECT_NEAR(w[0].to_number<double>(), 2.0 * std::numbers::pi * 2.0 * 8000.0 / 8192.0, 1e-9);
   EXPECT_NEAR(at(f, "analytic", "mag_db", 0), ideal, 0.05);
   EXPECT_NEAR(at(f, "measured", "mag_db", 0), ideal, 0.2);
   EXPECT_NEAR(angle_diff_deg(at(f, "analytic", "phase_deg", 0), 180.0), 0.0, 2.0);
   EXPECT_NEAR(angle_diff_deg(at(f, "measured", "phase_deg", 0), 180.0), 0.0, 3.0);
+}
+
+// GET /frf of an frf run is the estimate of its metrics, from the same records cut by the same
+// rule (the plan's start_s, segment and window): over the metrics' band the two agree bin for
+// bin, in frequency, magnitude and coherence (G_bf = -a_l / tau_d has the magnitude of a_l /
+// tau_d).
+TEST_F(AnalysisApi, FrfOfAnFrfRunIsTheEstimateOfItsMetrics) {
+  const std::string id = completed(multisine_push("ttc_mnc", R"({"mode":"none"})"));
+  const HttpResult fr = call("GET", "/api/v1/experiments/" + id + "/frf", {}, *viewer_);
+  ASSERT_EQ(fr.status, 200u) << fr.body;
+  const HttpResult mr = call("GET", "/api/v1/experiments/" + id + "/metrics", {}, *viewer_);
+  ASSERT_EQ(mr.status, 200u) << mr.body;
+  const json::value f = json::parse(fr.body);
+  const json::value m = json::parse(mr.body);
+  const auto& hz = m.at("frequency_hz").as_array();
+  ASSERT_GT(hz.size(), 100u);
+  const auto& w = f.at("w_rad_s").as_array();
+  std::size_t j = 0;  // the /frf bin of hz[0]
+  while (j < w.size() &&
+         w[j].to_number<double>() / (2.0 * std::numbers::pi) < hz[0].to_number<double>() - 1e-9) {
+    ++j;
+  }
+  ASSERT_LE(j + hz.size(), w.size());
+  for (std::size_t i = 0; i < hz.size(); ++i, ++j) {
+    EXPECT_NEAR(w[j].to_number<double>() / (2.0 * std::numbers::pi), hz[i].to_number<double>(),
+                1e-9);
+    EXPECT_NEAR(at(f, "measured", "mag_db", j), m.at("magnitude_db").at(i).to_number<double>(),
+                1e-9)
+        << hz[i];
+    EXPECT_NEAR(at(f, "measured", "coherence", j), m.at("coherence").at(i).to_number<double>(),
+                1e-12)
+        << hz[i];
+  }
 }
 
 // The back-drive test of rigs/plans/backdrive.json (one 10 ms, 5 N m push in a 2 s record): its
@@ -487,7 +526,7 @@ TEST_F(AnalysisApi, FrfAgainstABilateralSpringUsesItsStiffnessRatio) {
     EXPECT_NEAR(at(f, "measured", "mag_db", i), at(f, "analytic", "mag_db", i), 1.0) << hz;
     EXPECT_NEAR(at(f, "measured", "phase_deg", i), at(f, "analytic", "phase_deg", i), 6.0) << hz;
   }
-  EXPECT_GT(compared, 70u);
+  EXPECT_GT(compared, 35u);  // of the 49 bins from 2 to 50 Hz in the plan's 0.98 Hz (as run: 40)
 }
 
 // The profile's own environment is a unilateral wall, which has no linear model.

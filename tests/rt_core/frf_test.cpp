@@ -89,6 +89,47 @@ TEST(Frf, DftRatioOfAProportionalPairIsTheGain) {
   for (const auto& h : r.h) EXPECT_NEAR(std::abs(h - std::complex<double>(-6.44, 0.0)), 0.0, 1e-9);
 }
 
+// The rule of h1_segment's doc comment: a requested L, halved while it does not fit the record;
+// none requested, the largest power of two <= n/4 within [256, 16384].
+TEST(Frf, SegmentIsTheRequestedOneHalvedToFitOrAQuarterOfTheRecord) {
+  EXPECT_EQ(h1_segment(64000, 8192), 8192u);
+  EXPECT_EQ(h1_segment(8193, 8192), 8192u);
+  EXPECT_EQ(h1_segment(8192, 8192), 4096u);  // L must be shorter than the record
+  EXPECT_EQ(h1_segment(5000, 8192), 4096u);
+  EXPECT_EQ(h1_segment(100, 64), 64u);
+  EXPECT_EQ(h1_segment(9, 64), 8u);
+  EXPECT_EQ(h1_segment(8, 64), 8u);                               // never below 8 ...
+  EXPECT_THROW((void)h1_segment(7, 64), std::invalid_argument);   // ... so a shorter record fails
+  EXPECT_EQ(h1_segment(68000, 0), 16384u);                        // 68000 / 4 = 17000
+  EXPECT_EQ(h1_segment(16000, 0), 2048u);                         // 4000
+  EXPECT_EQ(h1_segment(16384, 0), 4096u);                         // exactly a quarter
+  EXPECT_EQ(h1_segment(4000000, 0), 16384u);                      // capped
+  EXPECT_EQ(h1_segment(300, 0), 256u);                            // raised to 256 ...
+  EXPECT_THROW((void)h1_segment(255, 0), std::invalid_argument);  // ... which must fit
+}
+
+// The spec form cuts the records at ceil(start_s fs) and estimates in h1_segment's L.
+TEST(Frf, SpecEstimateIsTheEstimateOfTheRecordFromStartInItsSegment) {
+  const auto s =
+      simulate(2.0, 2.0 * std::numbers::pi * 40.0, 0.3, 2.0 * std::numbers::pi * 55.0, 0.4, 40000);
+  const H1Spec spec{0.5, 0, SpectralWindow::hann};
+  const auto r = h1_estimate(s.x, s.y, kFs, spec);
+  const std::span<const double> x(s.x);
+  const std::span<const double> y(s.y);
+  const auto want = h1_estimate(x.subspan(4000), y.subspan(4000), kFs, 8192, SpectralWindow::hann);
+  ASSERT_EQ(r.h.size(), want.h.size());
+  ASSERT_EQ(r.h.size(), 4096u);  // 36000 / 4 -> 8192
+  for (std::size_t i = 0; i < r.h.size(); ++i) {
+    EXPECT_EQ(r.frequency_hz[i], want.frequency_hz[i]);
+    EXPECT_EQ(r.h[i], want.h[i]);
+    EXPECT_EQ(r.coherence[i], want.coherence[i]);
+  }
+  EXPECT_EQ(first_index_at(0.5, kFs, 40000), 4000u);
+  EXPECT_EQ(first_index_at(0.50001, kFs, 40000), 4001u);
+  EXPECT_EQ(first_index_at(-1.0, kFs, 40000), 0u);
+  EXPECT_EQ(first_index_at(10.0, kFs, 40000), 40000u);
+}
+
 TEST(Frf, RejectsBadInput) {
   std::vector<double> x(100, 0.0);
   std::vector<double> y(99, 0.0);
