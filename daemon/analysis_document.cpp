@@ -60,13 +60,14 @@ double to_db(double magnitude) {
   return 20.0 * std::log10(magnitude);
 }
 
-// The request field a design error names: "controller.options.x must ..." -> "options.x",
-// "controller.poles_rad_s: ..." -> "poles_rad_s", anything else -> "controller".
-std::string design_field(const std::string& message) {
+// The request field of a design error's field: "controller.options.x" -> "options.x",
+// "controller.poles_rad_s" -> "poles_rad_s", anything else ("controller.type", a design's own
+// "errc.gamma2", none) -> "controller".
+std::string design_field(const std::invalid_argument& e) {
+  const auto* f = dynamic_cast<const FieldError*>(&e);
   const std::string prefix = "controller.";
-  if (message.rfind(prefix, 0) != 0) return "controller";
-  const std::string rest = message.substr(prefix.size());
-  const std::string field = rest.substr(0, rest.find_first_of(": "));
+  if (f == nullptr || f->field().rfind(prefix, 0) != 0) return "controller";
+  const std::string field = f->field().substr(prefix.size());
   if (field == "type" || field.empty()) return "controller";
   return field;
 }
@@ -549,10 +550,10 @@ std::string AnalysisError::render(const std::string& text,
 }
 
 AnalysisError::AnalysisError(std::string field, std::string problem, const std::string& what)
-    : std::invalid_argument(what), field_(std::move(field)), problem_(std::move(problem)) {}
+    : FieldError(std::move(field), what), problem_(std::move(problem)) {}
 
 AnalysisError AnalysisError::of_design(const std::invalid_argument& e) {
-  return {design_field(e.what()), {}, e.what()};
+  return {design_field(e), {}, e.what()};
 }
 
 AnalysisRequest analysis_request(const std::string& what, const boost::json::object& body) {

@@ -18,6 +18,7 @@
 
 #include "rigs/profile.hpp"
 #include "rt_core/controller.hpp"
+#include "rt_core/field_error.hpp"
 
 namespace jointrig {
 
@@ -65,14 +66,13 @@ struct AnalysisLimits {
 /// "options.g_dm_rad_s", "poles_rad_s", ...; what() is "<field>: <problem>", where problem()
 /// names other fields as {field} (render() spells them: the API as fields, the CLI as options),
 /// or, for an error of the controller's design, that error's own message (problem() empty).
-class AnalysisError : public std::invalid_argument {
+class AnalysisError : public FieldError {
  public:
   AnalysisError(std::string field, const std::string& problem);
   /// The controller design's own error (what(), e.g. "controller.options.x must be ..."),
   /// with the request field it names.
   static AnalysisError of_design(const std::invalid_argument& e);
 
-  [[nodiscard]] const std::string& field() const { return field_; }
   [[nodiscard]] const std::string& problem() const { return problem_; }
   /// `text` with every {field} replaced by name(field).
   static std::string render(const std::string& text,
@@ -80,7 +80,6 @@ class AnalysisError : public std::invalid_argument {
 
  private:
   AnalysisError(std::string field, std::string problem, const std::string& what);
-  std::string field_;
   std::string problem_;
 };
 

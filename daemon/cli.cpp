@@ -6,7 +6,6 @@
 #include <map>
 #include <string_view>
 
-#include "daemon/plan.hpp"
 #include "rigs/profile.hpp"
 #include "web/json_text.hpp"
 
@@ -29,7 +28,7 @@ int bad_input(bool json, const std::string& message, const std::string& field) {
 
 }  // namespace
 
-std::string field_of(const std::string& message) {
+std::string option_of_parse_error(const std::string& message) {
   const std::size_t end = message.find_first_of(": ");
   if (end == std::string::npos || end == 0) return "";
   const std::string head = message.substr(0, end);
@@ -78,20 +77,18 @@ int run(int argc, char** argv) {
       app.exit(e);
       return kExitBadInput;
     }
-    return bad_input(true, e.what(), field_of(e.what()));
+    return bad_input(true, e.what(), option_of_parse_error(e.what()));
   }
   for (const auto& [sub, verb] : verbs) {
     if (!sub->parsed()) continue;
     try {
       return verb();
-    } catch (const PlanError& e) {
-      return bad_input(common.json, e.what(), e.field());
     } catch (const ProfileError& e) {  // every verb loads its profile from --profile
       return bad_input(common.json, e.what(), "--profile");
-    } catch (const std::invalid_argument& e) {
-      return bad_input(common.json, e.what(), field_of(e.what()));
-    } catch (const BadInput& e) {
-      return bad_input(common.json, e.what(), e.field().empty() ? field_of(e.what()) : e.field());
+    } catch (const FieldError& e) {
+      return bad_input(common.json, e.what(), e.field());
+    } catch (const std::invalid_argument& e) {  // no single field at fault
+      return bad_input(common.json, e.what(), {});
     }
   }
   return kExitBadInput;

@@ -7,29 +7,27 @@
 #include <functional>
 #include <string>
 
+#include "rt_core/field_error.hpp"
+
 namespace jointrig::cli {
 
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailed = 1;
 inline constexpr int kExitBadInput = 2;
 
-/// Thrown by a verb for bad input; the message names the option or field.
-class BadInput : public std::runtime_error {
+/// Thrown by a verb for bad input of one of its options: what() is "<field>: <problem>", field()
+/// the option, e.g. "--poles". Every error of a verb's input is a FieldError (this, or those of
+/// plans, profiles, analysis requests and rt_core's checks); under --json its field() is the
+/// error object's "field".
+class BadInput : public FieldError {
  public:
-  using std::runtime_error::runtime_error;  ///< field() then is what the message starts with
-  /// what() is "<field>: <problem>"; field() is e.g. "--poles".
   BadInput(std::string field, const std::string& problem)
-      : std::runtime_error(field + ": " + problem), field_(std::move(field)) {}
-  [[nodiscard]] const std::string& field() const { return field_; }
-
- private:
-  std::string field_;
+      : FieldError(field, field + ": " + problem) {}
 };
 
-/// The field an error message names: the dotted name it starts with ("controller.poles_rad_s:
-/// ..." or "controller.options.g_dm_rad_s must ..."), the option ("--ken: ..."), or "" when the
-/// message starts with neither (e.g. a profile path). Under --json the error object's "field".
-std::string field_of(const std::string& message);
+/// The option a CLI11 parse error names ("--ken: 1 required ..."), or "": CLI11's errors carry
+/// only their message, so this is the one place the field is read out of text.
+std::string option_of_parse_error(const std::string& message);
 
 /// Options every verb has.
 struct Common {

@@ -72,14 +72,19 @@ int analyze_verb(AnalyzeArgs& a, const Common& common) {
   const std::string& what = a.request.what;
   if (a.csv && known && what != "bode" && what != "drivability" && what != "robustness" &&
       what != "response") {
-    throw BadInput("--csv: only bode, drivability, robustness and response have curves");
+    throw BadInput("--csv", "only bode, drivability, robustness and response have curves");
   }
   AnalysisResult result;
   try {
     result = analyze(a.request, profile, {}, a.csv ? AnalysisCsv::yes : AnalysisCsv::no);
   } catch (const AnalysisError& e) {
-    if (e.problem().empty()) throw;  // the design's own message names its option
-    throw BadInput(option_of(e.field()) + ": " + AnalysisError::render(e.problem(), option_of));
+    if (e.problem().empty()) {
+      // The design's own error: the controller's, with its own field, as `jointrig design`
+      // reports it (rebuilding it throws that error again).
+      (void)make_controller(a.request.controller, profile.plant, profile.period_s);
+      throw;
+    }
+    throw BadInput(option_of(e.field()), AnalysisError::render(e.problem(), option_of));
   }
   if (a.csv) {
     std::cout << result.csv;

@@ -62,7 +62,7 @@ Verb add_run(CLI::App& app, const Common& common) {
       ->capture_default_str();
   return [args, &common]() {
     std::ifstream in(args->plan);
-    if (!in) throw BadInput(args->plan + ": cannot read the plan");
+    if (!in) throw FieldError("plan", args->plan + ": cannot read the plan");
     std::stringstream text;
     text << in.rdbuf();
     const RigProfile profile = load_profile(args->profile);

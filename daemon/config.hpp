@@ -22,14 +22,17 @@
 #include <stdexcept>
 #include <string>
 
+#include "rt_core/field_error.hpp"
 #include "rt_core/rt_thread.hpp"
 
 namespace jointrig {
 
-/// Invalid configuration; what() names the source and the key (or the option).
-class ConfigError : public std::invalid_argument {
+/// Invalid configuration; what() names the source and the key (or the option), field() the key
+/// where one is at fault.
+class ConfigError : public FieldError {
  public:
-  using std::invalid_argument::invalid_argument;
+  explicit ConfigError(const std::string& message, std::string field = {})
+      : FieldError(std::move(field), message) {}
 };
 
 enum class Pace { realtime, fast };

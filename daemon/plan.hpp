@@ -17,21 +17,18 @@
 
 #include "rigs/profile.hpp"
 #include "rt_core/controller.hpp"
+#include "rt_core/field_error.hpp"
 #include "rt_core/frf.hpp"
 #include "rt_core/metrics.hpp"
 #include "rt_core/signals.hpp"
 
 namespace jointrig {
 
-/// A bad plan; what() starts with the field path.
-class PlanError : public std::invalid_argument {
+/// A bad plan; what() is "<field>: <message>", field() the field path.
+class PlanError : public FieldError {
  public:
   PlanError(std::string field, const std::string& message)
-      : std::invalid_argument(field + ": " + message), field_(std::move(field)) {}
-  [[nodiscard]] const std::string& field() const { return field_; }
-
- private:
-  std::string field_;
+      : FieldError(field, field + ": " + message) {}
 };
 
 enum class ExperimentType : std::uint8_t { step, backdrive, frf, contact, ke_sweep };

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "rigs/sim_config.hpp"
+#include "rt_core/field_error.hpp"
 #include "rt_core/limits.hpp"
 #include "rt_core/plant_params.hpp"
 
@@ -27,10 +28,12 @@ struct RigProfile {
   bool has_sim = false;
 };
 
-/// Thrown for any invalid profile; what() names the file and the key.
-class ProfileError : public std::invalid_argument {
+/// Thrown for any invalid profile; what() names the file and the key, field() the key where one
+/// is at fault.
+class ProfileError : public FieldError {
  public:
-  using std::invalid_argument::invalid_argument;
+  explicit ProfileError(const std::string& message, std::string field = {})
+      : FieldError(std::move(field), message) {}
 };
 
 /// Names of the profiles compiled in.

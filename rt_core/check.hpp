@@ -1,12 +1,14 @@
 #pragma once
-// Parameter checks for constructors and loaders (never for the tick): they throw
-// std::invalid_argument with the offending field's name.
+// Parameter checks for constructors and loaders (never for the tick): they throw FieldError
+// with the offending field's name.
 
 #include <array>
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "rt_core/field_error.hpp"
 
 namespace jointrig {
 
@@ -20,20 +22,20 @@ inline std::string format_number(double value) {
 
 inline void require_positive(const std::string& field, double value) {
   if (!std::isfinite(value) || value <= 0.0) {
-    throw std::invalid_argument(field + " must be positive and finite (got " +
-                                format_number(value) + ")");
+    throw FieldError(field,
+                     field + " must be positive and finite (got " + format_number(value) + ")");
   }
 }
 
 inline void require_non_negative(const std::string& field, double value) {
   if (!std::isfinite(value) || value < 0.0) {
-    throw std::invalid_argument(field + " must be non-negative and finite (got " +
-                                format_number(value) + ")");
+    throw FieldError(field,
+                     field + " must be non-negative and finite (got " + format_number(value) + ")");
   }
 }
 
 inline void require_finite(const std::string& field, double value) {
-  if (!std::isfinite(value)) throw std::invalid_argument(field + " must be finite");
+  if (!std::isfinite(value)) throw FieldError(field, field + " must be finite");
 }
 
 }  // namespace jointrig

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "rt_core/controllers/controllers.hpp"
+#include "rt_core/field_error.hpp"
 
 namespace jointrig {
 
@@ -36,8 +37,8 @@ BuiltController build(const ControllerSpec& spec, const PlantParams& plant) {
   }
   std::string known;
   for (const auto& [name, builder] : registry()) known += (known.empty() ? "" : ", ") + name;
-  throw std::invalid_argument("controller.type: unknown controller '" + spec.type +
-                              "' (known: " + known + ")");
+  throw FieldError("controller.type", "controller.type: unknown controller '" + spec.type +
+                                          "' (known: " + known + ")");
 }
 
 }  // namespace
@@ -70,7 +71,8 @@ double OptionReader::positive(const std::string& key, double fallback) {
   const auto it = spec_.options.find(key);
   if (it == spec_.options.end()) return fallback;
   if (!std::isfinite(it->second) || it->second <= 0.0) {
-    throw std::invalid_argument("controller.options." + key + " must be positive and finite");
+    throw FieldError("controller.options." + key,
+                     "controller.options." + key + " must be positive and finite");
   }
   return it->second;
 }
@@ -85,13 +87,14 @@ void OptionReader::finish() const {
     if (std::find(used_.begin(), used_.end(), key) == used_.end()) {
       std::string known;
       for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
-      throw std::invalid_argument("controller.options." + key + ": unknown option for " +
-                                  spec_.type + " (known: " + (known.empty() ? "none" : known) +
-                                  ")");
+      throw FieldError("controller.options." + key,
+                       "controller.options." + key + ": unknown option for " + spec_.type +
+                           " (known: " + (known.empty() ? "none" : known) + ")");
     }
   }
   if (!poles_used_ && !spec_.poles_rad_s.empty()) {
-    throw std::invalid_argument("controller.poles_rad_s: " + spec_.type + " places no poles");
+    throw FieldError("controller.poles_rad_s",
+                     "controller.poles_rad_s: " + spec_.type + " places no poles");
   }
 }
 

@@ -12,7 +12,8 @@ void StabilityIndices::validate() const {
   require_positive("errc.gamma2", gamma2);
   require_positive("errc.gamma3", gamma3);
   if (!(gamma1 * gamma2 * gamma3 > gamma1 + gamma3)) {
-    throw std::invalid_argument(
+    throw FieldError(
+        "errc.gamma2",
         "errc.gamma2: gamma1 gamma2 gamma3 must exceed gamma1 + gamma3 (else beta <= 0)");
   }
 }

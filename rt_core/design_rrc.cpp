@@ -41,7 +41,8 @@ RrcLtcDesign design_rrc_ltc(const PlantParams& n, double ken, const StabilityInd
   const double jm = n.Jm_kgm2, kt = n.Kt_Nm_A, ks = n.Ks_Nm_rad, rg = n.Rg;
   d.alpha = (d.a[3] - w_ar2) * jm * rg * rg / ks;  // from a_3
   if (!(d.alpha > 0.0)) {
-    throw std::invalid_argument(
+    throw FieldError(
+        "rrc_ltc.alpha",
         "rrc_ltc.alpha: the stability indices ask for alpha <= 0 (gamma3 gamma4 must exceed 1)");
   }
   d.K_vf = d.a[4] * jm / (kt * d.alpha);                                 // from a_4

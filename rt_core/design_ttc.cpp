@@ -11,7 +11,7 @@ namespace jointrig {
 std::vector<double> pole_polynomial(const std::vector<double>& poles, std::size_t count,
                                     const std::string& field) {
   if (poles.size() != count) {
-    throw std::invalid_argument(field + ": expected " + std::to_string(count) + " poles, got " +
+    throw FieldError(field, field + ": expected " + std::to_string(count) + " poles, got " +
                                 std::to_string(poles.size()));
   }
   // Ascending coefficients of the product, starting from the polynomial 1.
@@ -19,7 +19,7 @@ std::vector<double> pole_polynomial(const std::vector<double>& poles, std::size_
   for (std::size_t i = 0; i < poles.size(); ++i) {
     const double p = poles[i];
     if (!std::isfinite(p) || p <= 0.0) {
-      throw std::invalid_argument(field + ": pole " + std::to_string(i + 1) +
+      throw FieldError(field, field + ": pole " + std::to_string(i + 1) +
                                   " must be positive and finite [rad/s] (got " + format_number(p) +
                                   ")");
     }

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "rt_core/field_error.hpp"
+
 namespace jointrig {
 
 void PlantParams::validate() const {
@@ -19,11 +21,12 @@ void PlantParams::validate() const {
                 {"g_acc_rad_s", g_acc_rad_s}};
   for (const auto& f : fields) {
     if (!std::isfinite(f.value) || f.value <= 0.0) {
-      throw std::invalid_argument(std::string("plant.") + f.name + " must be positive and finite");
+      throw FieldError(std::string("plant.") + f.name,
+                       std::string("plant.") + f.name + " must be positive and finite");
     }
   }
   if (!std::isfinite(Dm_Nms_rad) || Dm_Nms_rad < 0.0) {
-    throw std::invalid_argument("plant.Dm_Nms_rad must be non-negative and finite");
+    throw FieldError("plant.Dm_Nms_rad", "plant.Dm_Nms_rad must be non-negative and finite");
   }
 }
 

@@ -97,6 +97,12 @@ TEST(CliRun, BadPlansExitTwoNamingTheFieldAndWriteNothing) {
     EXPECT_FALSE(fs::exists(out)) << c.name;
   }
   EXPECT_EQ(run_cli("run /nonexistent/plan.json --json").status, 2);
+  // The field is the error's, not what its message starts with (here the plan's file name).
+  const Result missing = run_cli("run nowhere.json --json");
+  EXPECT_EQ(missing.status, 2);
+  const auto missing_error = boost::json::parse(missing.out).at("error");
+  EXPECT_EQ(missing_error.at("field").as_string(), "plan") << missing.out;
+  EXPECT_EQ(missing_error.at("message").as_string(), "nowhere.json: cannot read the plan");
   EXPECT_EQ(
       run_cli("run " + source("rigs/plans/step.json") + " --profile /nonexistent.toml").status, 2);
 }
