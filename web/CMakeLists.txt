@@ -3,6 +3,6 @@
 file(GLOB WEB_SOURCES CONFIGURE_DEPENDS *.cpp)
 add_library(web ${WEB_SOURCES})
 target_include_directories(web PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(web PUBLIC Boost::headers Boost::json Threads::Threads
+target_link_libraries(web PUBLIC Boost::headers Boost::json Boost::url Threads::Threads
                       PRIVATE jointrig_warnings)
 jointrig_embed_text(web ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json web/openapi_embedded.hpp kOpenApiJson)

@@ -1,13 +1,20 @@
 #include "web/router.hpp"
 
+#include <algorithm>
 #include <boost/json.hpp>
+#include <boost/url/params_view.hpp>
+#include <boost/url/parse_query.hpp>
+#include <boost/url/pct_string_view.hpp>
+#include <string_view>
 
+#include "rt_core/field_error.hpp"
 #include "web/api_error.hpp"
 #include "web/json_text.hpp"
 
 namespace jointrig::web {
 
 namespace http = boost::beast::http;
+namespace urls = boost::urls;
 
 const char* role_name(Role r) {
   switch (r) {
@@ -96,6 +103,8 @@ Response Router::dispatch(Request request) const {
       return r.handler(request);
     } catch (const ApiError& e) {
       return error_response(e.status, e.code, e.what(), e.field);
+    } catch (const FieldError& e) {
+      return error_response(400, "bad_request", e.what(), e.field());
     } catch (const std::invalid_argument& e) {
       return error_response(400, "bad_request", e.what());
     } catch (const std::exception& e) {
@@ -111,46 +120,43 @@ Response Router::dispatch(Request request) const {
 }
 
 std::optional<std::string> percent_decode(const std::string& s, bool plus_is_space) {
-  std::string out;
-  out.reserve(s.size());
-  for (std::size_t i = 0; i < s.size(); ++i) {
-    if (s[i] == '%') {
-      if (i + 2 >= s.size()) return std::nullopt;
-      auto hex = [](char c) -> int {
-        if (c >= '0' && c <= '9') return c - '0';
-        if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-        if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-        return -1;
-      };
-      const int hi = hex(s[i + 1]);
-      const int lo = hex(s[i + 2]);
-      if (hi < 0 || lo < 0) return std::nullopt;
-      out.push_back(static_cast<char>(hi * 16 + lo));
-      i += 2;
-    } else if (plus_is_space && s[i] == '+') {
-      out.push_back(' ');
-    } else {
-      out.push_back(s[i]);
-    }
-  }
-  return out;
+  const auto pct = urls::make_pct_string_view(s);
+  if (!pct) return std::nullopt;
+  return pct->decode(urls::encoding_opts(plus_is_space));
 }
 
+namespace {
+
+// The parameter of a query that Boost.URL refuses: the first that it refuses on its own, named
+// by its key (decoded if the key's escapes are valid).
+std::string bad_parameter(std::string_view query) {
+  while (!query.empty()) {
+    const std::string_view part = query.substr(0, query.find('&'));
+    query.remove_prefix(std::min(query.size(), part.size() + 1));
+    if (urls::parse_query(part)) continue;
+    const std::string_view key = part.substr(0, part.find('='));
+    const auto k = urls::make_pct_string_view(key);
+    return k ? k->decode(urls::encoding_opts(true)) : std::string(key);
+  }
+  return {};
+}
+
+}  // namespace
+
 std::map<std::string, std::string> parse_query(const std::string& query) {
+  if (!urls::parse_query(query)) {
+    const std::string name = bad_parameter(query);
+    throw ApiError::bad_request("query parameter '" + name + "' is not valid percent-encoding",
+                                name.empty() ? "query" : name);
+  }
+  // application/x-www-form-urlencoded: '+' is a space. (The query is valid: this cannot throw.)
+  const urls::params_view params(query, urls::encoding_opts(true));
   std::map<std::string, std::string> out;
-  std::size_t start = 0;
-  while (start < query.size()) {
-    auto end = query.find('&', start);
-    if (end == std::string::npos) end = query.size();
-    const std::string part = query.substr(start, end - start);
-    if (!part.empty()) {
-      const auto eq = part.find('=');
-      const auto key = percent_decode(part.substr(0, eq), true);
-      const auto value = percent_decode(eq == std::string::npos ? "" : part.substr(eq + 1), true);
-      if (!key || !value) throw ApiError::bad_request("malformed query string", part);
-      out[*key] = *value;
+  for (const urls::param& p : params) {
+    if (p.key.empty()) continue;  // "a=1&&b=2"
+    if (!out.emplace(p.key, p.value).second) {
+      throw ApiError::bad_request("query parameter '" + p.key + "' is given more than once", p.key);
     }
-    start = end + 1;
   }
   return out;
 }

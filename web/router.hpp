@@ -75,9 +75,11 @@ class Router {
   std::vector<Route> routes_;
 };
 
-/// Splits "a=1&b=x%20y" into a map with percent-decoding; throws ApiError on bad encoding.
+/// Decodes a query ("a=1&b=x%20y+z", application/x-www-form-urlencoded) with Boost.URL into a
+/// map; empty keys are skipped. Throws ApiError (400) naming the parameter whose key or value is
+/// not valid percent-encoding, or that is given more than once.
 std::map<std::string, std::string> parse_query(const std::string& query);
-/// Percent-decodes a path or query component; nullopt on malformed input.
+/// Percent-decodes a path or query component with Boost.URL; nullopt on malformed input.
 std::optional<std::string> percent_decode(const std::string& s, bool plus_is_space);
 
 }  // namespace jointrig::web

@@ -120,7 +120,12 @@ class FakeLab : public LabApi {
     tripped = false;
     return health();
   }
-  json::value tokens() override { return json::array{}; }
+  json::value tokens() override {
+    return {{"tokens", json::array{{{"name", "old"},
+                                    {"role", "admin"},
+                                    {"created_at", "2026-01-01T00:00:00Z"},
+                                    {"revoked_at", nullptr}}}}};
+  }
   json::value create_token(const std::string& name, const std::string& role) override {
     if (name == "taken") throw ApiError::conflict("token name taken");
     return {{"name", name}, {"role", role}, {"token", "secret"}};
@@ -270,6 +275,44 @@ TEST_F(ApiTest, TokensNeedAdmin) {
   expect_error(call("POST", "/api/v1/tokens", "adm", R"({"name":"taken","role":"viewer"})"), 409);
   EXPECT_EQ(call("DELETE", "/api/v1/tokens/old", "adm").status, 200u);
   expect_error(call("DELETE", "/api/v1/tokens/none", "adm"), 404);
+}
+
+// Query parameters are decoded by Boost.URL as a form is: %20 and '+' are spaces, %2C a comma
+// inside a value; a parameter given twice, or with a broken escape, is a 400 naming it.
+TEST_F(ApiTest, QueryParametersAreDecodedAndBadOnesNamed) {
+  call("POST", "/api/v1/experiments", "op", R"({"type":"step"})");
+  const auto message = [](const test::HttpResult& r) {
+    return std::string(json::parse(r.body).at("error").at("message").as_string());
+  };
+  auto r = call("GET", "/api/v1/experiments/1/samples?channels=tau%20s", "view");
+  expect_error(r, 400, "channels");
+  EXPECT_EQ(message(r), "unknown channel tau s");
+  r = call("GET", "/api/v1/experiments/1/samples?channels=tau+s", "view");
+  EXPECT_EQ(message(r), "unknown channel tau s");
+  r = call("GET", "/api/v1/experiments/1/samples?channels=tau_s_Nm%2Cwhat", "view");
+  EXPECT_EQ(message(r), "unknown channel what");
+  EXPECT_EQ(
+      call("GET", "/api/v1/experiments/1/samples?channels=tau_s_Nm%2Comega_l_rad_s&t0_s=0", "view")
+          .status,
+      200u);
+  EXPECT_EQ(call("GET", "/api/v1/experiments?st%61tus=queued&limit=1%30", "view").body,
+            call("GET", "/api/v1/experiments?status=queued&limit=10", "view").body);
+
+  r = call("GET", "/api/v1/experiments?limit=10&limit=20", "view");
+  expect_error(r, 400, "limit");
+  EXPECT_EQ(message(r), "query parameter 'limit' is given more than once");
+  r = call("GET", "/api/v1/experiments?limit=%zz", "view");
+  expect_error(r, 400, "limit");
+  EXPECT_EQ(message(r), "query parameter 'limit' is not valid percent-encoding");
+  expect_error(call("GET", "/api/v1/experiments?offset=0&limit=%2", "view"), 400, "limit");
+  expect_error(call("GET", "/api/v1/experiments?l%69mit=%", "view"), 400, "limit");
+  // The values are still checked as before.
+  r = call("GET", "/api/v1/experiments?limit=1%3000", "view");  // "1000": the upper end
+  EXPECT_EQ(r.status, 200u) << r.body;
+  r = call("GET", "/api/v1/experiments?limit=1%2B1", "view");  // "1+1", not a number
+  expect_error(r, 400, "limit");
+  EXPECT_EQ(message(r), "limit must be an integer in 1..1000, got '1+1'");
+  expect_error(call("GET", "/api/v1/experiments/1/samples?t0_s=%2D1", "view"), 400, "t0_s");
 }
 
 // Every route is documented with its method and role, and every documented operation exists

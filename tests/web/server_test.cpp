@@ -7,6 +7,7 @@
 #include <fstream>
 #include <thread>
 
+#include "rt_core/field_error.hpp"
 #include "tests/support/http_client.hpp"
 #include "web/api_error.hpp"
 #include "web/static_files.hpp"
@@ -180,8 +181,48 @@ TEST(ServerBind, RefusesNonLoopbackWithoutTokens) {
 
 TEST(Router, QueryDecodingRejectsMalformedEscapes) {
   EXPECT_EQ(parse_query("a=1&b=x%20y+z").at("b"), "x y z");
-  EXPECT_THROW((void)parse_query("a=%zz"), ApiError);
-  EXPECT_THROW((void)parse_query("a=%2"), ApiError);
+  EXPECT_EQ(parse_query("a=1&b=x%20y+z").at("a"), "1");
+  EXPECT_EQ(parse_query("k%2B=%2B&&flag").at("k+"), "+");
+  EXPECT_EQ(parse_query("k%2B=%2B&&flag").at("flag"), "");
+  EXPECT_EQ(parse_query("").size(), 0u);
+  const auto field_of = [](const std::string& q) {
+    try {
+      (void)parse_query(q);
+    } catch (const ApiError& e) {
+      EXPECT_EQ(e.status, 400u);
+      return e.field;
+    }
+    return std::string("(accepted)");
+  };
+  EXPECT_EQ(field_of("a=%zz"), "a");
+  EXPECT_EQ(field_of("a=1&b=%2"), "b");
+  EXPECT_EQ(field_of("x%20y=%"), "x y");
+  EXPECT_EQ(field_of("a=1&a=1"), "a");
+  EXPECT_EQ(field_of("a+b=1&a%20b=2"), "a b");  // the same key once decoded
+}
+
+// The router reads a FieldError's field(), not its message: a message that does not start with
+// the field still gives the field.
+TEST(Router, AFieldErrorIsA400NamingItsField) {
+  Router router;
+  router.add(boost::beast::http::verb::get, "/x", Role::none, [](const Request&) -> Response {
+    throw FieldError("limit", "at most 1000 items at a time");
+  });
+  Request request;
+  request.path = "/x";
+  const Response r = router.dispatch(request);
+  EXPECT_EQ(r.status, 400u);
+  const auto e = boost::json::parse(r.body).at("error");
+  EXPECT_EQ(e.at("code").as_string(), "bad_request");
+  EXPECT_EQ(e.at("field").as_string(), "limit");
+  EXPECT_EQ(e.at("message").as_string(), "at most 1000 items at a time");
+}
+
+TEST(Router, PercentDecodingOfAPathKeepsThePlus) {
+  EXPECT_EQ(percent_decode("/a%20b+c", false), "/a b+c");
+  EXPECT_EQ(percent_decode("a+b", true), "a b");
+  EXPECT_FALSE(percent_decode("/a%2", false).has_value());
+  EXPECT_FALSE(percent_decode("/a%g0", false).has_value());
 }
 
 }  // namespace
