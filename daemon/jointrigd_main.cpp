@@ -126,27 +126,14 @@ int main(int argc, char** argv) {
     }
     TokenStore auth(store);
     LabService lab(store, scheduler, runner, auth, JOINTRIG_VERSION, publish);
-    lab.set_token_ops(
-        {[&auth] {
-           boost::json::array a;
-           for (const auto& t : auth.list()) {
-             a.push_back({{"name", t.name},
-                          {"role", t.role},
-                          {"created_at", t.created_at},
-                          {"revoked_at", t.revoked_at.empty() ? boost::json::value(nullptr)
-                                                              : boost::json::value(t.revoked_at)}});
-           }
-           return boost::json::value(std::move(a));
-         },
-         [&auth](const std::string& name, const std::string& role) {
-           const CreatedToken t = auth.create(name, role);
-           return boost::json::value{
-               {"name", t.name}, {"role", web::role_name(t.role)}, {"token", t.token}};
-         },
-         [&auth](const std::string& name) {
-           auth.revoke(name);
-           return boost::json::value{{"revoked", name}};
-         }});
+    lab.set_token_ops({[&auth] { return boost::json::value(tokens_json(auth.list())); },
+                       [&auth](const std::string& name, const std::string& role) {
+                         return boost::json::value(to_json(auth.create(name, role)));
+                       },
+                       [&auth](const std::string& name) {
+                         auth.revoke(name);
+                         return boost::json::value(revoked_json(name));
+                       }});
     web::Router router;
     web::add_api_routes(router, lab);
     web::ServerOptions http;

@@ -7,6 +7,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "rt_core/field_error.hpp"
+
 namespace jointrig {
 
 namespace {
@@ -31,19 +33,18 @@ std::string to_hex(const std::string& bytes) {
 
 void validate_token_name(const std::string& name) {
   if (name.empty() || name.size() > 64) {
-    throw std::invalid_argument("name: must be 1 to 64 characters long");
+    throw FieldError("name", "name: must be 1 to 64 characters long");
   }
   for (const char c : name) {
     const bool ok = (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
                     c == '_' || c == '.' || c == '-';
-    if (!ok)
-      throw std::invalid_argument("name: only letters, digits, '_', '.' and '-' are allowed");
+    if (!ok) throw FieldError("name", "name: only letters, digits, '_', '.' and '-' are allowed");
   }
 }
 
 web::Role parse_token_role(const std::string& role) {
   if (auto r = web::parse_role(role)) return *r;
-  throw std::invalid_argument("role: must be viewer, operator or admin (got '" + role + "')");
+  throw FieldError("role", "role: must be viewer, operator or admin (got '" + role + "')");
 }
 
 std::string random_bytes(std::size_t bytes) {
@@ -119,6 +120,10 @@ boost::json::object tokens_json(const std::vector<db::TokenRecord>& tokens) {
   boost::json::array out;
   for (const auto& t : tokens) out.push_back(to_json(t));
   return {{"tokens", std::move(out)}};
+}
+
+boost::json::object revoked_json(const std::string& name) {
+  return {{"revoked", name}};
 }
 
 }  // namespace jointrig

@@ -57,7 +57,9 @@ std::string sha256(const std::string& data);
 boost::json::object to_json(const db::TokenRecord& t);
 /// {"name", "role", "token"}.
 boost::json::object to_json(const CreatedToken& t);
-/// {"tokens": [to_json(t), ...]}: the answer of GET /api/v1/tokens.
+/// {"tokens": [to_json(t), ...]}: the answer of GET /api/v1/tokens and `token list --json`.
 boost::json::object tokens_json(const std::vector<db::TokenRecord>& tokens);
+/// {"revoked": name}: the answer of DELETE /api/v1/tokens/{name}.
+boost::json::object revoked_json(const std::string& name);
 
 }  // namespace jointrig

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "db/errors.hpp"
+#include "rt_core/field_error.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/temp_dir.hpp"
 
@@ -140,6 +141,36 @@ TEST(TokenStore, NamesAreValidated) {
   }
   EXPECT_EQ(store.count_active_tokens(), 3);
   EXPECT_THROW(tokens.create("a", "admin"), db::Conflict);
+}
+
+// The errors name their field in field(), which the API's error body carries.
+TEST(TokenStore, ValidationErrorsCarryTheirField) {
+  const auto field_of = [](const auto& f) {
+    try {
+      f();
+    } catch (const FieldError& e) {
+      return e.field();
+    }
+    return std::string("(none)");
+  };
+  EXPECT_EQ(field_of([] { validate_token_name("has space"); }), "name");
+  EXPECT_EQ(field_of([] { validate_token_name(""); }), "name");
+  EXPECT_EQ(field_of([] { (void)parse_token_role("root"); }), "role");
+}
+
+// One JSON form per answer: GET /tokens and `token list --json` (tokens_json), POST /tokens
+// (to_json of the created token), DELETE /tokens/{name} (revoked_json).
+TEST(TokenStore, CreatedAndRevokedTokensHaveOneJsonForm) {
+  db::Store store(":memory:");
+  TokenStore tokens(store);
+  const CreatedToken t = tokens.create("ci", "operator");
+  const boost::json::object created = to_json(t);
+  EXPECT_EQ(created,
+            (boost::json::object{{"name", "ci"}, {"role", "operator"}, {"token", t.token}}));
+  EXPECT_EQ(revoked_json("ci"), (boost::json::object{{"revoked", "ci"}}));
+  const boost::json::object list = tokens_json(tokens.list());
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list.at("tokens").as_array().at(0), boost::json::value(to_json(tokens.list().at(0))));
 }
 
 TEST(TokenStore, RolesAreValidated) {
