@@ -21,7 +21,8 @@ constexpr const char* kKeywords[] = {"type",     "properties",
                                      "minimum",  "exclusiveMinimum",
                                      "maximum",  "exclusiveMaximum",
                                      "items",    "minItems",
-                                     "maxItems", "oneOf",
+                                     "maxItems", "minLength",
+                                     "oneOf",    "allOf",
                                      "$ref",     "$defs"};
 
 bool is_one_of(std::string_view k, const auto& list) {
@@ -85,7 +86,14 @@ std::vector<std::string> discriminators(const json::value& s) {
 }  // namespace
 
 JsonSchema::JsonSchema(json::value schema) : schema_(std::move(schema)) {
-  check_schema(schema_, "#");
+  std::vector<std::string> checked;
+  check_schema(schema_, "#", checked);
+}
+
+JsonSchema::JsonSchema(json::value openapi_document, std::string root)
+    : schema_(std::move(openapi_document)), root_(std::move(root)), openapi_(true) {
+  std::vector<std::string> checked;
+  check_schema(resolve(root_), root_, checked);
 }
 
 const json::value& JsonSchema::resolve(const std::string& ref) const {
@@ -96,11 +104,16 @@ const json::value& JsonSchema::resolve(const std::string& ref) const {
   return *v;
 }
 
-void JsonSchema::check_schema(const json::value& s, const std::string& where) const {
+void JsonSchema::check_schema(const json::value& s, const std::string& where,
+                              std::vector<std::string>& checked_refs) const {
   if (s.is_bool()) return;
   if (!s.is_object()) throw std::invalid_argument("schema: " + where + " is not a schema");
   for (const auto& [k, v] : s.as_object()) {
     if (is_one_of(k, kAnnotations)) continue;
+    if (k == "nullable" && openapi_) {
+      if (!v.is_bool()) throw std::invalid_argument("schema: " + where + "/nullable: not a bool");
+      continue;
+    }
     if (!is_one_of(k, kKeywords)) {
       throw std::invalid_argument("schema: " + where + ": unsupported keyword '" + std::string(k) +
                                   "'");
@@ -108,21 +121,28 @@ void JsonSchema::check_schema(const json::value& s, const std::string& where) co
     const std::string here = where + "/" + std::string(k);
     if (k == "properties" || k == "$defs") {
       for (const auto& [name, sub] : v.as_object())
-        check_schema(sub, here + "/" + std::string(name));
+        check_schema(sub, here + "/" + std::string(name), checked_refs);
     } else if (k == "items" || k == "additionalProperties") {
-      check_schema(v, here);
-    } else if (k == "oneOf") {
+      check_schema(v, here, checked_refs);
+    } else if (k == "oneOf" || k == "allOf") {
       for (std::size_t i = 0; i < v.as_array().size(); ++i) {
-        check_schema(v.as_array()[i], here + "/" + std::to_string(i));
+        check_schema(v.as_array()[i], here + "/" + std::to_string(i), checked_refs);
       }
     } else if (k == "$ref") {
-      (void)resolve(std::string(v.as_string()));
+      const std::string ref(v.as_string());
+      const json::value& target = resolve(ref);
+      // A document's schemas outside the one checked (OpenAPI components) are checked where
+      // they are referenced, once each.
+      if (std::find(checked_refs.begin(), checked_refs.end(), ref) == checked_refs.end()) {
+        checked_refs.push_back(ref);
+        check_schema(target, ref, checked_refs);
+      }
     }
   }
 }
 
 void JsonSchema::validate(const json::value& instance) const {
-  validate(schema_, instance, "");
+  validate(resolve(root_), instance, "");
 }
 
 void JsonSchema::validate(const json::value& s, const json::value& v,
@@ -132,6 +152,11 @@ void JsonSchema::validate(const json::value& s, const json::value& v,
     return;
   }
   const json::object& o = s.as_object();
+  if (openapi_ && v.is_null()) {
+    if (const auto* n = o.if_contains("nullable"); n != nullptr && n->is_bool() && n->get_bool()) {
+      return;
+    }
+  }
   if (const auto* ref = o.if_contains("$ref")) {
     validate(resolve(std::string(ref->as_string())), v, path);
   }
@@ -213,6 +238,21 @@ void JsonSchema::validate(const json::value& s, const json::value& v,
         validate(*additional, x, join(path, k));
       }
     }
+  }
+  if (const auto* str = v.if_string()) {
+    if (const auto* m = o.if_contains("minLength")) {
+      // Characters, not bytes: UTF-8 continuation bytes do not count.
+      const auto chars =
+          static_cast<std::size_t>(std::count_if(str->begin(), str->end(), [](char c) {
+            return (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+          }));
+      if (chars < m->to_number<std::size_t>()) {
+        throw SchemaError(path, "needs at least " + show(*m) + " characters");
+      }
+    }
+  }
+  if (const auto* all = o.if_contains("allOf")) {
+    for (const auto& alt : all->as_array()) validate(alt, v, path);
   }
   if (const auto* arr = v.if_array()) {
     if (const auto* m = o.if_contains("minItems");

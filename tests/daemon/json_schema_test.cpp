@@ -84,6 +84,54 @@ TEST(JsonSchema, OneOfReportsTheAlternativeNamedByType) {
             R"(shape.type: unknown type "blob" (known: circle, box))");
 }
 
+// An OpenAPI 3.0 document: a response's schema by its pointer, $ref into components (checked
+// where referenced), nullable, allOf and minLength.
+const char* kOpenApi = R"({
+  "openapi": "3.0.3",
+  "paths": {"/x": {"get": {"responses": {"200": {"content": {"application/json": {"schema": {
+    "type": "object", "required": ["item", "maybe"],
+    "properties": {
+      "item": {"$ref": "#/components/schemas/Item"},
+      "maybe": {"allOf": [{"$ref": "#/components/schemas/Item"}], "nullable": true}
+    }}}}}}}}},
+  "components": {"schemas": {"Item": {
+    "type": "object", "required": ["name"], "additionalProperties": false,
+    "properties": {"name": {"type": "string", "minLength": 2},
+                   "note": {"type": "string", "nullable": true}}}}}
+})";
+constexpr const char* kResponse = "#/paths/~1x/get/responses/200/content/application~1json/schema";
+
+std::string openapi_error_of(const std::string& instance) {
+  const JsonSchema s(json::parse(kOpenApi), kResponse);
+  try {
+    s.validate(json::parse(instance));
+  } catch (const SchemaError& e) {
+    return e.what();
+  }
+  return "valid";
+}
+
+TEST(JsonSchema, OpenApiResponseSchemasResolveComponentsAndNullable) {
+  EXPECT_EQ(openapi_error_of(R"({"item": {"name": "ab"}, "maybe": null})"), "valid");
+  EXPECT_EQ(openapi_error_of(R"({"item": {"name": "ab", "note": null}, "maybe": {"name": "cd"}})"),
+            "valid");
+  EXPECT_EQ(openapi_error_of(R"({"item": null, "maybe": null})"),
+            "item: must be object (got null)");
+  EXPECT_EQ(openapi_error_of(R"({"item": {"name": "a"}, "maybe": null})"),
+            "item.name: needs at least 2 characters");
+  EXPECT_EQ(openapi_error_of(R"({"item": {"name": "\u00e9\u00e9"}, "maybe": null})"), "valid");
+  EXPECT_EQ(openapi_error_of(R"({"item": {"name": "ab"}, "maybe": {"name": "ab", "x": 1}})"),
+            "maybe.x: unknown field (known: name, note)");
+  EXPECT_NE(openapi_error_of(R"([{"name": "ab"}])"), "valid");
+  // nullable is OpenAPI's: a plain JSON Schema does not know it.
+  EXPECT_THROW(JsonSchema(json::parse(R"({"type": "string", "nullable": true})")),
+               std::invalid_argument);
+  // A referenced component is checked like the schema itself.
+  json::value broken = json::parse(kOpenApi);
+  broken.at_pointer("/components/schemas/Item").as_object()["pattern"] = "^a";
+  EXPECT_THROW(JsonSchema(broken, kResponse), std::invalid_argument);
+}
+
 TEST(JsonSchema, RejectsUnsupportedKeywordsAndDanglingReferences) {
   EXPECT_THROW(JsonSchema(json::parse(R"({"type": "string", "pattern": "^a"})")),
                std::invalid_argument);
