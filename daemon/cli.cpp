@@ -31,7 +31,7 @@ int bad_input(bool json, const std::string& message, const std::string& field) {
 std::string option_of_parse_error(const std::string& message) {
   const std::size_t end = message.find_first_of(": ");
   if (end == std::string::npos || end == 0) return "";
-  const std::string head = message.substr(0, end);
+  std::string head = message.substr(0, end);
   const bool option = head.rfind("--", 0) == 0 && head.size() > 2;
   const bool dotted = head.find('.') != std::string::npos;
   if (!option && !dotted) return "";

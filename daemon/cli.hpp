@@ -21,7 +21,7 @@ inline constexpr int kExitBadInput = 2;
 /// error object's "field".
 class BadInput : public FieldError {
  public:
-  BadInput(std::string field, const std::string& problem)
+  BadInput(const std::string& field, const std::string& problem)
       : FieldError(field, field + ": " + problem) {}
 };
 

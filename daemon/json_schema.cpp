@@ -97,7 +97,7 @@ JsonSchema::JsonSchema(json::value openapi_document, std::string root)
 }
 
 const json::value& JsonSchema::resolve(const std::string& ref) const {
-  if (ref.rfind("#", 0) != 0) throw std::invalid_argument("schema: unsupported $ref " + ref);
+  if (ref.rfind('#', 0) != 0) throw std::invalid_argument("schema: unsupported $ref " + ref);
   std::error_code ec;
   const json::value* v = schema_.find_pointer(ref.substr(1), ec);
   if (v == nullptr) throw std::invalid_argument("schema: unresolvable $ref " + ref);

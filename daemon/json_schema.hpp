@@ -29,7 +29,7 @@ namespace jointrig {
 /// field() is that path too ("" for the whole document).
 class SchemaError : public FieldError {
  public:
-  SchemaError(std::string path, const std::string& message)
+  SchemaError(const std::string& path, const std::string& message)
       : FieldError(path, (path.empty() ? std::string("plan") : path) + ": " + message) {}
   [[nodiscard]] const std::string& path() const { return field(); }
 };

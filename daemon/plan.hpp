@@ -27,7 +27,7 @@ namespace jointrig {
 /// A bad plan; what() is "<field>: <message>", field() the field path.
 class PlanError : public FieldError {
  public:
-  PlanError(std::string field, const std::string& message)
+  PlanError(const std::string& field, const std::string& message)
       : FieldError(field, field + ": " + message) {}
 };
 
