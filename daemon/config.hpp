@@ -90,8 +90,7 @@ void parse_http_address(const std::string& text, const std::string& field, std::
 /// The command-line options of jointrigd; each one, when given, overrides the file.
 struct DaemonOptions {
   std::string config_path;
-  std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace,
-      rt_setup;
+  std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace, rt_setup;
   std::optional<int> rt_priority, rt_cpu;
 };
 
