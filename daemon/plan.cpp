@@ -290,30 +290,11 @@ std::shared_ptr<const ExperimentPlan> plan_from_json(const json::value& v) {
 }
 
 SimConfig sim_config_for(const ExperimentPlan& plan, const RigProfile& profile) {
-  SimConfig c = profile.sim;
-  for (const auto& r : plan.rig) {
-    try {
-      switch (r.kind) {
-        case RigOverride::Kind::number:
-          set_sim_number(c, r.key, r.number, "rig.");
-          break;
-        case RigOverride::Kind::boolean:
-          set_sim_bool(c, r.key, r.boolean, "rig.");
-          break;
-        case RigOverride::Kind::string:
-          set_sim_string(c, r.key, r.text, "rig.");
-          break;
-      }
-    } catch (const std::invalid_argument& e) {
-      rethrow_field_error(e);
-    }
-  }
   try {
-    c.validate();
+    return with_settings(profile.sim, plan.rig);
   } catch (const std::invalid_argument& e) {
     rethrow_field_error(e);
   }
-  return c;
 }
 
 std::string step_output_channel(const ExperimentPlan& plan, const Design& design) {

@@ -40,22 +40,7 @@ RigStatus SimBench::write(const Actuation& command) noexcept {
 }
 
 SimConfig SimBench::config_for(std::span<const RigSetting> settings) const {
-  SimConfig c = base_;
-  for (const auto& s : settings) {
-    switch (s.kind) {
-      case RigSetting::Kind::number:
-        set_sim_number(c, s.key, s.number, "rig.");
-        break;
-      case RigSetting::Kind::boolean:
-        set_sim_bool(c, s.key, s.boolean, "rig.");
-        break;
-      case RigSetting::Kind::string:
-        set_sim_string(c, s.key, s.text, "rig.");
-        break;
-    }
-  }
-  c.validate();
-  return c;
+  return with_settings(base_, settings);
 }
 
 std::unique_ptr<RigRunState> SimBench::prepare_run(std::span<const RigSetting> settings) const {

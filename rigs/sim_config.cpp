@@ -257,4 +257,22 @@ void SimConfig::validate() const {
   }
 }
 
+SimConfig with_settings(SimConfig c, std::span<const RigSetting> settings) {
+  for (const auto& s : settings) {
+    switch (s.kind) {
+      case RigSetting::Kind::number:
+        set_sim_number(c, s.key, s.number, "rig.");
+        break;
+      case RigSetting::Kind::boolean:
+        set_sim_bool(c, s.key, s.boolean, "rig.");
+        break;
+      case RigSetting::Kind::string:
+        set_sim_string(c, s.key, s.text, "rig.");
+        break;
+    }
+  }
+  c.validate();
+  return c;
+}
+
 }  // namespace jointrig

@@ -7,11 +7,13 @@
 // Units are SI. Sign conventions: rt_core/types.hpp.
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "rt_core/plant_params.hpp"
+#include "rt_core/rig.hpp"
 
 namespace jointrig {
 
@@ -106,5 +108,9 @@ void set_sim_number(SimConfig& c, std::string_view key, double value, const std:
 void set_sim_bool(SimConfig& c, std::string_view key, bool value, const std::string& prefix);
 void set_sim_string(SimConfig& c, std::string_view key, const std::string& value,
                     const std::string& prefix);
+
+/// `base` with each setting applied by key (prefixed "rig." in errors), then validated. Throws
+/// std::invalid_argument naming the field.
+SimConfig with_settings(SimConfig base, std::span<const RigSetting> settings);
 
 }  // namespace jointrig

@@ -113,13 +113,26 @@ TEST(RtLoop, CommandsTheControllerOutputPlusExcitationAndRecordsEveryTick) {
   EXPECT_GT(rec.channel("theta_m_rad")[399], 0.0);
 }
 
-TEST(RtLoop, TheTickAllocatesNothingRunningOrIdle) {
-  const RigProfile p = load_profile("default");
-  SimRig rig(p.sim, p.period_s);
+SimRig& activated(SimRig& rig) {
   rig.activate();
+  return rig;
+}
+
+// The default profile's simulated rig, activated, under a supervisor with its limits.
+struct SimLoop {
+  RigProfile p = load_profile("default");
+  SimRig rig{p.sim, p.period_s};
   SafetySignals safety;
-  Supervisor supervisor(params_for(p.limits, p.period_s), safety);
-  RtLoop loop(rig, supervisor, nullptr, true);
+  Supervisor supervisor{params_for(p.limits, p.period_s), safety};
+  RtLoop loop{activated(rig), supervisor, nullptr, true};
+};
+
+TEST(RtLoop, TheTickAllocatesNothingRunningOrIdle) {
+  SimLoop sim;
+  const RigProfile& p = sim.p;
+  SimRig& rig = sim.rig;
+  SafetySignals& safety = sim.safety;
+  RtLoop& loop = sim.loop;
   PreparedRun run(
       std::make_unique<Controller>(make_controller({"dob", {}, {}}, p.plant, p.period_s)),
       {Signal::chirp(10.0, 1.0, 50.0, 0.0, 0.1, false), Signal::constant(0.0),
@@ -138,12 +151,11 @@ TEST(RtLoop, TheTickAllocatesNothingRunningOrIdle) {
 }
 
 TEST(RtLoop, TheSupervisorStopsTheRunAtTheFirstSampleBeyondALimit) {
-  const RigProfile p = load_profile("default");
-  SimRig rig(p.sim, p.period_s);
-  rig.activate();
-  SafetySignals safety;
-  Supervisor supervisor(params_for(p.limits, p.period_s), safety);
-  RtLoop loop(rig, supervisor, nullptr, true);
+  SimLoop sim;
+  const RigProfile& p = sim.p;
+  SimRig& rig = sim.rig;
+  SafetySignals& safety = sim.safety;
+  RtLoop& loop = sim.loop;
   // 11 A into the wall: 270 N m static, the torsion torque passes its 30 N m limit.
   auto run = constant_run(p.plant, p.period_s, 11.0, 80000);
   run->signals.disturbance_Nm = Signal::constant(0.0);
