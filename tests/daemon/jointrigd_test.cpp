@@ -458,7 +458,9 @@ TEST_F(JointrigdTest, CrossSitePagesCannotDriveTheNoTokenDaemon) {
                 .status,
             421u);
   EXPECT_EQ(call("GET", "/api/v1/experiments").at("total").as_int64(), 0);
-  EXPECT_EQ(json::parse(http_request(port, "GET", "/api/v1/tokens").body).as_array().size(), 0u);
+  EXPECT_EQ(
+      json::parse(http_request(port, "GET", "/api/v1/tokens").body).at("tokens").as_array().size(),
+      0u);
 }
 
 // A database error while the token is checked (SQLite::Exception) ended the daemon through

@@ -17,8 +17,14 @@ struct Fixture {
   db::Store store{":memory:"};
   RigProfile profile = load_profile("default");
   SafetySignals safety;
-  DaemonRunner runner{
-      {profile, LoopConfig{profile.period_s, false, 80, -1, false}, 250.0, "test", {}}, safety};
+  DaemonRunner runner{[this] {
+                        DaemonRunner::Options o;
+                        o.profile = profile;
+                        o.loop = LoopConfig{profile.period_s, false, 80, -1, false};
+                        o.software_version = "test";
+                        return o;
+                      }(),
+                      safety};
   Scheduler scheduler{store, runner};
   TokenStore auth{store};
   LabService lab{store, scheduler, runner, auth, "test", {}};

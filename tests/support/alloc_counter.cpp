@@ -9,16 +9,18 @@
 //  - Without AddressSanitizer, this file interposes malloc, calloc, realloc, aligned_alloc,
 //    posix_memalign and memalign for the whole test executable: each counts and forwards to
 //    glibc's own allocator (__libc_malloc ...), so that glibc's free() releases the memory.
-//  - With AddressSanitizer, which owns malloc (interposing it here would hand ASan's free()
+//  - With AddressSanitizer or ThreadSanitizer, which own malloc (interposing it here would hand
+//  ASan's free()
 //    memory it did not allocate), the count comes from ASan's own allocation hook
 //    (__sanitizer_install_malloc_and_free_hooks), called for every allocation it serves.
 // In both cases operator new allocates through std::malloc and is counted there, once.
 // AllocationGuard's self-tests (tests/rt_core/alloc_counter_test.cpp) prove each path counts.
 
-#if defined(__SANITIZE_ADDRESS__)
+// ThreadSanitizer owns malloc as AddressSanitizer does, and offers the same allocation hook.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 #define JOINTRIG_ASAN 1
 #elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
 #define JOINTRIG_ASAN 1
 #endif
 #endif
