@@ -358,6 +358,7 @@ void write_samples_csv(const std::filesystem::path& file, const ExperimentPlan& 
     const auto& run = result.runs[p];
     const PlantParams nominal = sweep ? nominal_for_point(profile.plant, run.point) : profile.plant;
     std::vector<std::vector<double>> cols;
+    cols.reserve(names.size());
     for (const auto& n : names) cols.push_back(channel_values(run.recording, n, nominal));
     for (std::size_t k = 0; k < run.recording.rows(); k += plan.decimation) {
       if (sweep) out << p << ",";

@@ -402,9 +402,10 @@ void check_plan(const ExperimentPlan& plan, const RigProfile& profile) {
       if (!derived && std::find(names.begin(), names.end(), ch) == names.end()) {
         std::string known;
         for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-        throw PlanError("recording.channels[" + std::to_string(i) + "]",
-                        "unknown channel '" + ch + "' (known: " + known +
-                            ", tau_ext_est_Nm, impulse_s_Nms, impulse_ext_Nms)");
+        std::string message = "unknown channel '" + ch + "' (known: ";
+        message += known;
+        message += ", tau_ext_est_Nm, impulse_s_Nms, impulse_ext_Nms)";
+        throw PlanError("recording.channels[" + std::to_string(i) + "]", message);
       }
     }
   }

@@ -26,8 +26,8 @@ struct ZigguratTables {
 
   /// Layer i (height f[i] to f[i+1]) is the box [0, x[i]]; x[0] = v / f(r) makes the base
   /// layer's box plus the tail beyond r of area v too. x[256] = 0, f = exp(-x^2 / 2).
-  double x[kLayers + 1];
-  double f[kLayers + 1];
+  double x[kLayers + 1]{};
+  double f[kLayers + 1]{};
 
   ZigguratTables() noexcept {
     auto density = [](double v) { return std::exp(-0.5 * v * v); };

@@ -19,9 +19,7 @@ class SimRunState final : public RigRunState {
 }  // namespace
 
 SimBench::SimBench(SimConfig base, double period_s)
-    : base_(std::move(base)),
-      period_s_(period_s),
-      current_(std::make_unique<SimRig>(base_, period_s_)) {}
+    : base_(base), period_s_(period_s), current_(std::make_unique<SimRig>(base_, period_s_)) {}
 
 void SimBench::configure() {
   current_->configure();

@@ -88,7 +88,8 @@ double OptionReader::positive(const std::string& key, double fallback) {
 
 std::vector<double> OptionReader::poles(std::vector<double> fallback) {
   poles_used_ = true;
-  return spec_.poles_rad_s.empty() ? fallback : spec_.poles_rad_s;
+  if (spec_.poles_rad_s.empty()) return fallback;
+  return spec_.poles_rad_s;
 }
 
 void OptionReader::finish() const {

@@ -91,7 +91,10 @@ Diagram& Diagram::include(const Diagram& sub, const std::string& prefix,
   };
   for (const auto& [from, to] : bind) {
     if (std::find(sub.inputs_.begin(), sub.inputs_.end(), from) == sub.inputs_.end()) {
-      fail("include '" + prefix + "': '" + from + "' is not an input of the included diagram");
+      std::string message = "include '" + prefix + "': '";
+      message += from;
+      message += "' is not an input of the included diagram";
+      fail(message);
     }
   }
   for (const auto& node : sub.nodes_) {
@@ -395,13 +398,13 @@ void DiagramRuntime::step(std::span<const double> inputs, std::span<double> outp
     case kLanes:
       column_product<kLanes>(step_.data(), z, nz_, next);
       break;
-    case 2 * kLanes:
+    case Eigen::Index{2} * kLanes:
       column_product<2 * kLanes>(step_.data(), z, nz_, next);
       break;
-    case 3 * kLanes:
+    case Eigen::Index{3} * kLanes:
       column_product<3 * kLanes>(step_.data(), z, nz_, next);
       break;
-    case 4 * kLanes:
+    case Eigen::Index{4} * kLanes:
       column_product<4 * kLanes>(step_.data(), z, nz_, next);
       break;
     default:

@@ -17,6 +17,7 @@
 // log; the loop then runs without it. rt_core does not log.
 
 #include <atomic>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -99,7 +100,7 @@ struct MonotonicClock {
 template <class Clock>
 std::uint64_t run_loop(Clock& clock, const LoopConfig& config, TickFn tick, TimingStats& stats,
                        const std::atomic<bool>& stop) noexcept {
-  const auto period_ns = static_cast<std::int64_t>(config.period_s * 1e9 + 0.5);
+  const auto period_ns = static_cast<std::int64_t>(std::llround(config.period_s * 1e9));
   std::int64_t deadline = clock.now_ns() + period_ns;
   std::uint64_t k = 0;
   bool paced = config.paced;
@@ -188,6 +189,6 @@ std::optional<std::string> keep_off_cpu(int rt_cpu);
 /// Call it before any other thread is started; returns a warning when it cannot.
 std::optional<std::string> set_thread_stack_size(std::size_t bytes);
 /// What the daemon sets: room for the loop's prefaulted 256 KiB and the sanitizers' frames.
-inline constexpr std::size_t kDaemonThreadStackBytes = 2 * 1024 * 1024;
+inline constexpr std::size_t kDaemonThreadStackBytes = std::size_t{2} * 1024 * 1024;
 
 }  // namespace jointrig

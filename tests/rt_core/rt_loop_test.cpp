@@ -184,7 +184,7 @@ TEST(RtLoop, IdleTicksWriteZeroAndTheSupervisorWatches) {
   SafetySignals safety;
   Supervisor supervisor(params_for(wide_limits(), rig.period_s()), safety);
   RtLoop loop(rig, supervisor, nullptr, false);
-  for (int k = 0; k < 50; ++k) EXPECT_EQ(loop.tick(k * 125'000), TickNext::wait);
+  for (int k = 0; k < 50; ++k) EXPECT_EQ(loop.tick(std::int64_t{k} * 125'000), TickNext::wait);
   EXPECT_EQ(rig.reads, 50);
   ASSERT_EQ(rig.writes, 50);
   for (const auto& c : rig.commands) {
@@ -194,7 +194,7 @@ TEST(RtLoop, IdleTicksWriteZeroAndTheSupervisorWatches) {
   EXPECT_EQ(loop.state(), RtLoop::State::idle);
   // A limit trips while idle too.
   rig.sensors.tau_s_Nm = 150.0;
-  (void)loop.tick(50 * 125'000);
+  (void)loop.tick(std::int64_t{50} * 125'000);
   EXPECT_EQ(loop.state(), RtLoop::State::tripped);
   EXPECT_EQ(safety.trip().reason, TripReason::torsion_torque_limit);
   EXPECT_EQ(safety.trip().value, 150.0);

@@ -64,6 +64,8 @@ bool jointrig::test::counts_malloc() noexcept {
 
 #else  // glibc: interpose the C allocation functions
 
+// glibc's own allocator and the functions interposed on it have these reserved names.
+// NOLINTBEGIN(bugprone-reserved-identifier,readability-identifier-naming)
 extern "C" {
 void* __libc_malloc(std::size_t n) noexcept;
 void* __libc_calloc(std::size_t count, std::size_t n) noexcept;
@@ -103,6 +105,8 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t n) noexcept {
 bool jointrig::test::counts_malloc() noexcept {
   return true;
 }
+
+// NOLINTEND(bugprone-reserved-identifier,readability-identifier-naming)
 
 #endif
 
