@@ -67,7 +67,7 @@ std::string design_field(const std::invalid_argument& e) {
   const auto* f = dynamic_cast<const FieldError*>(&e);
   const std::string prefix = "controller.";
   if (f == nullptr || f->field().rfind(prefix, 0) != 0) return "controller";
-  const std::string field = f->field().substr(prefix.size());
+  std::string field = f->field().substr(prefix.size());
   if (field == "type" || field.empty()) return "controller";
   return field;
 }
@@ -181,7 +181,8 @@ class Analysis {
 
   std::vector<double> ratios(std::vector<double> fallback) const {
     if (r_.free_load) return {0.0};
-    return r_.ke_ratios.empty() ? fallback : r_.ke_ratios;
+    if (r_.ke_ratios.empty()) return fallback;
+    return r_.ke_ratios;
   }
 
   static const char* verdict(const PoleReport& p) {
@@ -495,10 +496,14 @@ class Analysis {
       const std::optional<double> bw =
           dc_ok ? first_fall_below(sys, grid_, dc / std::sqrt(2.0)) : std::nullopt;
       c["bandwidth_rad_s"] = bw ? num(*bw) : nullptr;
-      text_ += input + " -> " + output + ", K_e = " + brief(r) + " K_en: DC gain " +
-               (dc_ok ? brief(g0.real()) + " (" + brief(to_db(dc)) + " dB)" : "none") +
-               ", -3 dB bandwidth " +
-               (bw ? brief(*bw) + " rad/s" : std::string("none in the band")) + ", ";
+      text_ += input;
+      text_ += " -> ";
+      text_ += output;
+      text_ += ", K_e = " + brief(r) + " K_en: DC gain ";
+      text_ += dc_ok ? brief(g0.real()) + " (" + brief(to_db(dc)) + " dB)" : "none";
+      text_ += ", -3 dB bandwidth ";
+      text_ += bw ? brief(*bw) + " rad/s" : std::string("none in the band");
+      text_ += ", ";
       peak(c, sys, text_);
       text_ += "\n";
       curve(c, FrequencyResponse(sys).siso(grid_), exact(r));
@@ -531,7 +536,7 @@ const std::vector<std::string>& analysis_kinds() {
   return kinds;
 }
 
-AnalysisError::AnalysisError(std::string field, const std::string& problem)
+AnalysisError::AnalysisError(const std::string& field, const std::string& problem)
     : AnalysisError(field, problem,
                     field + ": " + render(problem, [](const std::string& f) { return f; })) {}
 

@@ -68,7 +68,7 @@ struct AnalysisLimits {
 /// or, for an error of the controller's design, that error's own message (problem() empty).
 class AnalysisError : public FieldError {
  public:
-  AnalysisError(std::string field, const std::string& problem);
+  AnalysisError(const std::string& field, const std::string& problem);
   /// The controller design's own error (what(), e.g. "controller.options.x must be ..."),
   /// with the request field it names.
   static AnalysisError of_design(const std::invalid_argument& e);

@@ -68,7 +68,9 @@ void keep_heap() {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+namespace {
+
+int run_daemon(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "token") return jointrig::token_main(argc - 1, argv + 1);
   keep_heap();
   CLI::App app{"jointrigd: the jointrig test-rig daemon"};
@@ -189,4 +191,19 @@ int main(int argc, char** argv) {
     return jointrig::cli::kExitFailed;
   }
   return jointrig::cli::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Whatever escapes (a failed allocation while wiring, an error in a log call) ends the process
+  // with a message and status 1, never through std::terminate.
+  try {
+    return run_daemon(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "jointrigd: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "jointrigd: unknown error\n";
+  }
+  return jointrig::cli::kExitFailed;
 }

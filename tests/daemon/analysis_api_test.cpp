@@ -80,7 +80,7 @@ class AnalysisApi : public ::testing::Test {
   static std::string completed(const std::string& plan) {
     const HttpResult s = call("POST", "/api/v1/experiments", plan, *operator_);
     EXPECT_EQ(s.status, 201u) << s.body;
-    const std::string id = std::to_string(json::parse(s.body).at("id").as_int64());
+    std::string id = std::to_string(json::parse(s.body).at("id").as_int64());
     std::string status;
     for (int i = 0; i < 1200; ++i) {
       status = json::parse(call("GET", "/api/v1/experiments/" + id, {}, *viewer_).body)

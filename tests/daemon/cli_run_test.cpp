@@ -21,13 +21,13 @@ std::string source(const std::string& rel) {
 }
 
 fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::path(testing::TempDir()) / ("jointrig_run_" + name);
+  fs::path d = fs::path(testing::TempDir()) / ("jointrig_run_" + name);
   fs::remove_all(d);
   return d;
 }
 
 fs::path write_plan(const std::string& name, const std::string& text) {
-  const fs::path p = fs::path(testing::TempDir()) / ("jointrig_plan_" + name + ".json");
+  fs::path p = fs::path(testing::TempDir()) / ("jointrig_plan_" + name + ".json");
   std::ofstream(p) << text;
   return p;
 }

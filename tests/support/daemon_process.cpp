@@ -31,6 +31,7 @@ DaemonProcess::DaemonProcess(const std::string& binary, const std::filesystem::p
     dup2(fd, 1);
     dup2(fd, 2);
     std::vector<char*> argv;
+    argv.reserve(argv_s.size() + 1);
     for (auto& a : argv_s) argv.push_back(a.data());
     argv.push_back(nullptr);
     execv(binary.c_str(), argv.data());

@@ -415,7 +415,7 @@ TEST_F(ServerTest, WebSocketClosesOnAnOversizedInboundMessage) {
   }
   ASSERT_EQ(broadcaster_.sessions(), 1u);
   boost::beast::error_code ec;
-  ws->write(boost::asio::buffer(std::string(64 * 1024, 'x')), ec);
+  ws->write(boost::asio::buffer(std::string(std::size_t{64} * 1024, 'x')), ec);
   // The server fails the message (close code 1009) and drops the session; the client sees the
   // close frame or, still writing, a reset.
   for (int i = 0; i < 500 && broadcaster_.sessions() != 0; ++i) {
@@ -605,8 +605,8 @@ TEST_F(ServerTest, MalformedHttpIsAnswered400Or431) {
   EXPECT_EQ(raw_status(answer), 400u) << answer;
   EXPECT_EQ(boost::json::parse(raw_body(answer)).at("error").at("code").as_string(), "bad_request");
   RawConnection big(server_->port());
-  big.send("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Big: " + std::string(16 * 1024, 'a') +
-           "\r\n\r\n");
+  big.send("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX-Big: " +
+           std::string(std::size_t{16} * 1024, 'a') + "\r\n\r\n");
   answer = big.receive();
   EXPECT_EQ(raw_status(answer), 431u) << answer.substr(0, 200);
 }
@@ -635,7 +635,7 @@ TEST(ServerAccept, RunningOutOfDescriptorsIsLoggedOnceAndRecovers) {
   rlimit old{};
   ASSERT_EQ(getrlimit(RLIMIT_NOFILE, &old), 0);
   rlimit low = old;
-  low.rlim_cur = static_cast<rlim_t>(open_descriptors() + 32);
+  low.rlim_cur = static_cast<rlim_t>(open_descriptors()) + 32;
   ASSERT_EQ(setrlimit(RLIMIT_NOFILE, &low), 0);
   const int client = ::socket(AF_INET, SOCK_STREAM, 0);
   std::vector<int> filler;  // every free descriptor, so that the server's accept() fails
