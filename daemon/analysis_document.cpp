@@ -496,14 +496,13 @@ class Analysis {
       const std::optional<double> bw =
           dc_ok ? first_fall_below(sys, grid_, dc / std::sqrt(2.0)) : std::nullopt;
       c["bandwidth_rad_s"] = bw ? num(*bw) : nullptr;
-      text_ += input;
-      text_ += " -> ";
-      text_ += output;
-      text_ += ", K_e = " + brief(r) + " K_en: DC gain ";
-      text_ += dc_ok ? brief(g0.real()) + " (" + brief(to_db(dc)) + " dB)" : "none";
-      text_ += ", -3 dB bandwidth ";
-      text_ += bw ? brief(*bw) + " rad/s" : std::string("none in the band");
-      text_ += ", ";
+      // One line of the text report, once per curve (GCC 12 warns falsely on the optional when
+      // this is split into appends).
+      // NOLINTNEXTLINE(performance-inefficient-string-concatenation)
+      text_ += input + " -> " + output + ", K_e = " + brief(r) + " K_en: DC gain " +
+               (dc_ok ? brief(g0.real()) + " (" + brief(to_db(dc)) + " dB)" : "none") +
+               ", -3 dB bandwidth " +
+               (bw ? brief(*bw) + " rad/s" : std::string("none in the band")) + ", ";
       peak(c, sys, text_);
       text_ += "\n";
       curve(c, FrequencyResponse(sys).siso(grid_), exact(r));
