@@ -620,6 +620,12 @@ int open_descriptors() {
 // When accept() fails for want of descriptors, the listener logs once and retries on a timer
 // (it spun a core before, silently), and serves again once descriptors are free.
 TEST(ServerAccept, RunningOutOfDescriptorsIsLoggedOnceAndRecovers) {
+#if defined(__SANITIZE_ADDRESS__)
+  // The sanitizer runtime needs descriptors of its own: UBSan's vptr check probes memory through
+  // a pipe(), which fails here by design and is then reported as an invalid vptr inside Asio.
+  // The release preset runs this test.
+  GTEST_SKIP() << "needs free descriptors for the sanitizer runtime; runs in the release preset";
+#endif
   test::LogCapture log;
   Router router;
   router.add(http::verb::get, "/api/v1/health", Role::none,
