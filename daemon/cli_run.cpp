@@ -1,7 +1,9 @@
 // jointrig run PLAN.json [--out DIR] [--profile P]
 // Runs one experiment offline on the simulated rig, as fast as possible; prints its metrics and,
-// with --out, writes DIR/samples.csv and DIR/metrics.json. A bad plan exits 2 and writes nothing.
+// with --out, writes DIR/samples.csv and DIR/metrics.json. A bad plan exits 2 and writes nothing;
+// a failed verdict (a trip, an early end, an unstable point, a failed expectation) exits 1.
 
+#include <cctype>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -37,6 +39,17 @@ void print_text(const boost::json::object& doc) {
   std::cout << text(doc.at("type")) << " with " << text(doc.at("controller")) << " on profile "
             << text(doc.at("profile")) << ": " << (doc.at("failed").as_bool() ? "FAILED" : "ok")
             << "\n";
+  for (const auto& r : doc.at("verdict").at("reasons").as_array()) {
+    std::cout << "  FAILED: " << text(r) << "\n";
+  }
+  for (const auto& e : doc.at("expectations").as_array()) {
+    const auto& x = e.as_object();
+    std::string status(x.at("status").as_string());
+    for (auto& c : status) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    std::cout << "  " << status << " expect." << text(x.at("metric"));
+    if (!x.at("point").is_null()) std::cout << " (point " << text(x.at("point")) << ")";
+    std::cout << ": " << text(x.at("reason")) << "\n";
+  }
   for (const auto& [k, v] : doc.at("metrics").as_object()) {
     if (v.is_array()) {
       if (v.as_array().size() > 8) continue;  // spectra: see metrics.json

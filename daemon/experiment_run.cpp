@@ -2,6 +2,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <numbers>
 
@@ -53,6 +54,39 @@ RunRecord run_one(const ExperimentPlan& plan, const KeSweepPoint* point, const P
   executor.execute(run);
   r.outcome = run.outcome;
   return r;
+}
+
+// A scalar metric by name: in the metrics object, or in its "identification" (frf).
+std::optional<double> metric_value(const json::object& m, const std::string& name) {
+  const json::value* v = m.if_contains(name);
+  if (v == nullptr) {
+    if (const auto* id = m.if_contains("identification"); id != nullptr && id->is_object()) {
+      v = id->as_object().if_contains(name);
+    }
+  }
+  if (v == nullptr || !(v->is_number())) return std::nullopt;
+  return v->to_number<double>();
+}
+
+// Evaluates the plan's expectations on `m`; failures become reasons (prefixed by `where`).
+void hold_expectations(const ExperimentPlan& plan, const json::object& m,
+                       std::optional<std::size_t> point, const std::string& where,
+                       ExperimentResult& result) {
+  for (const auto& e : plan.expect) {
+    const ExpectResult r = evaluate(e.metric, e.limits, metric_value(m, e.metric));
+    if (!r.passed()) result.reasons.push_back(where + "expect." + e.metric + ": " + r.reason);
+    result.expectations.push_back(to_json(r, point));
+  }
+}
+
+std::string unstable_text(const json::object& m) {
+  std::string s = "unstable";
+  if (const auto g = metric_value(m, "growth_rate_1_s")) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, " (growth rate %.3g 1/s)", *g);
+    s += buf;
+  }
+  return s;
 }
 
 json::object step_json(const StepMetrics& m) {
@@ -132,6 +166,17 @@ void single_run_metrics(const ExperimentPlan& plan, const RunRecord& run,
 
 }  // namespace
 
+json::object trip_json(const TripRecord& t) {
+  return {{"reason", to_string(t.reason)}, {"tick", t.tick}, {"value", number(t.value)}};
+}
+
+std::string trip_text(const TripRecord& t) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, " at tick %llu (value %.6g)",
+                static_cast<unsigned long long>(t.tick), t.value);
+  return std::string("tripped: ") + std::string(to_string(t.reason)) + buf;
+}
+
 OfflineExecutor::OfflineExecutor(const RigProfile& profile, const RigOptions& options)
     : rig_(make_rig(profile, options)) {
   SupervisorParams sp = SupervisorParams::for_limits(profile.limits, rig_->period_s());
@@ -199,29 +244,44 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
   if (plan.type == ExperimentType::ke_sweep) {
     json::array points;
     bool all_stable = true;
-    for (const auto& p : plan.points) {
+    std::size_t not_run = 0;
+    for (std::size_t i = 0; i < plan.points.size(); ++i) {
+      const KeSweepPoint& p = plan.points[i];
       const PlantParams n = nominal_for_point(nominal, p);
       RunRecord run = run_one(plan, &p, n, executor, kept, next_sample, tag);
       next_sample += run.outcome.ticks;
       run.point = p;
+      char where_buf[64];
+      std::snprintf(where_buf, sizeof where_buf, "point %zu (K_e/K_en %.4g): ", i,
+                    p.Ke_Nm_rad / p.Ken_Nm_rad);
+      const std::string where = where_buf;
       json::object o;
       const bool tripped = run.outcome.end == LoopOutcome::End::tripped;
       if (run.outcome.ticks == 0) {
         // A trip is latched: the points after a tripped one do not run.
         o = {{"stable", nullptr}};
+        ++not_run;
+        if (!tripped) result.reasons.push_back(where + "not run: " + end_text(run.outcome));
       } else {
         try {
           o = step_metrics_json(plan, run, n, design);
         } catch (const std::invalid_argument& e) {
           o = {{"stable", false}, {"metrics_error", e.what()}};  // tripped before the step
         }
-        if (tripped) o["stable"] = false;
+        if (tripped) {
+          o["stable"] = false;
+          if (!result.trip) result.trip = run.outcome.trip;
+          result.reasons.push_back(where + trip_text(run.outcome.trip));
+        } else if (run.outcome.end != LoopOutcome::End::completed) {
+          result.reasons.push_back(where + end_text(run.outcome));
+        } else if (const auto* err = o.if_contains("metrics_error")) {
+          result.reasons.push_back(where + "metrics: " + std::string(err->as_string()));
+        } else if (!(o.at("stable").is_bool() && o.at("stable").as_bool())) {
+          result.reasons.push_back(where + unstable_text(o));
+        }
+        hold_expectations(plan, o, i, where, result);
       }
-      if (tripped) {
-        o["trip"] = {{"reason", to_string(run.outcome.trip.reason)},
-                     {"tick", run.outcome.trip.tick},
-                     {"value", number(run.outcome.trip.value)}};
-      }
+      if (tripped) o["trip"] = trip_json(run.outcome.trip);
       o.emplace("Ke_Nm_rad", p.Ke_Nm_rad);
       o.emplace("Ken_Nm_rad", p.Ken_Nm_rad);
       o.emplace("ratio", p.Ke_Nm_rad / p.Ken_Nm_rad);
@@ -232,20 +292,40 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
       points.push_back(std::move(o));
       result.runs.push_back(std::move(run));
     }
+    if (result.trip && not_run > 0) {
+      result.reasons.push_back(std::to_string(not_run) +
+                               " later point(s) not run: the trip stays latched until a reset");
+    }
     m.emplace("points", std::move(points));
     m.emplace("all_stable", all_stable);
+    result.failed = !result.reasons.empty();
     return result;
   }
   RunRecord run = run_one(plan, nullptr, nominal, executor, kept, 0, tag);
-  result.failed = run.outcome.end != LoopOutcome::End::completed;
   m.emplace("end", end_text(run.outcome));
+  if (run.outcome.end == LoopOutcome::End::tripped) {
+    result.trip = run.outcome.trip;
+    m.emplace("trip", trip_json(run.outcome.trip));
+    result.reasons.push_back(trip_text(run.outcome.trip));
+  } else if (run.outcome.end != LoopOutcome::End::completed) {
+    result.reasons.push_back(end_text(run.outcome));
+  }
   try {
     single_run_metrics(plan, run, nominal, design, sim, m);
+    // A step that did not settle into a decaying response fails, as an unstable ke_sweep point.
+    if (plan.type == ExperimentType::step && result.reasons.empty()) {
+      if (const auto* st = m.if_contains("stable");
+          st != nullptr && st->is_bool() && !st->as_bool()) {
+        result.reasons.push_back(unstable_text(m));
+      }
+    }
   } catch (const std::invalid_argument& e) {
     // The record does not allow the metrics (a run stopped early): a failed experiment.
     m.emplace("metrics_error", e.what());
-    result.failed = true;
+    result.reasons.push_back(std::string("metrics: ") + e.what());
   }
+  hold_expectations(plan, m, std::nullopt, "", result);
+  result.failed = !result.reasons.empty();
   result.runs.push_back(std::move(run));
   return result;
 }
@@ -327,6 +407,8 @@ json::object result_document(const ExperimentPlan& plan, const RigProfile& profi
                     {"ticks", r.outcome.ticks},
                     {"samples", r.recording.rows()}});
   }
+  json::array reasons;
+  for (const auto& r : result.reasons) reasons.emplace_back(r);
   json::array channels;
   if (!result.runs.empty()) {
     for (const auto& n : result.runs.front().recording.names()) channels.emplace_back(n);
@@ -338,6 +420,10 @@ json::object result_document(const ExperimentPlan& plan, const RigProfile& profi
           {"period_s", profile.period_s},
           {"duration_s", plan.duration_s},
           {"failed", result.failed},
+          {"verdict", {{"passed", !result.failed}, {"reasons", std::move(reasons)}}},
+          {"expectations", result.expectations},
+          {"trip", result.trip ? json::value(trip_json(*result.trip)) : json::value(nullptr)},
+          {"warnings", json::array()},
           {"runs", std::move(runs)},
           {"channels", std::move(channels)},
           {"metrics", result.metrics}};

@@ -9,6 +9,8 @@
 #include <boost/json.hpp>
 #include <filesystem>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "daemon/plan.hpp"
@@ -24,13 +26,23 @@ struct RunRecord {
   KeSweepPoint point;  ///< for ke_sweep
 };
 
+/// The experiment's one verdict (web/API.md's Verdict), the same rule for every type: it fails
+/// with one reason for each trip, run that ended early (rig fault, abort), record that does not
+/// allow its metrics, unstable step or ke_sweep point, and failed expectation.
 struct ExperimentResult {
   std::vector<RunRecord> runs;
   boost::json::object metrics;
-  /// A run ended before its duration (a limit or a rig fault) where that fails the experiment
-  /// (every type but ke_sweep, whose unstable points are results).
+  std::vector<std::string> reasons;  ///< why it failed; empty: passed
+  boost::json::array expectations;   ///< web/API.md's Expectation, one per plan entry (and point)
+  std::optional<TripRecord> trip;    ///< the first trip of its runs
+  /// !reasons.empty(): `jointrig run` exits 1, the daemon's experiment is not `completed`.
   bool failed = false;
 };
+
+/// {"reason", "tick", "value"} of a trip (value null when not finite).
+boost::json::object trip_json(const TripRecord& trip);
+/// "tripped: torsion_torque_limit at tick 1234 (value 3.02)".
+std::string trip_text(const TripRecord& trip);
 
 /// Executes one prepared run on a rig's loop and returns when it has ended.
 class RunExecutor {
@@ -80,7 +92,9 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
 ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& profile,
                                 RunExecutor& executor, KeptChannels kept = KeptChannels::all,
                                 std::int64_t tag = 0);
-/// The JSON document `jointrig run` prints and writes as metrics.json.
+/// The JSON document `jointrig run` prints and writes as metrics.json: type, name, controller,
+/// profile, period_s, duration_s, failed, verdict {passed, reasons}, expectations, trip (the
+/// first, or null), warnings (empty offline), runs, channels, metrics.
 boost::json::object result_document(const ExperimentPlan& plan, const RigProfile& profile,
                                     const ExperimentResult& result);
 

@@ -280,6 +280,19 @@ std::shared_ptr<const ExperimentPlan> plan_from_json(const json::value& v) {
           {q.at("Ke_Nm_rad").to_number<double>(), q.at("Ken_Nm_rad").to_number<double>()});
     }
   }
+  if (const auto* ex = o.if_contains("expect")) {
+    // The schema has checked the names (each type's metrics) and that the limits are numbers.
+    for (const auto& [k, x] : ex->as_object()) {
+      const std::string field = "expect." + std::string(k);
+      try {
+        p.expect.push_back({std::string(k), limits_from_json(x.as_object(), field)});
+      } catch (const FieldError& e) {
+        const std::string what = e.what();
+        const std::string prefix = e.field() + ": ";
+        throw PlanError(e.field(), what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+      }
+    }
+  }
   if (p.backdrive.low_max_hz <= p.backdrive.low_min_hz) {
     throw PlanError("metrics.low_max_hz", "must be above metrics.low_min_hz");
   }

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "daemon/expectations.hpp"
 #include "rigs/profile.hpp"
 #include "rt_core/controller.hpp"
 #include "rt_core/field_error.hpp"
@@ -40,6 +41,12 @@ using RigOverride = RigSetting;
 
 /// An error from the controller registry or a loader, "field: message", as a PlanError.
 [[noreturn]] void rethrow_field_error(const std::invalid_argument& e);
+
+/// One entry of the plan's `expect`: a metric of its type (the schema lists them) and its limits.
+struct PlanExpectation {
+  std::string metric;
+  ExpectLimits limits;
+};
 
 struct KeSweepPoint {
   double Ke_Nm_rad = 0.0;   ///< the environment's stiffness
@@ -73,6 +80,7 @@ struct ExperimentPlan {
   FrfSpec frf;              ///< nominal is filled in at run time
   ContactSpec contact;      ///< theta_c and Jl_nominal are filled in at run time
   std::vector<KeSweepPoint> points;
+  std::vector<PlanExpectation> expect;  ///< in the plan's order
 
   boost::json::value source;  ///< the plan as given
 };
