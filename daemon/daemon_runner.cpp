@@ -379,13 +379,14 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
                plan->controller.type);
 
   ExperimentOutcome outcome;
+  json::object doc;
   std::uint64_t experiment_ticks = 0;
   try {
     LoopExecutor executor(*rig_, *loop_, ctx);
     // The store gets every channel through the recorder; memory holds what the metrics need.
     const ExperimentResult result =
         run_experiment(*plan, profile, executor, KeptChannels::metrics, e.id);
-    outcome.metrics_json = json_text(result_document(*plan, profile, result));
+    doc = result_document(*plan, profile, result);
     std::uint64_t lost = 0;
     std::uint64_t ticks = 0;
     std::optional<TripRecord> trip;
@@ -397,6 +398,13 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
       if (r.outcome.end == LoopOutcome::End::tripped && !trip) trip = r.outcome.trip;
       aborted = aborted || r.outcome.end == LoopOutcome::End::aborted;
     }
+    json::array& reasons = doc["verdict"].as_object()["reasons"].as_array();
+    if (lost > 0) {
+      reasons.emplace_back(std::to_string(lost) + " of " + std::to_string(ticks) +
+                           " samples were lost: the recorder's queue was full");
+    }
+    doc["verdict"].as_object()["passed"] = reasons.empty();
+    doc["failed"] = !reasons.empty();
     if (trip) {
       outcome.kind = ExperimentOutcome::Kind::tripped;
       outcome.trip = trip_record(*trip);
@@ -404,15 +412,14 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
     } else if (aborted) {
       outcome.kind = ExperimentOutcome::Kind::cancelled;
       outcome.message = "aborted";
-    } else if (lost > 0) {
+    } else if (!reasons.empty()) {
+      // The verdict's reasons, the same as `jointrig run` prints: an unstable point, a failed
+      // expectation, an early end, lost samples.
       outcome.kind = ExperimentOutcome::Kind::failed;
-      outcome.message = std::to_string(lost) + " of " + std::to_string(ticks) +
-                        " samples were lost: the recorder's queue was full";
-    } else if (result.failed) {
-      outcome.kind = ExperimentOutcome::Kind::failed;
-      const auto* end = result.metrics.if_contains("end");
-      outcome.message = end != nullptr && end->is_string() ? std::string(end->as_string())
-                                                           : "the run ended early";
+      for (const auto& r : reasons) {
+        if (!outcome.message.empty()) outcome.message += "; ";
+        outcome.message += std::string(r.as_string());
+      }
     }
   } catch (...) {
     sink_->telemetry.store(nullptr, std::memory_order_release);
@@ -425,6 +432,13 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
   TimingSummary timing = thread_->stats().report().run;
   timing.ticks = experiment_ticks;
   outcome.timing = timing_record(timing);
+  if (!doc.empty()) {
+    if (auto w = timing_warning(timing, profile.timing)) {
+      spdlog::warn("experiment {}: {}", e.id, w->at("message").as_string().c_str());
+      doc["warnings"].as_array().push_back(std::move(*w));
+    }
+    outcome.metrics_json = json_text(doc);
+  }
   {
     const std::lock_guard lock(mutex_);
     last_run_timing_ = timing;

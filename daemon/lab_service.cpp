@@ -155,6 +155,9 @@ json::object LabService::build_experiment_json(const db::ExperimentRecord& e) {
   o["run"] = nullptr;
   o["metrics"] = nullptr;
   o["trip"] = nullptr;
+  o["verdict"] = nullptr;
+  o["expectations"] = json::array();
+  o["warnings"] = json::array();
   if (const auto run = last_run(e.id)) {
     json::array channels;
     for (const auto& c : store_.channels(run->id)) channels.emplace_back(c);
@@ -176,9 +179,31 @@ json::object LabService::build_experiment_json(const db::ExperimentRecord& e) {
       o["run"].as_object()["timing"] = std::move(timing);
     }
     if (doc.is_object() && doc.as_object().contains("metrics")) {
-      json::object m = doc.as_object().at("metrics").as_object();
+      const json::object& d = doc.as_object();
+      json::object m = d.at("metrics").as_object();
       m["type"] = e.type;
       o["metrics"] = std::move(m);
+      if (const auto* v = d.if_contains("verdict")) o["verdict"] = *v;
+      if (const auto* x = d.if_contains("expectations")) o["expectations"] = *x;
+      if (const auto* w = d.if_contains("warnings")) o["warnings"] = *w;
+    }
+    // The verdict agrees with the state: what failed the run after its document was written
+    // (unstored samples, an abort, an interruption) is a reason too.
+    const bool ended =
+        e.status == db::ExperimentStatus::completed || e.status == db::ExperimentStatus::failed ||
+        e.status == db::ExperimentStatus::tripped || e.status == db::ExperimentStatus::cancelled ||
+        e.status == db::ExperimentStatus::interrupted;
+    if (ended) {
+      if (!o["verdict"].is_object()) {
+        o["verdict"] = {{"passed", false}, {"reasons", json::array()}};
+      }
+      json::object& v = o["verdict"].as_object();
+      json::array& reasons = v["reasons"].as_array();
+      if (e.status != db::ExperimentStatus::completed && reasons.empty()) {
+        reasons.emplace_back(std::string(db::to_string(e.status)) +
+                             (e.message.empty() ? std::string() : ": " + e.message));
+      }
+      v["passed"] = reasons.empty();
     }
     const auto trips = store_.trips(run->id);
     if (!trips.empty()) {
@@ -291,13 +316,16 @@ json::value LabService::queue() {
   json::array order;
   for (const auto& e : store_.queue()) order.emplace_back(e.id);
   const auto running = scheduler_.current();
+  const auto [cause, reason] = scheduler_.paused_reason();
   return {{"paused", scheduler_.paused()},
+          {"paused_cause", cause.empty() ? json::value(nullptr) : json::value(cause)},
+          {"paused_reason", reason.empty() ? json::value(nullptr) : json::value(reason)},
           {"running", running ? json::value(*running) : json::value(nullptr)},
           {"order", std::move(order)}};
 }
 
 json::value LabService::pause(const std::string& who) {
-  scheduler_.pause("paused by " + who);
+  scheduler_.pause("paused by " + who, "operator");
   event("paused", std::nullopt);
   return queue();
 }
@@ -510,7 +538,8 @@ json::value LabService::plan_schema() {
 // writes (a full disk) is logged by the scheduler and changes neither the answer nor the state.
 json::value LabService::estop(const std::string& who) {
   runner_.estop();
-  scheduler_.pause("e-stop by " + who);
+  scheduler_.pause("e-stop by " + who + ": an admin resets the rig, then the queue is resumed",
+                   "estop");
   try {
     event("paused", std::nullopt);
   } catch (const std::exception& e) {

@@ -1,5 +1,7 @@
 #include "daemon/run_records.hpp"
 
+#include <cstdio>
+
 namespace jointrig {
 
 db::TimingRecord timing_record(const TimingSummary& t) {
@@ -31,6 +33,27 @@ boost::json::object timing_json(const db::TimingRecord& t) {
             {"p99", us(t.compute_p99_ns)},
             {"p999", us(t.compute_p999_ns)},
             {"max", us(t.compute_max_ns)}}}};
+}
+
+std::optional<boost::json::object> timing_warning(const TimingSummary& t,
+                                                  const TimingThresholds& limits) {
+  const double worst_s = static_cast<double>(t.wake_latency.max_ns) * 1e-9;
+  const bool overruns = t.overruns > limits.warn_overruns;
+  const bool late = worst_s > limits.warn_worst_wakeup_s;
+  if (!overruns && !late) return std::nullopt;
+  char text[256];
+  std::snprintf(text, sizeof text,
+                "timing degraded: %llu overruns (warn above %llu), worst wake-up %.3g ms (warn "
+                "above %.3g ms)",
+                static_cast<unsigned long long>(t.overruns),
+                static_cast<unsigned long long>(limits.warn_overruns), worst_s * 1e3,
+                limits.warn_worst_wakeup_s * 1e3);
+  return boost::json::object{{"code", "timing_degraded"},
+                             {"message", text},
+                             {"overruns", t.overruns},
+                             {"worst_wakeup_s", worst_s},
+                             {"warn_overruns", limits.warn_overruns},
+                             {"warn_worst_wakeup_s", limits.warn_worst_wakeup_s}};
 }
 
 db::TripRecord trip_record(const TripRecord& trip) {

@@ -13,6 +13,8 @@ using db::Conflict;
 using db::ExperimentStatus;
 
 constexpr const char* kPausedKey = "queue.paused";
+constexpr const char* kPausedCauseKey = "queue.paused_cause";
+constexpr const char* kPausedReasonKey = "queue.paused_reason";
 
 std::string name(std::int64_t id) {
   return "experiment " + std::to_string(id);
@@ -60,10 +62,26 @@ Scheduler::Scheduler(db::Store& store, ExperimentRunner& runner, Recorder* recor
                      std::atomic<std::uint64_t>* heartbeat)
     : store_(store), runner_(runner), recorder_(recorder), heartbeat_(heartbeat) {
   paused_ = store_.setting(kPausedKey).value_or("false") == "true";
+  if (paused_) {
+    paused_cause_ = store_.setting(kPausedCauseKey).value_or("operator");
+    paused_reason_ = store_.setting(kPausedReasonKey).value_or("paused");
+  }
   recovered_ = store_.interrupt_running("the daemon stopped while it ran; partial samples kept");
   for (const auto id : recovered_) {
     store_.log_event("recovery", name(id) + " was running at startup: interrupted", id);
   }
+  if (!recovered_.empty()) {
+    pause(name(recovered_.front()) +
+              " was interrupted: the daemon stopped while it ran. Check the rig, then resume the "
+              "queue",
+          "interrupted");
+  }
+}
+
+std::pair<std::string, std::string> Scheduler::paused_reason() const {
+  if (!paused()) return {};
+  const std::lock_guard lock(pause_mutex_);
+  return {paused_cause_, paused_reason_};
 }
 
 Scheduler::~Scheduler() {
@@ -138,10 +156,18 @@ std::int64_t Scheduler::rerun(std::int64_t id, const std::string& submitted_by) 
   return copy;
 }
 
-void Scheduler::pause(const std::string& why) {
+void Scheduler::pause(const std::string& why, const std::string& cause) {
+  {
+    const std::lock_guard lock(pause_mutex_);
+    paused_cause_ = cause;
+    paused_reason_ = why;
+  }
   paused_.store(true, std::memory_order_release);
+  spdlog::warn("scheduler: queue paused ({}): {}", cause, why);
   try {
     store_.set_setting(kPausedKey, "true");
+    store_.set_setting(kPausedCauseKey, cause);
+    store_.set_setting(kPausedReasonKey, why);
     store_.log_event("queue", "paused: " + why);
   } catch (const std::exception& e) {
     spdlog::error("scheduler: queue paused ({}), but the pause is not stored: {}", why, e.what());
@@ -151,6 +177,11 @@ void Scheduler::pause(const std::string& why) {
 void Scheduler::resume() {
   store_.set_setting(kPausedKey, "false");
   paused_.store(false, std::memory_order_release);
+  {
+    const std::lock_guard lock(pause_mutex_);
+    paused_cause_.clear();
+    paused_reason_.clear();
+  }
   try {
     store_.log_event("queue", "resumed");
   } catch (const std::exception& e) {
@@ -280,7 +311,10 @@ void Scheduler::finish(const db::ExperimentRecord& experiment, std::int64_t run_
   }
   // In memory first: the next experiment must not start on a tripped rig, stored or not.
   if (outcome.kind == ExperimentOutcome::Kind::tripped) {
-    pause(name(experiment.id) + " tripped (" + message + ")");
+    pause(name(experiment.id) + " tripped (" + message +
+              "): an admin resets the rig, then the queue "
+              "is resumed",
+          "trip");
   }
   try {
     store_.finish_run(experiment.id, run_id, {outcome.metrics_json, outcome.timing, outcome.trip},
@@ -291,7 +325,7 @@ void Scheduler::finish(const db::ExperimentRecord& experiment, std::int64_t run_
     // becomes `interrupted` at the next start.
     spdlog::error("scheduler: cannot store the end of {} ({}): {}", name(experiment.id),
                   std::string(db::to_string(final_status(outcome.kind))), e.what());
-    pause("the store refused the end of " + name(experiment.id));
+    pause("the store refused the end of " + name(experiment.id), "store");
   }
 }
 
@@ -331,7 +365,13 @@ void Scheduler::stop() {
                       e.what());
         written = true;
       }
-      if (written) stop_source_.request_stop();
+      if (written) {
+        stop_source_.request_stop();
+        pause(name(*current_) +
+                  " was interrupted: the daemon stopped while it ran. Check the rig, then resume "
+                  "the queue",
+              "interrupted");
+      }
     }
   }
   wake_.notify_all();

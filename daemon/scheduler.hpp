@@ -11,6 +11,9 @@
 // experiments left `running` by a previous process become `interrupted`; their partial samples
 // stay. A trip pauses the queue (persisted, like pause()), so that nothing else runs until an
 // operator has looked and resumed; the supervisor's latch itself is cleared only by its reset.
+// So does an interrupted run: an experiment that the daemon's stop interrupted, or that a new
+// process finds `running` (the last one died), pauses the queue with cause "interrupted", so that
+// after a restart nothing runs before an operator has checked the rig and resumed.
 //
 // The pause lives in memory first: pause() and a trip take effect at once and then try to write
 // it to the store; a store that refuses (a full disk) is logged and changes neither the answer
@@ -37,6 +40,7 @@
 #include <stop_token>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "daemon/experiment_runner.hpp"
@@ -71,11 +75,15 @@ class Scheduler {
   /// Queues a copy of a finished experiment (same type and plan); returns the new id.
   std::int64_t rerun(std::int64_t id, const std::string& submitted_by);
 
-  /// Pauses at once; never throws for a store that cannot record it (logged).
-  void pause(const std::string& why = "paused by operator");
+  /// Pauses at once; never throws for a store that cannot record it (logged). `cause` is one of
+  /// web/API.md's Queue.paused_cause ("operator", "estop", "trip", "interrupted", "store"),
+  /// `why` the sentence an operator reads; both are stored with the pause and survive a restart.
+  void pause(const std::string& why = "paused by operator", const std::string& cause = "operator");
   /// Writes the resume, then resumes; a store error propagates and the queue stays paused.
   void resume();
   [[nodiscard]] bool paused() const { return paused_.load(std::memory_order_acquire); }
+  /// Why the queue is paused: {cause, sentence}; empty strings when it is not.
+  [[nodiscard]] std::pair<std::string, std::string> paused_reason() const;
   /// The experiment being run, if any.
   [[nodiscard]] std::optional<std::int64_t> current() const;
 
@@ -101,6 +109,9 @@ class Scheduler {
   std::atomic<std::uint64_t>* heartbeat_;
   std::vector<std::int64_t> recovered_;
   std::atomic<bool> paused_{false};
+  mutable std::mutex pause_mutex_;  // the two below; never held with mutex_ taken after it
+  std::string paused_cause_;
+  std::string paused_reason_;
 
   mutable std::mutex mutex_;  // queue decisions; never held while the runner runs
   std::optional<std::int64_t> current_;

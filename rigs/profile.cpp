@@ -4,6 +4,7 @@
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string_view>
 
@@ -68,11 +69,12 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
   TomlReader r(root, source);
   // A misspelt table ([limitz]) is reported as what it is, before the keys it hides from their
   // table are reported missing.
-  static constexpr std::array<std::string_view, 4> kTables = {"rig", "plant", "limits", "sim"};
+  static constexpr std::array<std::string_view, 5> kTables = {"rig", "plant", "limits", "sim",
+                                                              "timing"};
   for (const auto& [key, node] : root) {
     if (std::find(kTables.begin(), kTables.end(), key.str()) != kTables.end()) continue;
     r.fail(std::string(key.str()), std::string(node.is_table() ? "unknown table" : "unknown key") +
-                                       " (known tables: rig, plant, limits, sim)");
+                                       " (known tables: rig, plant, limits, sim, timing)");
   }
   RigProfile p;
   p.source = source;
@@ -101,6 +103,9 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
   if (l.load_angle_min_rad >= l.load_angle_max_rad) {
     r.fail("limits.load_angle_min_rad", "must be below limits.load_angle_max_rad");
   }
+  p.timing.warn_worst_wakeup_s = r.positive_or("timing.warn_worst_wakeup_s", p.period_s);
+  p.timing.warn_overruns = static_cast<std::uint64_t>(
+      r.integer_or("timing.warn_overruns", 0, 0, std::numeric_limits<std::int32_t>::max()));
   read_sim(r, p);
   r.finish();
   return p;

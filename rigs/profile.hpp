@@ -4,6 +4,7 @@
 // Every key is checked: a missing, negative or non-finite value, or an unknown key, is an error
 // that names the key and the file.
 
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -14,6 +15,14 @@
 #include "rt_core/plant_params.hpp"
 
 namespace jointrig {
+
+/// [timing], optional: above these a run's timing is reported degraded (a warning on the run,
+/// web/API.md's RunWarning). A warning, not a failure: a simulated rig's samples do not depend on
+/// timing, and on a real rig the supervisor trips on what late ticks cause.
+struct TimingThresholds {
+  double warn_worst_wakeup_s = 0.0;  ///< worst wake-up latency; default: the control period [s]
+  std::uint64_t warn_overruns = 0;   ///< overruns tolerated (default 0: any overrun warns)
+};
 
 struct RigProfile {
   std::string name;         ///< [rig] name
@@ -26,6 +35,7 @@ struct RigProfile {
   /// rig of the nominal plant (SimConfig::nominal); has_sim says whether the table was there.
   SimConfig sim;
   bool has_sim = false;
+  TimingThresholds timing;  ///< [timing]
 };
 
 /// Thrown for any invalid profile; what() names the file and the key, field() the key where one

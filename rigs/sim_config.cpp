@@ -237,6 +237,8 @@ SimConfig SimConfig::effective() const {
   c.max_current_A = 0.0;
   c.disturbance.bandwidth_rad_s = 0.0;
   c.disturbance.max_torque_Nm = 0.0;
+  c.Ds_Nms_rad = 0.0;              // the analysis' two-inertia model (2.9) has no D_s
+  c.environment.De_Nms_rad = 0.0;  // nor a damped environment: tau_l^ext = K_e theta_l
   if (c.environment.mode == EnvironmentMode::unilateral) {
     c.environment.mode = EnvironmentMode::bilateral;
   }

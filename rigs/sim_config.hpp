@@ -37,8 +37,10 @@ EnvironmentMode environment_mode(const std::string& name, const std::string& fie
 struct SimConfig {
   /// true: the linear, ideal rig of the analysis, whatever the other keys say: no Coulomb
   /// friction, no current or torque saturation, ideal current loop and disturbance actuator,
-  /// exact sensors without lag, noise or quantisation, and a bilateral environment (none stays
-  /// none). Linear parameters (inertias, K_s, D_s, K_e, D_e, theta_c) are kept.
+  /// exact sensors without lag, noise or quantisation, no torsion damping D_s and no environment
+  /// damping D_e (the analysis' nominal plant has neither), and a bilateral environment (none
+  /// stays none). The inertias (J_l + J_d as one load), K_t, D_m, K_s, R_g, K_e and theta_c are
+  /// kept: with the default profile they are the nominal [plant]'s.
   bool ideal = false;
   std::uint64_t seed = 1;  ///< of the sensor noise
   int substeps = 4;        ///< integration steps per control period

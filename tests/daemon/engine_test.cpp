@@ -217,7 +217,10 @@ TEST_P(SameSamples, TheDaemonStoresTheSamplesJointrigRunRecords) {
   std::sort(stored_names.begin(), stored_names.end());
   std::sort(offline_names.begin(), offline_names.end());
   EXPECT_EQ(stored_names, offline_names);
-  EXPECT_EQ(e.status, offline.failed ? S::failed : S::completed) << e.message;
+  // One verdict in both: a trip (ke_sweep_rrc's 5.5 K_en point on the ideal rig) is `tripped`,
+  // any other reason `failed`.
+  EXPECT_EQ(e.status, offline.trip ? S::tripped : (offline.failed ? S::failed : S::completed))
+      << e.message;
   std::size_t offline_rows = 0;
   for (const auto& r : offline.runs) offline_rows += r.recording.rows();
   for (const auto& name : names) {

@@ -383,6 +383,99 @@ TEST_F(JointrigdTest, UnstableRrcTripsOnInstabilityBeforeTheLimit) {
   EXPECT_GT(peak, 4.0);  // it did oscillate beyond the command
 }
 
+// --- Honest verdicts (issue 11) ----------------------------------------------------------------
+
+// The API gives the same verdict as `jointrig run`: a ke_sweep whose 5.5 K_en point trips is
+// `tripped`, with the trip on the experiment and on its point, and the daemon's log says so.
+TEST_F(JointrigdTest, ATrippingKeSweepIsTrippedWithItsTripOnThePoint) {
+  start({"--pace", "fast"});
+  const std::int64_t id = submit(read_file(source_dir() / "rigs/plans/ke_sweep_rrc.json"));
+  ASSERT_EQ(wait_final(id), "tripped") << daemon_->log();
+  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+  EXPECT_EQ(e.at("trip").at("reason").as_string(), "instability") << e;
+  EXPECT_FALSE(e.at("verdict").at("passed").as_bool()) << e;
+  const auto& reasons = e.at("verdict").at("reasons").as_array();
+  ASSERT_FALSE(reasons.empty());
+  EXPECT_EQ(
+      std::string(reasons[0].as_string()).rfind("point 1 (K_e/K_en 5.5): tripped: instability", 0),
+      0u)
+      << reasons;
+  const auto& points = e.at("metrics").at("points").as_array();
+  ASSERT_EQ(points.size(), 2u);
+  EXPECT_TRUE(points[0].at("stable").as_bool());
+  EXPECT_EQ(points[1].at("trip").at("reason").as_string(), "instability");
+  EXPECT_GT(points[1].at("trip").at("tick").as_uint64(), 0u);
+  // The queue paused on the trip and says why.
+  const auto q = call("GET", "/api/v1/queue");
+  EXPECT_TRUE(q.at("paused").as_bool());
+  EXPECT_EQ(q.at("paused_cause").as_string(), "trip") << q;
+  // The log has the experiment's start, trip and end.
+  const std::string log = daemon_->log();
+  const std::string n = "experiment " + std::to_string(id);
+  EXPECT_NE(log.find(n + " (ke_sweep, rrc_ltc): started"), std::string::npos) << log;
+  EXPECT_NE(log.find(n + ": tripped (instability) at tick"), std::string::npos) << log;
+  EXPECT_NE(log.find(n + ": tripped: instability"), std::string::npos) << log;
+}
+
+// A met run whose expectation fails is `failed`, with PASS/FAIL and the limit in its JSON.
+TEST_F(JointrigdTest, AFailedExpectationFailsTheExperiment) {
+  start({"--pace", "fast"});
+  json::value plan = json::parse(read_file(source_dir() / "rigs/plans/step.json"));
+  plan.as_object()["expect"] =
+      json::parse(R"({"overshoot_pct": {"max": 50}, "settling_time_s": {"max": 1e-4}})");
+  const std::int64_t id = submit(json::serialize(plan));
+  ASSERT_EQ(wait_final(id), "failed") << daemon_->log();
+  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+  EXPECT_NE(std::string(e.at("error").as_string()).find("expect.settling_time_s: "),
+            std::string::npos)
+      << e;
+  const auto& ex = e.at("expectations").as_array();
+  ASSERT_EQ(ex.size(), 2u) << e;
+  EXPECT_EQ(ex[0].at("status").as_string(), "pass");
+  EXPECT_EQ(ex[1].at("status").as_string(), "fail");
+  EXPECT_EQ(ex[1].at("max").as_double(), 1e-4);
+  EXPECT_FALSE(e.at("verdict").at("passed").as_bool());
+  // A bad expectation is a 400 naming the field, and nothing is queued.
+  plan.as_object()["expect"] = json::parse(R"({"overshoot_pct": {"min": 6, "max": 5}})");
+  const auto bad = call("POST", "/api/v1/experiments", json::serialize(plan), 400);
+  EXPECT_EQ(bad.at("error").at("field").as_string(), "expect.overshoot_pct.max") << bad;
+  plan.as_object()["expect"] = json::parse(R"({"gbf_low_db": {"max": 5}})");
+  EXPECT_EQ(call("POST", "/api/v1/experiments", json::serialize(plan), 400)
+                .at("error")
+                .at("field")
+                .as_string(),
+            "expect.gbf_low_db");
+}
+
+// After a restart that interrupted a run (kill -9 mid-run), the queue stays paused until an
+// operator resumes it, and says why; resuming runs what was queued.
+TEST_F(JointrigdPacedTest, AnInterruptedRunLeavesTheQueuePausedAfterRestart) {
+  start({"--pace", "realtime"});
+  json::value longer = json::parse(read_file(source_dir() / "rigs/plans/backdrive.json"));
+  longer.as_object()["duration_s"] = 20.0;
+  const std::int64_t running = submit(json::serialize(longer));
+  const std::int64_t next = submit(read_file(source_dir() / "rigs/plans/step.json"));
+  wait_status(running, "running");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  daemon_->kill();
+
+  start({"--pace", "realtime"});
+  EXPECT_EQ(status(running), "interrupted");
+  const auto q = call("GET", "/api/v1/queue");
+  EXPECT_TRUE(q.at("paused").as_bool()) << q;
+  EXPECT_EQ(q.at("paused_cause").as_string(), "interrupted") << q;
+  EXPECT_NE(std::string(q.at("paused_reason").as_string())
+                .find("experiment " + std::to_string(running) + " was interrupted"),
+            std::string::npos)
+      << q;
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  EXPECT_EQ(status(next), "queued");
+  const auto resumed = call("POST", "/api/v1/queue/resume", {}, 200);
+  EXPECT_FALSE(resumed.at("paused").as_bool());
+  EXPECT_TRUE(resumed.at("paused_cause").is_null());
+  EXPECT_EQ(wait_final(next), "completed") << daemon_->log();
+}
+
 // --- The web API's hardening (issue 12) --------------------------------------------------------
 
 // `jointrigd token ARGS --db <the test's database>`: its stdout.

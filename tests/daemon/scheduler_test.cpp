@@ -325,6 +325,45 @@ TEST(Scheduler, RestartMarksALeftoverRunningExperimentInterruptedAndKeepsItsSamp
   EXPECT_EQ(store.experiment(s.rerun(a, "")).rerun_of, a);
 }
 
+// After a restart that interrupted a run, nothing runs before an operator resumes: the queue is
+// paused with cause "interrupted" and a reason naming the experiment, also across a further
+// restart; the same after a stop that interrupted a run.
+TEST(Scheduler, AnInterruptedRunPausesTheQueueUntilResumed) {
+  test::TempDir dir;
+  const std::string path = dir.file("jointrig.db");
+  std::int64_t a = 0;
+  std::int64_t b = 0;
+  {
+    db::Store store(path);
+    a = store.add_experiment({"step", "{}", "", {}});
+    b = store.add_experiment({"step", "{}", "", {}});
+    (void)*store.start_experiment(a, {});
+  }  // "killed"
+  {
+    db::Store store(path);
+    FakeRunner runner;
+    Scheduler s(store, runner);
+    EXPECT_TRUE(s.paused());
+    const auto [cause, reason] = s.paused_reason();
+    EXPECT_EQ(cause, "interrupted");
+    EXPECT_NE(reason.find("experiment " + std::to_string(a) + " was interrupted"),
+              std::string::npos)
+        << reason;
+    EXPECT_FALSE(s.run_next());
+    EXPECT_EQ(store.experiment(b).status, S::queued);
+  }
+  db::Store store(path);
+  FakeRunner runner;
+  Scheduler s(store, runner);
+  EXPECT_TRUE(s.paused());  // the pause and its reason are stored
+  EXPECT_EQ(s.paused_reason().first, "interrupted");
+  s.resume();
+  EXPECT_FALSE(s.paused());
+  EXPECT_EQ(s.paused_reason().first, "");
+  EXPECT_TRUE(s.run_next());
+  EXPECT_EQ(store.experiment(b).status, S::completed);
+}
+
 TEST(Scheduler, TelemetryPushedByTheRunIsRecorded) {
   db::Store store(":memory:");
   auto queue = std::make_unique<TelemetryQueue>();

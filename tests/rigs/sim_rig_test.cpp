@@ -58,12 +58,22 @@ TEST_P(SimRigIdeal, MatchesTheZohLinearModel) {
   SimRig rig(c, kTs);
   rig.activate();
 
+  // The ideal rig is the analysis' nominal plant: no D_s, no D_e, and (default profile) the
+  // nominal [plant] with J_l + J_d as its one load inertia.
+  const SimConfig e = c.effective();
+  EXPECT_EQ(e.Ds_Nms_rad, 0.0);
+  EXPECT_EQ(e.environment.De_Nms_rad, 0.0);
+  const PlantParams nominal = load_profile("default").plant;
+  EXPECT_DOUBLE_EQ(e.load_inertia_kgm2(), nominal.Jl_kgm2);
+  EXPECT_EQ(e.plant.Kt_Nm_A, nominal.Kt_Nm_A);
+  EXPECT_EQ(e.plant.Jm_kgm2, nominal.Jm_kgm2);
+  EXPECT_EQ(e.plant.Dm_Nms_rad, nominal.Dm_Nms_rad);
+  EXPECT_EQ(e.plant.Ks_Nm_rad, nominal.Ks_Nm_rad);
+  EXPECT_EQ(e.plant.Rg, nominal.Rg);
   PlantParams p = c.plant;
   p.Jl_kgm2 = c.load_inertia_kgm2();
   PlantModelOptions o;
-  o.Ke_Nm_rad = c.environment.Ke_Nm_rad;
-  o.De_Nms_rad = c.environment.De_Nms_rad;
-  o.Ds_Nms_rad = c.Ds_Nms_rad;
+  o.Ke_Nm_rad = c.environment.Ke_Nm_rad;  // D_s = D_e = 0: the nominal model
   const StateSpace m = discretize_zoh(two_inertia_model(p, o), kTs);
   ASSERT_EQ(m.states(), 4);
 
