@@ -433,7 +433,8 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
   timing.ticks = experiment_ticks;
   outcome.timing = timing_record(timing);
   if (!doc.empty()) {
-    if (auto w = timing_warning(timing, profile.timing)) {
+    // Fast mode has no deadlines: its latencies say nothing about the rig.
+    if (auto w = options_.loop.paced ? timing_warning(timing, profile.timing) : std::nullopt) {
       spdlog::warn("experiment {}: {}", e.id, w->at("message").as_string().c_str());
       doc["warnings"].as_array().push_back(std::move(*w));
     }
