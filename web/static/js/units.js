@@ -1,19 +1,26 @@
 // Units from the API's key suffixes (API.md: "a key's suffix states its unit"), and number formatting.
 
-// Longest suffix first: "_rad_s2" must win over "_s2"/"_s", "_Nm_rad" over "_rad".
+// Longest suffix first: "_rad_s2" must win over "_s2"/"_s", "_A_s_rad" over "_rad", "_1_s"
+// over "_s". One table for every key of the API (metrics, gains, channels, timing).
 const SUFFIXES = [
+  ['_kgm2_inv', '1/(kg·m²)'],
+  ['_per_kgm2', '1/(kg·m²)'],
   ['_Nms_rad', 'N·m·s/rad'],
+  ['_A_s_rad', 'A·s/rad'],
   ['_Nm_rad', 'N·m/rad'],
-  ['_Nm_A', 'N·m/A'],
   ['_rad_s2', 'rad/s²'],
+  ['_A_rad', 'A/rad'],
   ['_rad_s', 'rad/s'],
+  ['_Nm_A', 'N·m/A'],
   ['_kgm2', 'kg·m²'],
-  ['_Nm', 'N·m'],
-  ['_rad', 'rad'],
+  ['_per_s', '1/s'],
+  ['_1_s', '1/s'],
+  ['_pct', '%'],
   ['_deg', '°'],
+  ['_rad', 'rad'],
+  ['_Nm', 'N·m'],
   ['_db', 'dB'],
   ['_dB', 'dB'],
-  ['_pct', '%'],
   ['_hz', 'Hz'],
   ['_Hz', 'Hz'],
   ['_us', 'µs'],
@@ -23,20 +30,41 @@ const SUFFIXES = [
   ['_V', 'V'],
 ];
 
-/** Unit string for a key like "tau_s_Nm" ("N·m"), or "" when the suffix states none. */
-export function unitOf(key) {
-  for (const [suffix, unit] of SUFFIXES) {
-    if (key.endsWith(suffix) && key.length > suffix.length) return unit;
+// Keys that end like a unit but are symbols: tau_s is the torsion torque, f_s a sample rate.
+const SYMBOL_KEYS = new Set(['tau_s', 'f_s', 'zeta_s']);
+
+/** The suffix entry of `key`, or null. */
+function suffixOf(key) {
+  if (typeof key !== 'string' || SYMBOL_KEYS.has(key)) return null;
+  for (const entry of SUFFIXES) {
+    if (key.endsWith(entry[0]) && key.length > entry[0].length) return entry;
   }
-  return '';
+  return null;
+}
+
+/**
+ * The unit of a key: `units[key]` when a document gives it (the design document's "units",
+ * "-" meaning dimensionless), else from the key's suffix ("tau_s_Nm" -> "N·m",
+ * "growth_rate_1_s" -> "1/s", "Kps_A_s_rad" -> "A·s/rad"); "" when dimensionless or unknown.
+ */
+export function unitOf(key, units) {
+  const given = units && typeof units === 'object' ? units[key] : undefined;
+  if (typeof given === 'string') return given === '-' ? '' : given.replace(/ /g, '·').replace(/\^2/g, '²');
+  return suffixOf(key)?.[1] ?? '';
 }
 
 /** The key without its unit suffix: "tau_s_Nm" -> "tau_s". */
 export function stemOf(key) {
-  for (const [suffix] of SUFFIXES) {
-    if (key.endsWith(suffix) && key.length > suffix.length) return key.slice(0, -suffix.length);
-  }
-  return key;
+  const e = suffixOf(key);
+  return e ? key.slice(0, -e[0].length) : key;
+}
+
+/** "1st", "2nd", "3rd", "4th", "11th", "21st": for "every 2nd sample". */
+export function ordinal(n) {
+  const k = Math.abs(Math.trunc(n));
+  const t = k % 100;
+  const suffix = t >= 11 && t <= 13 ? 'th' : ['th', 'st', 'nd', 'rd'][k % 10] || 'th';
+  return `${k}${suffix}`;
 }
 
 // Names a lab engineer reads faster than the raw keys (symbols as in the dissertation).
@@ -68,6 +96,39 @@ const NAMES = {
   peak_omega_l: 'Peak load velocity ωl',
   peak_iq: 'Peak motor current iq',
   stable: 'Stable',
+  growth_rate: 'Growth rate of the τs oscillation',
+  oscillation_frequency: 'Oscillation frequency',
+  peak_torsion_torque: 'Peak torsion torque τs',
+  final_value: 'Final value',
+  initial: 'Initial value',
+  target: 'Target',
+  gbf_low_kgm2_inv: 'GBF at low frequency',
+  residual_rms: 'Residual acceleration (RMS)',
+  noise_rms: 'Noise (RMS)',
+  residual_vibration_rms: 'Residual vibration (RMS)',
+  residual_frequency: 'Residual vibration frequency',
+  resonance_frequency: 'Resonance frequency',
+  omega_a_nominal: 'Nominal antiresonance ωa',
+  mean_coherence: 'Mean coherence γ²',
+  Jm: 'Motor inertia Jm',
+  Jl: 'Load inertia Jl',
+  Ks: 'Torsional stiffness Ks',
+  zeta_zero: 'Damping ratio of the zeros ζz',
+  zeta_pole: 'Damping ratio of the poles ζp',
+  contacts: 'Contacts',
+  bounces: 'Bounces',
+  first_contact: 'First contact',
+  approach_velocity: 'Approach velocity',
+  impact_external_torque: 'Impact external torque',
+  time_to_rest: 'Time to rest',
+  final_velocity: 'Final velocity',
+  at_rest: 'At rest',
+  rebound_velocity: 'Rebound velocity',
+  restitution: 'Restitution coefficient',
+  final_distance: 'Final distance to the wall',
+  all_stable: 'All points stable',
+  Ke: 'Environment stiffness Ke',
+  Ken: 'Nominal environment stiffness Ken',
   // analysis
   omega_a: 'Antiresonance ωa',
   omega_r: 'Resonance ωr',
@@ -90,8 +151,8 @@ export function nameOf(key) {
 }
 
 /** "Torsion torque τs [N·m]"; a key without unit gets no brackets. */
-export function labelOf(key) {
-  const u = unitOf(key);
+export function labelOf(key, units) {
+  const u = unitOf(key, units);
   return u ? `${nameOf(key)} [${u}]` : nameOf(key);
 }
 
