@@ -357,6 +357,7 @@ void DaemonRunner::service() {
           json::object t = timing_json(thread_->stats().report().run);
           t["type"] = "timing";
           t["experiment"] = id;
+          t["progress"] = progress_json(id);
           publish(t);
         }
       }
@@ -367,9 +368,36 @@ void DaemonRunner::service() {
   }
 }
 
+json::value DaemonRunner::progress_json(std::int64_t experiment) const {
+  // Read off the loop's telemetry (the live samples the service thread drains), never the tick.
+  std::uint64_t tick = 0;
+  {
+    const std::lock_guard lock(mutex_);
+    if (!last_live_ || last_live_->experiment != experiment) return nullptr;
+    tick = last_live_->tick;
+  }
+  const std::uint64_t per_point = run_ticks_per_point_.load();
+  const std::uint64_t points = std::max<std::uint64_t>(1, run_points_.load());
+  if (per_point == 0) return nullptr;
+  const std::uint64_t total = per_point * points;
+  tick = std::min(tick + 1, total);  // samples done
+  const double ts = rig_->period_s();
+  const std::uint64_t point = std::min(points, tick / per_point + 1);
+  return json::object{{"tick", tick},
+                      {"ticks", total},
+                      {"point", point},
+                      {"points", points},
+                      {"elapsed_s", static_cast<double>(tick) * ts},
+                      {"duration_s", static_cast<double>(total) * ts},
+                      {"remaining_s", static_cast<double>(total - tick) * ts}};
+}
+
 ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunContext& ctx) {
   const auto plan = parse_plan(e.plan_json);
   const RigProfile& profile = options_.profile;
+  run_ticks_per_point_.store(
+      static_cast<std::uint64_t>(std::llround(plan->duration_s / rig_->period_s())));
+  run_points_.store(std::max<std::size_t>(1, plan->points.size()));
   running_experiment_.store(e.id);
   sink_->telemetry.store(ctx.telemetry, std::memory_order_release);
   publish(

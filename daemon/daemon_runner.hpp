@@ -91,6 +91,9 @@ class DaemonRunner : public ExperimentRunner {
   void publish(const boost::json::value& v) const;
   void service();  // the non-real-time side of the loop: live samples, timing messages
   void drain_live();
+  /// The running experiment's progress from the latest live sample (API.md "Progress"); null
+  /// before its first sample.
+  [[nodiscard]] boost::json::value progress_json(std::int64_t experiment) const;
 
   Options options_;
   SafetySignals& signals_;
@@ -102,6 +105,9 @@ class DaemonRunner : public ExperimentRunner {
   LiveQueue live_;
   std::uint64_t live_every_ = 1;
   std::atomic<std::int64_t> running_experiment_{0};  // 0: none
+  // The running experiment's length, for its progress (set by run(), read by service()).
+  std::atomic<std::uint64_t> run_ticks_per_point_{0};
+  std::atomic<std::uint64_t> run_points_{1};
   std::atomic<bool> stopping_{false};
   std::thread service_;
 

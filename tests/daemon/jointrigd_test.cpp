@@ -7,6 +7,7 @@
 #include <boost/json.hpp>
 #include <chrono>
 #include <cstdlib>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -182,6 +183,7 @@ TEST_F(JointrigdPacedTest, StreamCarriesLiveTelemetryAndTiming) {
   std::size_t samples = 0;
   double first_t = -1.0, last_t = 0.0, dt = 0.0;
   bool timing = false;
+  bool progress = false;
   for (const auto& text : got) {
     const json::object m = json::parse(text).as_object();
     const std::string type(m.at("type").as_string());
@@ -189,6 +191,18 @@ TEST_F(JointrigdPacedTest, StreamCarriesLiveTelemetryAndTiming) {
       timing = true;
       EXPECT_GT(m.at("ticks").as_int64(), 0);
       EXPECT_TRUE(m.at("wakeup_latency_us").as_object().contains("p99"));
+      // Progress, read off the live samples: point k of N, elapsed and remaining time.
+      if (const auto* p = m.if_contains("progress"); p != nullptr && p->is_object()) {
+        progress = true;
+        EXPECT_EQ(p->at("point").as_int64(), 1) << *p;
+        EXPECT_EQ(p->at("points").as_int64(), 1) << *p;
+        EXPECT_EQ(p->at("ticks").as_int64(), 24000) << *p;  // 3 s at 8 kHz
+        EXPECT_DOUBLE_EQ(p->at("duration_s").as_double(), 3.0) << *p;
+        const double elapsed = p->at("elapsed_s").as_double();
+        EXPECT_GT(elapsed, 0.0) << *p;
+        EXPECT_LE(elapsed, 3.0) << *p;
+        EXPECT_NEAR(p->at("remaining_s").as_double(), 3.0 - elapsed, 1e-9) << *p;
+      }
     }
     if (type != "telemetry") continue;
     EXPECT_EQ(m.at("experiment").as_int64(), id);
@@ -201,10 +215,32 @@ TEST_F(JointrigdPacedTest, StreamCarriesLiveTelemetryAndTiming) {
   }
   ASSERT_EQ(got.size(), 100u);
   EXPECT_TRUE(timing);
+  EXPECT_TRUE(progress);
   ASSERT_GT(samples, 100u);
   EXPECT_LE(dt, 1.0 / 200.0);
   // Contiguous: as many samples as the time they span at dt, i.e. at least 200 per second.
   EXPECT_NEAR(static_cast<double>(samples), (last_t - first_t) / dt, 1.0);
+}
+
+// GET /plans/examples serves every plan of rigs/plans as it is in the source tree, and each one
+// is accepted as submitted (the dashboard's "load an example plan").
+TEST_F(JointrigdTest, ServesTheExamplePlans) {
+  start({"--pace", "fast"});
+  call("POST", "/api/v1/queue/pause", {}, 200);
+  const auto got = call("GET", "/api/v1/plans/examples");
+  std::set<std::string> files;
+  for (const auto& e : fs::directory_iterator(source_dir() / "rigs" / "plans")) {
+    if (e.path().extension() == ".json") files.insert(e.path().filename().string());
+  }
+  std::set<std::string> served;
+  for (const auto& p : got.at("plans").as_array()) {
+    const std::string file(p.at("file").as_string());
+    served.insert(file);
+    EXPECT_EQ(p.at("plan"), json::parse(read_file(source_dir() / "rigs" / "plans" / file))) << file;
+    (void)submit(json::serialize(p.at("plan")));
+  }
+  EXPECT_EQ(served, files);
+  EXPECT_FALSE(files.empty());
 }
 
 // The list is answered from a cache; every change of the store shows in the next answer.
