@@ -8,6 +8,7 @@
 
 #include "daemon/json_schema.hpp"
 #include "rigs/sim_config.hpp"
+#include "rt_core/controller.hpp"
 
 namespace jointrig {
 namespace {
@@ -181,6 +182,21 @@ std::string parse_error(const std::string& text) {
     return e.what();
   }
   return "valid";
+}
+
+// The dashboard offers the controller as a drop-down of the schema's enum: it must be the
+// registry's list, in its order, and a plan naming another controller is refused by the schema.
+TEST(Plan, SchemaControllerEnumIsTheRegistry) {
+  const JsonSchema s(plan_schema());
+  const auto& type = s.resolve("#/$defs/controller").as_object().at("properties").at("type");
+  ASSERT_TRUE(type.as_object().contains("enum"));
+  std::vector<std::string> listed;
+  for (const auto& v : type.at("enum").as_array()) listed.emplace_back(v.as_string());
+  EXPECT_EQ(listed, controller_types());
+  EXPECT_NE(parse_error(R"({"type": "step", "controller": {"type": "warp"}, "duration_s": 1,
+                           "reference": {"type": "step", "amplitude": 1}})")
+                .find("controller.type"),
+            std::string::npos);
 }
 
 TEST(Plan, RejectsAMultisineWhoseHarmonicIndexOverflows) {
