@@ -7,3 +7,23 @@ target_include_directories(web PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(web PUBLIC Boost::headers Boost::json Boost::url Threads::Threads
                       spdlog::spdlog PRIVATE jointrig::warnings)
 jointrig_embed_text(web ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json web/openapi_embedded.hpp kOpenApiJson)
+
+# The example plans (rigs/plans/*.json), served by GET /api/v1/plans/examples for the dashboard's
+# "load an example plan": one document {"plans": [{"file", "plan"}]}, remade when a plan changes.
+file(GLOB JOINTRIG_EXAMPLE_PLANS CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/rigs/plans/*.json)
+list(SORT JOINTRIG_EXAMPLE_PLANS)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${JOINTRIG_EXAMPLE_PLANS})
+set(examples_json "{\"plans\": [")
+set(sep "")
+foreach(plan_file IN LISTS JOINTRIG_EXAMPLE_PLANS)
+  get_filename_component(plan_name ${plan_file} NAME)
+  file(READ ${plan_file} plan_text)
+  string(APPEND examples_json "${sep}\n{\"file\": \"${plan_name}\", \"plan\": ${plan_text}}")
+  set(sep ",")
+endforeach()
+string(APPEND examples_json "\n]}\n")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/example_plans.json.tmp "${examples_json}")
+file(COPY_FILE ${CMAKE_CURRENT_BINARY_DIR}/example_plans.json.tmp
+     ${CMAKE_CURRENT_BINARY_DIR}/example_plans.json ONLY_IF_DIFFERENT)
+jointrig_embed_text(web ${CMAKE_CURRENT_BINARY_DIR}/example_plans.json web/example_plans_embedded.hpp
+                    kExamplePlansJson)

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "web/api_error.hpp"
+#include "web/example_plans_embedded.hpp"  // generated: kExamplePlansJson
 #include "web/json_text.hpp"
 #include "web/openapi_embedded.hpp"  // generated: kOpenApiJson
 
@@ -147,6 +148,10 @@ void add_api_routes(Router& router, LabApi& lab) {
   router.add(
       verb::get, "/api/v1/plan-schema", Role::viewer,
       [&](const Request&) { return ok(lab.plan_schema()); }, "JSON Schema of plans");
+  router.add(
+      verb::get, "/api/v1/plans/examples", Role::viewer,
+      [](const Request&) { return Response::json(std::string(jointrig::kExamplePlansJson)); },
+      "The example plans of rigs/plans");
 
   router.add(verb::get, "/api/v1/experiments", Role::viewer, [&](const Request& r) {
     ListQuery q;

@@ -179,6 +179,8 @@ TEST_F(OpenApiConformance, EveryAnswerIsDeclaredAndMatchesItsSchema) {
   check("GET", "/api/v1/rig", "/api/v1/rig", "");
   check("GET", "/api/v1/rig", "/api/v1/rig", "jtr_0");
   check("GET", "/api/v1/plan-schema", "/api/v1/plan-schema", v);
+  check("GET", "/api/v1/plans/examples", "/api/v1/plans/examples", v);
+  check("GET", "/api/v1/plans/examples", "/api/v1/plans/examples", "");
   check("GET", "/api/v1/queue", "/api/v1/queue", v);
 
   // Runs to the end: a step (no frequency response) and a backdrive (one).
