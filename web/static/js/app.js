@@ -1,8 +1,8 @@
 // The shell: hash router, top bar (supervisor state, stream state, E-STOP, Reset), sign-in
 // guard, health polling as a fallback for the stream, and the admin probe for Reset.
 
-import { get, post, showError, showNotice, token, ApiError } from './api.js';
-import { bus, state } from './store.js';
+import { get, post, request, showError, showNotice, token, ApiError } from './api.js';
+import { bus, state, isFresh, sinceLastUpdate } from './store.js';
 import { connectStream } from './ws.js';
 import { h, replace } from './dom.js';
 
@@ -12,6 +12,7 @@ import queue from './pages/queue.js';
 import results from './pages/results.js';
 import run from './pages/run.js';
 import analysis from './pages/analysis.js';
+import compare from './pages/compare.js';
 
 const ROUTES = [
   { re: /^\/signin$/, page: signin, nav: null },
@@ -20,6 +21,7 @@ const ROUTES = [
   { re: /^\/results$/, page: results, nav: 'results' },
   { re: /^\/results\/(\d+)$/, page: run, nav: 'results' },
   { re: /^\/analysis$/, page: analysis, nav: 'analysis' },
+  { re: /^\/compare$/, page: compare, nav: 'results' },
 ];
 
 const main = document.getElementById('main');
@@ -53,6 +55,7 @@ async function route() {
   });
   document.getElementById('errors').replaceChildren();
   main.replaceChildren();
+  delete main.dataset.ready;
   const params = { match: match.m, query: new URLSearchParams(qs || '') };
   document.title = `${match.r.page.title || 'jointrig'} · jointrig`;
   try {
@@ -72,8 +75,53 @@ const reset = document.getElementById('reset');
 const banner = document.getElementById('trip-banner');
 const topbar = document.getElementById('topbar');
 
+const staleBanner = document.getElementById('stale-banner');
+const estopAlert = document.getElementById('estop-alert');
+const pausedBanner = document.getElementById('paused-banner');
+const queueEl = document.getElementById('queue-status');
+
+/** The top bar's queue badge and the paused banner (with the daemon's reason when it gives one). */
+function renderQueue() {
+  const q = state.queue;
+  if (!isFresh() || !q) {
+    queueEl.className = 'badge badge-unknown';
+    queueEl.dataset.state = 'unknown';
+    queueEl.textContent = q ? `UNKNOWN (last update ${sinceLastUpdate()} ago)` : 'unknown';
+    pausedBanner.hidden = true;
+    return;
+  }
+  const running = q.running !== null && q.running !== undefined;
+  queueEl.className = `badge badge-${q.paused ? 'paused' : running ? 'running' : 'open'}`;
+  queueEl.dataset.state = q.paused ? 'paused' : running ? 'running' : 'idle';
+  queueEl.textContent = `${running ? `running #${q.running}` : 'idle'}${q.paused ? ' · paused' : ''}`;
+  pausedBanner.hidden = !q.paused;
+  if (q.paused) {
+    const why = q.paused_reason ?? q.reason ?? null;
+    replace(pausedBanner, h('strong', {}, 'Queue paused'),
+      h('span', { 'data-testid': 'paused-reason' }, why ? `: ${typeof why === 'string' ? why : JSON.stringify(why)}` : ' (by an operator, or after an e-stop).'),
+      ' No queued experiment starts until an operator resumes the queue (Queue page).');
+  }
+}
+
+/** Unknown state: the stream is down and the daemon does not answer. Never a stale green OK. */
+function renderStale() {
+  const fresh = isFresh();
+  staleBanner.hidden = fresh;
+  if (!fresh) {
+    replace(staleBanner, h('strong', {}, 'Connection to the daemon lost: '),
+      `the supervisor and queue state are UNKNOWN (last update ${sinceLastUpdate()} ago). `,
+      'What is shown below may be out of date. The E-STOP is tried anyway; use the hardware e-stop if the rig must stop now.');
+    supEl.className = 'badge badge-unknown';
+    supEl.dataset.state = 'unknown';
+    supEl.textContent = `UNKNOWN (last update ${sinceLastUpdate()} ago)`;
+    estop.dataset.state = 'unknown';
+  }
+  renderQueue();
+  return fresh;
+}
+
 function renderSupervisor(s) {
-  if (!s) return;
+  if (!renderStale() || !s) return;
   const tripped = s.state === 'tripped';
   supEl.className = `badge badge-${tripped ? 'tripped' : s.state === 'ok' ? 'ok' : 'unknown'}`;
   supEl.dataset.state = s.state;
@@ -96,6 +144,7 @@ function renderSupervisor(s) {
 }
 
 bus.on('supervisor', () => renderSupervisor(state.supervisor));
+bus.on('queue', () => renderQueue());
 bus.on('health', () => { renderSupervisor(state.supervisor); renderInfo(); });
 bus.on('role', () => { renderSupervisor(state.supervisor); renderWho(); });
 bus.on('ws-status', (s) => {
@@ -103,8 +152,16 @@ bus.on('ws-status', (s) => {
   wsEl.dataset.state = s;
   wsEl.className = `badge badge-${s === 'open' ? 'open' : s === 'reconnecting' ? 'reconnecting' : 'closed'}`;
 });
-// After a reconnect the stream may have missed a supervisor change: ask once.
+// After a reconnect the stream may have missed a supervisor change: ask once. When it drops,
+// ask at once too: a daemon that does not answer turns the state unknown now, not in 5 s.
 bus.on('ws-open', () => refreshHealth());
+let lastWs = 'closed';
+bus.on('ws-status', (s) => {
+  if (lastWs === 'open' && s !== 'open') refreshHealth();
+  lastWs = s;
+  renderSupervisor(state.supervisor);
+});
+setInterval(() => renderSupervisor(state.supervisor), 1000);
 
 function renderInfo() {
   const hl = state.health;
@@ -122,16 +179,40 @@ function renderWho() {
   out.hidden = false;
 }
 
+/** The loud e-stop alert: what happened to the request, and what to do. */
+function estopFailed(e) {
+  const needsToken = e instanceof ApiError && e.status === 401;
+  const forbidden = e instanceof ApiError && e.status === 403;
+  estopAlert.hidden = false;
+  replace(estopAlert,
+    h('strong', { 'data-testid': 'estop-alert-title' }, needsToken ? 'E-STOP NOT SENT: a token is needed.' : 'E-STOP NOT DELIVERED.'),
+    ' ',
+    needsToken
+      ? h('span', {}, 'The daemon accepts an e-stop from any signed-in role (viewer is enough). ',
+        h('a', { href: `#/signin?next=${encodeURIComponent(currentPath || '/rig')}` }, 'Sign in with a token'),
+        ' (made on the daemon\u2019s host with ', h('code', {}, 'jointrigd token create'), '), or stop the rig at the hardware e-stop.')
+      : h('span', {}, `${forbidden ? 'The daemon refused it' : 'The request did not reach the daemon or failed'}: ${e?.message || e}. `,
+        'The rig is NOT known to be stopped: use the hardware e-stop, then check the supervisor state.'),
+    h('button', { type: 'button', class: 'dismiss', 'aria-label': 'Dismiss', onclick: () => { estopAlert.hidden = true; } }, '×'));
+  estopAlert.dataset.kind = needsToken ? 'token' : 'failed';
+}
+
 estop.addEventListener('click', async () => {
-  // No confirmation: an e-stop must act on the first press.
+  // No confirmation: an e-stop must act on the first press. Signed out (with tokens), the
+  // request would be a bare 401: say what is needed instead.
+  estopAlert.hidden = true;
+  if (state.auth && !token.get()) {
+    estopFailed(new ApiError(401, 'unauthorized', 'no token'));
+    return;
+  }
   estop.disabled = true;
   try {
-    const r = await post('/estop');
+    const r = await request('POST', '/estop', { tokenOverride: token.get() });
     const s = r && r.state ? r : r?.supervisor;
     if (s) bus.emit('supervisor', { type: 'supervisor', ...s });
     refreshHealth();
   } catch (e) {
-    showError(e);
+    estopFailed(e);
   } finally {
     estop.disabled = false;
   }
@@ -175,8 +256,10 @@ async function refreshHealth() {
     if (healthFailing) { healthFailing = false; document.querySelector('[data-testid="error"][data-code="network"]')?.remove(); }
     return hl;
   } catch (e) {
+    state.healthOk = false;
     if (!healthFailing) showError(e);
     healthFailing = true;
+    renderSupervisor(state.supervisor);
     return null;
   }
 }

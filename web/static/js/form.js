@@ -182,6 +182,11 @@ function objectNode(schema, path, ctx, meta) {
       hint ? h('div', { class: 'hint' }, hint) : null,
       h('div', { class: 'field-error', 'data-error-for': p }),
       body);
+    // Rarely changed groups (the sim overrides) start folded; a field error unfolds them.
+    if ((ctx.collapsed || []).includes(p)) {
+      el = h('details', { class: 'collapsed-object', 'data-collapsed': p, 'data-testid': `collapsed-${p}` },
+        h('summary', {}, meta.label ?? labelText(schema, meta.key), h('span', { class: 'muted' }, ' (optional, folded)')), el);
+    }
   }
   return {
     el,
@@ -405,12 +410,12 @@ function oneOfNode(schema, path, ctx, meta) {
  *    focusField(path), warnings()}
  * errors: [{path: [..] | "a.b", message}]; validate() shows and returns them.
  */
-export function createForm(schema, { onChange = () => {}, idPrefix = 'f', rootLabel = 'Kind', testid } = {}) {
+export function createForm(schema, { onChange = () => {}, idPrefix = 'f', rootLabel = 'Kind', testid, collapsed = [] } = {}) {
   let quiet = true;
   const parseErrors = [];
   const warnings = [];
   const ctx = {
-    idPrefix, rootLabel, root: schema,
+    idPrefix, rootLabel, root: schema, collapsed,
     changed: () => { if (!quiet) onChange(); },
     parseError: (path, message) => parseErrors.push({ path, message }),
     warn: (m) => warnings.push(m),
@@ -452,6 +457,8 @@ export function createForm(schema, { onChange = () => {}, idPrefix = 'f', rootLa
     const t = errorTarget(pathStr);
     const wrapper = t?.el.closest('[data-path]');
     const input = wrapper?.querySelector('input:not([type=hidden]), select, textarea');
+    const folded = t?.el.closest('details.collapsed-object');
+    if (folded) folded.open = true;
     if (input) { input.focus(); input.scrollIntoView({ block: 'center' }); }
   }
 
@@ -466,6 +473,8 @@ export function createForm(schema, { onChange = () => {}, idPrefix = 'f', rootLa
         const msg = t.exact ? e.message : `${p.slice(t.path.length).replace(/^\./, '')} ${e.message}`;
         t.el.textContent = t.el.textContent ? `${t.el.textContent}; ${msg}` : msg;
         const wrapper = t.el.closest('[data-path]');
+        const folded = t.el.closest('details.collapsed-object');
+        if (folded) folded.open = true;
         wrapper?.classList.add('invalid');
         wrapper?.querySelector('input, select, textarea')?.setAttribute('aria-invalid', 'true');
       }

@@ -87,13 +87,68 @@ export function createPlot(container, o) {
     if (Math.abs(w - u.width) > 2) u.setSize({ width: w, height: u.height });
   });
   ro.observe(el);
-  const mark = (data) => { el.dataset.points = String(data[0]?.length || 0); el.dataset.series = String(data.length - 1); };
+  const mark = (data) => {
+    el.dataset.points = String(data[0]?.length || 0);
+    el.dataset.series = String(data.length - 1);
+    // Finite values drawn (uPlot draws nothing for an all-null series): the e2e test's "empty plot".
+    el.dataset.finite = String(data.slice(1).reduce((n, ys) => n + ys.reduce((k, v) => k + (v !== null && Number.isFinite(v) ? 1 : 0), 0), 0));
+  };
+  if (o.png !== false) {
+    el.prepend(h('button', { type: 'button', class: 'small png-button', 'data-testid': `png-${o.testid || 'plot'}`,
+      'aria-label': `Download ${o.title || 'the plot'} as PNG`, onclick: () => downloadPng(u, o.title || o.testid || 'plot', o.series) }, 'PNG'));
+  }
   if (o.data) mark(o.data);
   return {
     u, el,
     setData(data, reset = true) { u.setData(data, reset); mark(data); },
     destroy() { ro.disconnect(); u.destroy(); el.remove(); },
   };
+}
+
+/** "Torsion torque τs [N·m]" -> "torsion-torque-s-n-m": a file name. */
+const slug = (s) => String(s).normalize('NFKD').replace(/[^A-Za-z0-9]+/g, '-').replace(/^-|-$/g, '').toLowerCase() || 'plot';
+
+/**
+ * Saves a plot as PNG: uPlot's canvas (axes, grid, series) on white, with the title above and
+ * the legend's labels and colours below, at the canvas's device resolution.
+ */
+export function downloadPng(u, title, series = []) {
+  const src = u.ctx.canvas;
+  const ratio = src.width / Math.max(1, u.width);
+  const pad = Math.round(8 * ratio);
+  const titleH = Math.round(24 * ratio);
+  const lineH = Math.round(18 * ratio);
+  const out = document.createElement('canvas');
+  out.width = src.width + 2 * pad;
+  out.height = src.height + titleH + lineH * Math.max(1, series.length) + 2 * pad;
+  const ctx = out.getContext('2d');
+  ctx.fillStyle = '#ffffff';
+  ctx.fillRect(0, 0, out.width, out.height);
+  ctx.fillStyle = '#16191d';
+  ctx.font = `bold ${Math.round(14 * ratio)}px system-ui, "DejaVu Sans", sans-serif`;
+  ctx.fillText(title, pad, pad + Math.round(16 * ratio));
+  ctx.drawImage(src, pad, pad + titleH);
+  ctx.font = `${Math.round(12 * ratio)}px system-ui, "DejaVu Sans", sans-serif`;
+  series.forEach((s, i) => {
+    const y = pad + titleH + src.height + lineH * (i + 1) - Math.round(4 * ratio);
+    ctx.strokeStyle = s.color || COLORS[i % COLORS.length];
+    ctx.lineWidth = 2 * ratio;
+    ctx.setLineDash((s.dash || []).map((d) => d * ratio));
+    ctx.beginPath();
+    ctx.moveTo(pad, y - Math.round(4 * ratio));
+    ctx.lineTo(pad + Math.round(28 * ratio), y - Math.round(4 * ratio));
+    ctx.stroke();
+    ctx.fillText(s.label, pad + Math.round(36 * ratio), y);
+  });
+  out.toBlob((blob) => {
+    if (!blob) return;
+    const url = URL.createObjectURL(blob);
+    const a = h('a', { href: url, download: `jointrig-${slug(title)}.png` });
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 10000);
+  }, 'image/png');
 }
 
 /**

@@ -22,18 +22,44 @@ export const state = {
   wsStatus: 'closed',
   auth: true,        // health.auth
   isAdmin: null,     // true / false / null (unknown)
+  progress: null,    // {experiment, point, points, elapsed_s, duration_s, remaining_s} (timing messages)
+  lastUpdate: 0,     // Date.now() of the last stream message or successful GET /health
+  healthOk: true,    // whether the last GET /health answered
 };
+
+/** Whether the supervisor and queue shown are current: the stream is open, or the last health
+ *  poll answered within 7 s. Otherwise they are unknown (daemon stopped, network down). */
+export function isFresh(now = Date.now()) {
+  if (state.wsStatus === 'open') return true;
+  return state.healthOk && now - state.lastUpdate < 7000;
+}
+
+/** "12 s", "3 min 5 s", "never": the age of the last update. */
+export function sinceLastUpdate(now = Date.now()) {
+  if (!state.lastUpdate) return 'never';
+  const s = Math.max(0, Math.round((now - state.lastUpdate) / 1000));
+  return s < 120 ? `${s} s` : `${Math.floor(s / 60)} min ${s % 60} s`;
+}
 
 bus.on('supervisor', (s) => { state.supervisor = stripType(s); });
 bus.on('queue', (q) => { if (q?.queue) state.queue = q.queue; });
-bus.on('timing', (t) => { state.timing = stripType(t); });
+bus.on('timing', (t) => {
+  state.timing = stripType(t);
+  if (t?.progress && typeof t.progress === 'object') state.progress = { experiment: t.experiment, ...t.progress };
+});
 bus.on('health', (hl) => {
   state.health = hl;
+  state.lastUpdate = Date.now();
+  state.healthOk = true;
   state.auth = hl.auth !== false;
   if (hl.supervisor) state.supervisor = hl.supervisor;
   if (hl.queue) state.queue = hl.queue;
 });
 bus.on('ws-status', (s) => { state.wsStatus = s; });
+for (const type of ['supervisor', 'queue', 'telemetry', 'timing']) bus.on(type, () => { state.lastUpdate = Date.now(); });
+bus.on('queue', (q) => {
+  if (q?.event === 'finished' && state.progress?.experiment === q.id) state.progress = null;
+});
 
 function stripType(m) {
   if (!m || typeof m !== 'object') return m;

@@ -3,15 +3,19 @@
 
 import { get, post, showError, errorBox, showNotice } from '../api.js';
 import { h, replace, badge, throttle } from '../dom.js';
-import { bus, state } from '../store.js';
+import { bus, state, isFresh, sinceLastUpdate } from '../store.js';
 import { createForm } from '../form.js';
 import { loadPlanSchema, controllerOf } from '../plan.js';
 import { fmtTime } from '../units.js';
+import { progressLine } from '../progress.js';
 
 export default {
   title: 'Queue',
-  async mount(root) {
+  async mount(root, { query } = { query: new URLSearchParams() }) {
     const offs = [];
+    const fromId = query?.get('from') ? Number(query.get('from')) : null;
+    const exampleSel = h('select', { id: 'example-plan', 'data-testid': 'example-plan', disabled: true }, h('option', { value: '' }, 'loading…'));
+    const sourceNote = h('div', { 'aria-live': 'polite', 'data-testid': 'plan-source' });
     const runningBox = h('div', { 'data-testid': 'queue-running' });
     const stateBadge = h('span', { 'data-testid': 'queue-state' });
     const pauseBtn = h('button', { type: 'button', 'data-testid': 'queue-pause' }, 'Pause queue');
@@ -33,6 +37,8 @@ export default {
         h('h2', { id: 'q-h' }, 'Running and queued'), runningBox, list),
       h('section', { class: 'card', 'aria-labelledby': 's-h' },
         h('h2', { id: 's-h' }, 'Submit an experiment'),
+        h('div', { class: 'toolbar' }, h('label', { for: 'example-plan' }, 'Load an example plan (rigs/plans)', exampleSel)),
+        sourceNote,
         h('div', { class: 'grid grid-2' },
           h('form', { novalidate: true, 'aria-labelledby': 's-h', onsubmit: (ev) => { ev.preventDefault(); submitForm(); } },
             formHost, formErrors, h('div', { class: 'row', style: 'margin-top:0.75rem' }, submitBtn), submitResult),
@@ -56,6 +62,13 @@ export default {
     };
 
     const renderQueue = (q) => {
+      if (!isFresh()) {
+        replace(stateBadge, h('span', { class: 'badge badge-unknown', 'data-testid': 'queue-state-badge', 'data-state': 'unknown' },
+          `queue state unknown (last update ${sinceLastUpdate()} ago)`));
+        replace(runningBox, h('p', { class: 'empty', 'data-testid': 'queue-unknown' },
+          `Unknown: the daemon does not answer (last update ${sinceLastUpdate()} ago). The last known queue is shown below; it may be out of date.`));
+        return;
+      }
       const paused = q.paused;
       replace(stateBadge, h('span', { class: `badge badge-${paused ? 'paused' : 'open'}`, 'data-testid': 'queue-state-badge',
         'data-state': paused ? 'paused' : 'accepting' }, paused ? 'queue paused' : 'queue running'));
@@ -69,11 +82,13 @@ export default {
           h('strong', {}, e ? e.type : ''), e?.plan?.name ? h('span', {}, `“${e.plan.name}”`) : null,
           e ? h('span', { class: 'muted' }, `controller ${controllerOf(e.plan)} · started ${fmtTime(e.started_at)} · by ${e.submitted_by}`) : null,
           h('span', { class: 'spacer' }),
+          progressLine(q.running, e),
           h('button', { type: 'button', class: 'danger', 'data-testid': 'abort-running', 'aria-label': `Abort running experiment ${q.running}`,
             onclick: () => act(() => post(`/experiments/${q.running}/abort`), `Abort requested for #${q.running}.`) }, 'Abort')));
       } else {
+        const why = q.paused_reason ?? null;
         replace(runningBox, h('p', { class: 'empty' }, state.supervisor?.state === 'tripped'
-          ? 'Nothing running: the supervisor is tripped.' : paused ? 'Nothing running: the queue is paused.' : 'Nothing running.'));
+          ? 'Nothing running: the supervisor is tripped.' : paused ? `Nothing running: the queue is paused${why ? `: ${why}` : ''}.` : 'Nothing running.'));
       }
       if (!q.order.length) {
         replace(list, h('li', { class: 'empty' }, 'The queue is empty.'));
@@ -115,7 +130,9 @@ export default {
       }
     }, 300);
     refresh();
-    offs.push(bus.on('queue', refresh), bus.on('supervisor', () => lastQueue && renderQueue(lastQueue)));
+    offs.push(bus.on('queue', refresh), bus.on('supervisor', () => lastQueue && renderQueue(lastQueue)),
+      bus.on('timing', () => lastQueue && renderQueue(lastQueue)));
+    const tick = setInterval(() => { if (lastQueue) renderQueue(lastQueue); }, 1000);
     const poll = setInterval(refresh, 5000);
     pauseBtn.addEventListener('click', () => act(() => post('/queue/pause'), 'Queue paused: the running experiment continues.'));
     resumeBtn.addEventListener('click', () => act(() => post('/queue/resume'), 'Queue resumed.'));
@@ -155,6 +172,34 @@ export default {
       submit(form.getValue(), true);
     }
 
+    /** Puts `plan` into the form and the JSON box, with a note of where it came from. */
+    function loadPlan(plan, note) {
+      formErrors.replaceChildren();
+      jsonArea.value = JSON.stringify(plan, null, 2);
+      if (form) {
+        form.setValue(plan);
+        const w = form.warnings();
+        if (w.length) formErrors.append(errorBox({ message: w.join('; ') }));
+        syncJson();
+      }
+      replace(sourceNote, h('p', { class: 'notice', role: 'status' }, h('span', { class: 'msg' }, note)));
+    }
+
+    // ---- example plans (GET /plans/examples) ----
+    let examples = [];
+    get('/plans/examples').then((r) => {
+      examples = Array.isArray(r?.plans) ? r.plans : [];
+      replace(exampleSel, h('option', { value: '' }, examples.length ? '— choose —' : 'none'),
+        examples.map((x, i) => h('option', { value: String(i) }, `${x.file}: ${x.plan?.name || x.plan?.type || ''}`)));
+      exampleSel.disabled = !examples.length;
+    }, (e) => {
+      replace(exampleSel, h('option', { value: '' }, e instanceof Error && e.status === 404 ? 'this daemon serves none' : 'could not load'));
+    });
+    exampleSel.addEventListener('change', () => {
+      const x = examples[Number(exampleSel.value)];
+      if (exampleSel.value !== '' && x) loadPlan(x.plan, `Loaded the example plan ${x.file}; edit it, then submit.`);
+    });
+
     submitJsonBtn.addEventListener('click', () => {
       let plan;
       try {
@@ -179,11 +224,20 @@ export default {
 
     try {
       const schema = await loadPlanSchema();
-      form = createForm(schema, { idPrefix: 'plan', rootLabel: 'Experiment type', testid: 'generated-form', onChange: syncJson });
+      form = createForm(schema, { idPrefix: 'plan', rootLabel: 'Experiment type', testid: 'generated-form', onChange: syncJson,
+        collapsed: ['rig', 'safety', 'recording'] });
       replace(formHost, form.element);
       submitBtn.disabled = false;
       loadJsonBtn.disabled = false;
       syncJson();
+      if (fromId) {
+        try {
+          const src = await get(`/experiments/${fromId}`);
+          loadPlan(src.plan, `Editing a copy of experiment #${fromId}'s plan (${src.type}); submitting makes a new experiment.`);
+        } catch (e) {
+          formErrors.append(errorBox(e));
+        }
+      }
     } catch (e) {
       replace(formHost, h('p', { class: 'empty' }, 'The plan schema could not be loaded; write the plan as JSON on the right.'));
       formErrors.append(errorBox(e));
@@ -192,6 +246,7 @@ export default {
 
     return () => {
       clearInterval(poll);
+      clearInterval(tick);
       offs.forEach((off) => off());
     };
   },

@@ -4,12 +4,13 @@ import { get, errorBox } from '../api.js';
 import { h, replace, badge, throttle } from '../dom.js';
 import { bus } from '../store.js';
 import { loadPlanSchema, experimentTypes, controllerOf } from '../plan.js';
-import { fmtTime, fmt } from '../units.js';
+import { fmtTime, fmt, unitOf } from '../units.js';
+import { verdictOf } from '../result_model.js';
 
 const STATUSES = ['queued', 'running', 'completed', 'failed', 'tripped', 'cancelled', 'interrupted'];
 
 // The one metric worth a column, per type (others are on the run's page).
-const KEY_METRIC = { step: 'overshoot_pct', backdrive: 'gbf_low_db', frf: 'gbf_low_db', contact: 'peak_tau_s_Nm', ke_sweep: 'peak_tau_s_Nm' };
+const KEY_METRIC = { step: 'overshoot_pct', backdrive: 'gbf_low_db', frf: 'mean_coherence', contact: 'impact_torque_Nm', ke_sweep: 'all_stable' };
 
 export default {
   title: 'Results',
@@ -30,6 +31,10 @@ export default {
     const pageInfo = h('span', { 'data-testid': 'results-page-info', 'aria-live': 'polite' });
     const prev = h('button', { type: 'button', 'data-testid': 'results-prev' }, '← Newer');
     const next = h('button', { type: 'button', 'data-testid': 'results-next' }, 'Older →');
+    const picked = new Set();
+    const compareBtn = h('button', { type: 'button', class: 'primary', 'data-testid': 'compare-selected', disabled: true,
+      onclick: () => app.navigate(`/compare?ids=${[...picked].sort((a, b) => a - b).join(',')}`) }, 'Compare selected');
+    const syncCompare = () => { compareBtn.disabled = picked.size < 2; compareBtn.textContent = `Compare selected (${picked.size})`; };
 
     root.append(
       h('div', { class: 'page-head' }, h('h1', {}, 'Results')),
@@ -43,10 +48,10 @@ export default {
             h('label', { for: 'open-id' }, 'Open experiment #', openId), h('button', { type: 'submit' }, 'Open'))),
         errors,
         h('div', { class: 'table-wrap' }, h('table', { 'data-testid': 'results-table' },
-          h('thead', {}, h('tr', {}, ['ID', 'Type', 'Name', 'Status', 'Controller', 'Key metric', 'Submitted by', 'Created', 'Finished']
+          h('thead', {}, h('tr', {}, ['Pick', 'ID', 'Type', 'Name', 'Status', 'Verdict', 'Controller', 'Key metric', 'Submitted by', 'Created', 'Finished']
             .map((c) => h('th', { scope: 'col', class: c === 'ID' || c === 'Key metric' ? 'num' : null }, c)))),
           tbody)),
-        h('div', { class: 'pager' }, prev, next, pageInfo)));
+        h('div', { class: 'pager' }, prev, next, pageInfo, h('span', { class: 'spacer' }), compareBtn)));
 
     statusSel.value = f.status;
     limitSel.value = String(f.limit);
@@ -70,16 +75,22 @@ export default {
         const r = await get('/experiments', { status: f.status, type: f.type, limit: f.limit, offset: f.offset });
         errors.replaceChildren();
         if (!r.items.length) {
-          replace(tbody, h('tr', {}, h('td', { colspan: 9, class: 'empty' }, 'No experiments match.')));
+          replace(tbody, h('tr', {}, h('td', { colspan: 11, class: 'empty' }, 'No experiments match.')));
         } else {
           replace(tbody, r.items.map((e) => {
             const km = KEY_METRIC[e.type];
-            const mv = e.metrics && km && km in e.metrics ? `${km} = ${fmt(e.metrics[km])}` : '—';
+            const mv = e.metrics && km && km in e.metrics ? `${km} = ${fmt(e.metrics[km])}${unitOf(km) ? ` ${unitOf(km)}` : ''}` : '';
+            const v = verdictOf(e);
+            const pick = h('input', { type: 'checkbox', class: 'compare-pick', checked: picked.has(e.id), 'data-testid': `compare-pick-${e.id}`,
+              'aria-label': `Pick experiment ${e.id} to compare`,
+              onchange: () => { if (pick.checked) picked.add(e.id); else picked.delete(e.id); syncCompare(); } });
             return h('tr', { 'data-testid': `results-row-${e.id}` },
+              h('td', {}, pick),
               h('td', { class: 'num' }, h('a', { href: `#/results/${e.id}`, 'data-testid': `results-link-${e.id}` }, `#${e.id}`)),
               h('td', {}, e.type),
               h('td', {}, e.plan?.name || ''),
               h('td', {}, badge(e.status, `status-${e.id}`), e.trip?.reason ? h('span', { class: 'muted' }, ` ${e.trip.reason}`) : null),
+              h('td', {}, v.status === 'pending' ? '' : h('span', { class: `badge badge-${v.status === 'pass' ? 'completed' : 'failed'}`, 'data-testid': `verdict-${e.id}`, 'data-state': v.status, title: v.reasons.join('; ') }, v.status.toUpperCase())),
               h('td', {}, h('code', {}, controllerOf(e.plan))),
               h('td', { class: 'num' }, h('code', {}, mv)),
               h('td', {}, e.submitted_by),

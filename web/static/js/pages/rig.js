@@ -2,7 +2,8 @@
 
 import { get, showError } from '../api.js';
 import { h, replace, badge } from '../dom.js';
-import { bus, state } from '../store.js';
+import { bus, state, isFresh, sinceLastUpdate } from '../store.js';
+import { progressLine } from '../progress.js';
 import { createPlot, Ring, COLORS } from '../plots.js';
 import { fmt, labelOf, unitOf, nameOf, symbolOf } from '../units.js';
 
@@ -37,6 +38,7 @@ export default {
     const offs = [];
     const supBox = h('div', { 'data-testid': 'rig-supervisor' });
     const liveInfo = h('span', { class: 'muted', 'data-testid': 'live-experiment' });
+    const progressBox = h('span', { 'data-testid': 'rig-progress' });
     const freezeBtn = h('button', { type: 'button', 'aria-pressed': 'false', 'data-testid': 'live-freeze' }, 'Freeze');
     const plotsEl = h('div', { class: 'plots-live', 'data-testid': 'live-plots' });
     const values = h('dl', { class: 'live-values', 'data-testid': 'live-values' });
@@ -52,12 +54,17 @@ export default {
           h('h3', {}, 'Since start (live)'), timingNow, h('h3', {}, 'Last run'), timingLast),
         h('section', { class: 'card', 'aria-labelledby': 'prof-h' }, h('h2', { id: 'prof-h' }, 'Profile'), profileBox)),
       h('section', { class: 'card', 'aria-labelledby': 'live-h', style: 'margin-top:1rem' },
-        h('div', { class: 'row' }, h('h2', { id: 'live-h', style: 'margin:0' }, `Live telemetry (last ${WINDOW_S} s)`), liveInfo, h('span', { class: 'spacer' }), freezeBtn),
+        h('div', { class: 'row' }, h('h2', { id: 'live-h', style: 'margin:0' }, `Live telemetry (last ${WINDOW_S} s)`), liveInfo, progressBox, h('span', { class: 'spacer' }), freezeBtn),
         values, plotsEl));
 
     // ---- supervisor ----
     const renderSup = () => {
       const s = state.supervisor;
+      if (!isFresh()) {
+        replace(supBox, h('p', {}, h('span', { class: 'badge badge-unknown', 'data-testid': 'rig-supervisor-state', 'data-state': 'unknown' }, 'unknown')),
+          h('p', { class: 'muted' }, `No answer from the daemon: last update ${sinceLastUpdate()} ago${s ? `, when it read ${s.state}${s.reason ? ` (${s.reason})` : ''}` : ''}.`));
+        return;
+      }
       if (!s) { replace(supBox, h('p', { class: 'empty' }, 'unknown')); return; }
       replace(supBox,
         h('p', {}, badge(s.state, 'rig-supervisor-state')),
@@ -69,6 +76,15 @@ export default {
     };
     renderSup();
     offs.push(bus.on('supervisor', renderSup), bus.on('health', renderSup));
+    const supTimer = setInterval(renderSup, 1000);
+    offs.push(() => clearInterval(supTimer));
+    const renderProgress = () => {
+      const id = state.progress?.experiment ?? null;
+      if (id === null || id === undefined) { progressBox.replaceChildren(); return; }
+      replace(progressBox, progressLine(id));
+    };
+    offs.push(bus.on('timing', renderProgress), bus.on('queue', renderProgress));
+    renderProgress();
 
     // ---- timing ----
     const renderTimingNow = (t) => replace(timingNow, timingTable(t, 'timing-table'));
