@@ -8,7 +8,7 @@
 // Waits on conditions only; the whole run is capped at E2E_TIMEOUT_S (default 120) seconds.
 
 import { chromium } from 'playwright-core';
-import { mkdirSync, mkdtempSync, rmSync } from 'node:fs';
+import { mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
@@ -107,6 +107,269 @@ async function colouredPixels(page, selector) {
   }, 0));
 }
 
+
+const FAST = process.env.E2E_FAST === '1';
+
+// Every example plan's result page, on a second daemon in fast mode (EXAMPLES_URL): submitted
+// through the API, opened when final, and checked for what a user must never see.
+const EXPECT = {
+  step: { testids: ['step-plot'], labels: { 'step-plot': [/reference/, /analysis prediction/] } },
+  ke_sweep: { testids: ['points-table', 'points-plot'] },
+  frf: { testids: ['bode-plot', 'frf-identified', 'bode-plot-coherence'], labels: { 'bode-plot-mag': [/measured/, /fit/] } },
+  contact: { testids: ['contact-plot'] },
+  backdrive: { testids: ['bode-plot'], labels: { 'bode-plot-mag': [/measured/, /analytic/] } },
+};
+
+async function pageProblems(page) {
+  return page.evaluate(() => {
+    const problems = [];
+    const main = document.querySelector('main');
+    const text = `${document.querySelector('header')?.innerText || ''}\n${main?.innerText || ''}`;
+    for (const bad of ['[object Object]', 'NaN', 'undefined', 'every 1th', 'Infinity']) {
+      const re = new RegExp(`(^|[^A-Za-z])${bad.replace(/[[\]]/g, '\\$&')}([^A-Za-z]|$)`);
+      const m = text.match(re);
+      if (m) {
+        const i = text.indexOf(bad);
+        problems.push(`"${bad}" in the page: …${text.slice(Math.max(0, i - 60), i + 40).replace(/\s+/g, ' ')}…`);
+      }
+    }
+    const sw = document.documentElement.scrollWidth;
+    const cw = document.documentElement.clientWidth;
+    if (sw > cw + 1) problems.push(`horizontal overflow: the page is ${sw} px wide in a ${cw} px window`);
+    for (const el of main.querySelectorAll('*')) {
+      const r = el.getBoundingClientRect();
+      if (r.width > 0 && r.right > cw + 1 && !el.closest('.table-wrap')) { problems.push(`overflow: <${el.tagName.toLowerCase()} class="${el.className}"> reaches ${Math.round(r.right)} px of ${cw}`); break; }
+    }
+    for (const p of main.querySelectorAll('.plot')) {
+      if (!(Number(p.dataset.finite) > 0)) problems.push(`empty plot ${p.dataset.testid}: ${p.dataset.finite} finite values`);
+    }
+    return problems;
+  });
+}
+
+async function resultPages(page, pageErrors) {
+  const base = (process.env.EXAMPLES_URL || '').replace(/\/+$/, '');
+  if (!base) { await check('result pages of every example plan', async () => 'skip'); return; }
+  const tok = process.env.EXAMPLES_TOKEN || '';
+  const api = async (method, path, body) => {
+    const r = await fetch(`${base}/api/v1${path}`, { method, headers: { ...(tok ? { Authorization: `Bearer ${tok}` } : {}), ...(body ? { 'Content-Type': 'application/json' } : {}) }, body: body ? JSON.stringify(body) : undefined });
+    const text = await r.text();
+    if (!r.ok) throw new Error(`${method} ${path}: ${r.status} ${text.slice(0, 200)}`);
+    return JSON.parse(text);
+  };
+  // The plans as they are in the source tree; the daemon must serve the same.
+  const dir = join(REPO, 'rigs', 'plans');
+  const examples = readdirSync(dir).filter((f) => f.endsWith('.json')).sort()
+    .map((file) => ({ file, plan: JSON.parse(readFileSync(join(dir, file), 'utf8')) }));
+  await check('the daemon serves the example plans of rigs/plans', async () => {
+    const served = (await api('GET', '/plans/examples')).plans;
+    const a = JSON.stringify(served.map((x) => [x.file, x.plan]));
+    const b = JSON.stringify(examples.map((x) => [x.file, x.plan]));
+    if (a !== b) throw new Error(`served: ${served.map((x) => x.file).join(', ')}; in rigs/plans: ${examples.map((x) => x.file).join(', ')}`);
+  });
+  const ids = {};
+  for (const x of examples) ids[x.file] = (await api('POST', '/experiments', x.plan)).id;
+  const final = async (id) => {
+    for (let i = 0; i < 600; i++) {
+      const e = await api('GET', `/experiments/${id}`);
+      if (['completed', 'failed', 'tripped', 'cancelled', 'interrupted'].includes(e.status)) return e;
+      await new Promise((r) => setTimeout(r, 100));
+    }
+    throw new Error(`experiment ${id} did not finish`);
+  };
+  // Signed in on the examples daemon's origin (its own localStorage).
+  await page.goto(`${base}/#/signin`);
+  if (tok) {
+    await page.waitForSelector(tid('signin-token'), { timeout: within(10000) });
+    await page.fill(tid('signin-token'), tok);
+    await page.click(tid('signin-submit'));
+    await page.waitForFunction(() => location.hash.startsWith('#/rig'), null, { timeout: within(10000) });
+  }
+  for (const x of examples) {
+    const name = x.file.replace(/\.json$/, '');
+    await check(`result page of ${x.file} (${x.plan.type})`, async () => {
+      const e = await final(ids[x.file]);
+      await page.goto(`${base}/#/results/${e.id}`);
+      await page.waitForSelector('main[data-ready="true"]', { timeout: within(20000) });
+      const want = EXPECT[x.plan.type] || { testids: [] };
+      for (const t of ['verdict-status', 'metrics-table', ...want.testids]) await page.waitForSelector(tid(t), { timeout: within(5000) });
+      for (const [plot, res] of Object.entries(want.labels || {})) {
+        const labels = await page.$$eval(`${tid(plot)} .u-legend .u-series`, (els) => els.map((el) => el.textContent));
+        for (const re of res) if (!labels.some((l) => re.test(l))) throw new Error(`${plot} has no series matching ${re} (series: ${labels.join(' | ')})`);
+      }
+      if (x.plan.type === 'ke_sweep') {
+        const rows = await page.$$eval(`${tid('points-table')} tbody tr`, (r) => r.length);
+        if (rows !== x.plan.points.length) throw new Error(`${rows} rows in the points table for ${x.plan.points.length} points`);
+        const series = Number(await page.getAttribute(tid('points-plot'), 'data-series'));
+        if (series < x.plan.points.length) throw new Error(`the points plot overlays ${series} series for ${x.plan.points.length} points`);
+      }
+      if (x.plan.type === 'frf') {
+        const caption = await page.textContent(tid('bode-caption'));
+        if (!/a_m \/ τ_m/.test(caption)) throw new Error(`the FRF plotted is not the one the experiment excites: "${caption}"`);
+        const unitCells = await page.$$eval(`${tid('frf-identified')} tbody tr`, (rs) => rs.map((r) => r.children[2].textContent));
+        if (!unitCells.includes('rad/s') || !unitCells.includes('kg·m²') || !unitCells.includes('N·m/rad')) throw new Error(`identified units: ${unitCells.join(', ')}`);
+      }
+      if (x.plan.type === 'contact') {
+        const caption = await page.textContent(tid('contact-caption'));
+        if (!/\b[1-9]\d* in these/.test(caption)) throw new Error(`no contact instant marked: "${caption}"`);
+      }
+      const problems = await pageProblems(page);
+      const px = await colouredPixels(page, 'main [data-testid^="result-"]');
+      if (px < 300) problems.push(`only ${px} coloured pixels on the result plots`);
+      const verdict = await page.getAttribute(tid('verdict-status'), 'data-state');
+      const reasons = verdict === 'fail' ? await page.textContent(tid('verdict-reasons')).catch(() => '') : '';
+      console.log(`  ${x.file}: ${e.status}, verdict ${verdict}${reasons ? ` (${reasons.replace(/\s+/g, ' ').slice(0, 160)})` : ''}`);
+      await shot(page, `result-${name}`);
+      if (e.status !== 'completed' && verdict !== 'fail') problems.push(`status ${e.status} but verdict ${verdict}`);
+      if (problems.length) throw new Error(problems.join(' | '));
+    });
+  }
+  const step = ids['step.json'];
+  await check('a plot downloads as PNG', async () => {
+    if (!step) return 'skip';
+    await page.goto(`${base}/#/results/${step}`);
+    await page.waitForSelector('main[data-ready="true"]', { timeout: within(20000) });
+    const [download] = await Promise.all([page.waitForEvent('download', { timeout: within(10000) }), page.click(tid('png-step-plot'))]);
+    const file = join(ARTIFACTS, download.suggestedFilename());
+    await download.saveAs(file);
+    const head = readFileSync(file).subarray(0, 8);
+    if (!head.equals(Buffer.from([0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a]))) throw new Error(`${file} is not a PNG`);
+    if (statSync(file).size < 5000) throw new Error(`${file} has only ${statSync(file).size} bytes`);
+  });
+  await check('gain units come from the design document, not a stray suffix', async () => {
+    const ke = ids['ke_sweep.json'];
+    if (!ke) return 'skip';
+    await page.goto(`${base}/#/results/${ke}`);
+    await page.waitForSelector('main[data-ready="true"]', { timeout: within(20000) });
+    const gains = await page.textContent(tid('run-gains'));
+    if (!/Kps_A_s_rad\s*\[A·s\/rad\]/.test(gains)) throw new Error(`Kps_A_s_rad is shown as: ${gains.match(/Kps_A_s_rad[^0-9]*/)?.[0]}`);
+    if (!/Kp\s*\[\(rad\/s\)\/\(N·m\)\]/.test(gains)) throw new Error(`Kp has no unit from the design document: ${gains.match(/Kp[^0-9]*/)?.[0]}`);
+  });
+  await check('compare two runs: metrics side by side, plots overlaid with the prediction', async () => {
+    const a = ids['step.json'];
+    const b = ids['backdrive.json'];
+    if (!a || !b) return 'skip';
+    await page.goto(`${base}/#/results`);
+    await page.waitForSelector(tid(`compare-pick-${a}`), { timeout: within(10000) });
+    await page.check(tid(`compare-pick-${a}`));
+    await page.check(tid(`compare-pick-${b}`));
+    await page.click(tid('compare-selected'));
+    await page.waitForSelector('main[data-ready="true"]', { timeout: within(20000) });
+    const heads = await page.$$eval(`${tid('compare-table')} thead th`, (t) => t.map((x) => x.textContent));
+    if (!heads.includes(`#${a}`) || !heads.includes(`#${b}`)) throw new Error(`compare table columns: ${heads.join(', ')}`);
+    const labels = await page.$$eval(`${tid('compare-plot-tau_s_Nm')} .u-legend .u-series`, (els) => els.map((el) => el.textContent));
+    if (labels.length < 4 || !labels.some((l) => /analysis prediction/.test(l))) throw new Error(`overlay series: ${labels.join(' | ')}`);
+    const problems = await pageProblems(page);
+    await shot(page, 'compare');
+    if (problems.length) throw new Error(problems.join(' | '));
+  });
+  await check('edit as new and load an example plan fill the form', async () => {
+    const a = ids['contact.json'];
+    if (!a) return 'skip';
+    await page.goto(`${base}/#/results/${a}`);
+    await page.click(tid('edit-as-new'));
+    await page.waitForFunction(() => JSON.parse(document.querySelector('[data-testid="plan-json"]')?.value || '{}').type === 'contact', null, { timeout: within(10000) });
+    const plan = JSON.parse(await page.inputValue(tid('plan-json')));
+    if (plan.controller?.type !== 'force_impulse') throw new Error(`edit as new gave ${JSON.stringify(plan).slice(0, 200)}`);
+    const ctrl = await page.$(`${tid('generated-form')} select[data-testid="field-controller.type"]`);
+    if (!ctrl) throw new Error('the controller is not a drop-down');
+    const options = await ctrl.$$eval('option', (o) => o.map((x) => x.textContent.trim()));
+    if (!options.includes('errc_ltc') || !options.includes('ttc_mnc')) throw new Error(`controller options: ${options.join(', ')}`);
+    const folded = await page.$eval(tid('collapsed-rig'), (d) => !d.open).catch(() => null);
+    if (folded !== true) throw new Error('the sim overrides are not folded');
+    const i = await page.$eval(tid('example-plan'), (s) => [...s.options].findIndex((o) => o.textContent.startsWith('frf.json')));
+    if (i < 0) throw new Error('no frf.json among the example plans');
+    await page.selectOption(tid('example-plan'), { index: i });
+    await page.waitForFunction(() => JSON.parse(document.querySelector('[data-testid="plan-json"]')?.value || '{}').type === 'frf', null, { timeout: within(5000) });
+    // A new step starts with a step reference.
+    const stepOpt = await page.$eval(tid('plan-type'), (s) => [...s.options].find((o) => o.dataset.value === 'step')?.value ?? null);
+    await page.selectOption(tid('plan-type'), stepOpt);
+    await page.waitForFunction(() => JSON.parse(document.querySelector('[data-testid="plan-json"]')?.value || '{}').type === 'step', null, { timeout: within(5000) });
+    const ref = JSON.parse(await page.inputValue(tid('plan-json'))).reference;
+    if (ref?.type !== 'step') throw new Error(`a new step's reference is ${JSON.stringify(ref)}`);
+    await shot(page, 'queue-edit-as-new');
+  });
+  await check('the E-STOP keeps its place: tripped or not, at 1440 and 1024 px', async () => {
+    await page.goto(`${base}/#/rig`);
+    await page.waitForSelector(`${tid('supervisor-state')}[data-state="ok"]`, { timeout: within(10000) });
+    const box = async () => { const b = await page.locator(tid('estop')).boundingBox(); return b && `${Math.round(b.x)},${Math.round(b.y)},${Math.round(b.width)}x${Math.round(b.height)}`; };
+    const wide = await box();
+    await page.setViewportSize({ width: 1024, height: 768 });
+    const narrow = await box();
+    await page.click(tid('estop'));
+    await page.waitForSelector(`${tid('supervisor-state')}[data-state="tripped"]`, { timeout: within(10000) });
+    const trippedNarrow = await box();
+    await shot(page, 'estop-1024-tripped');
+    await page.setViewportSize({ width: 1440, height: 900 });
+    const trippedWide = await box();
+    await page.evaluate(() => window.scrollTo(0, document.body.scrollHeight));
+    const inView = await page.locator(tid('estop')).evaluate((el) => { const r = el.getBoundingClientRect(); return r.top >= 0 && r.bottom <= window.innerHeight; });
+    if (!inView) throw new Error('the E-STOP scrolls out of view');
+    // Right-aligned: the same distance from the right edge at both widths.
+    const right = (b, w) => w - (Number(b.split(',')[0]) + Number(b.split(',')[2].split('x')[0]));
+    if (wide !== trippedWide || narrow !== trippedNarrow || right(wide, 1440) !== right(narrow, 1024) || wide.split(',')[1] !== narrow.split(',')[1]) {
+      throw new Error(`the E-STOP moves: ${wide} (1440) ${narrow} (1024) ${trippedNarrow} (1024, tripped) ${trippedWide} (1440, tripped)`);
+    }
+    await api('POST', '/reset').catch(() => {});
+  });
+}
+
+// Signed out on a daemon with tokens: the E-STOP is shown and says what it needs.
+async function signedOutEstop() {
+  const base = (process.env.BASE_URL || '').replace(/\/+$/, '');
+  await check('signed out, the E-STOP says a token is needed', async () => {
+    if (!base || !process.env.TOKEN) return 'skip';
+    const fresh = await context.browser()?.newContext?.().catch(() => null);
+    const p = fresh ? await fresh.newPage() : await context.newPage();
+    try {
+      await p.goto(`${base}/#/rig`);
+      if (!fresh) await p.evaluate(() => localStorage.removeItem('jointrig.token'));
+      await p.goto(`${base}/#/signin`);
+      await p.reload();
+      await p.waitForSelector(tid('signin-token'), { timeout: within(10000) });
+      await p.click(tid('estop'));
+      await p.waitForSelector(`${tid('estop-alert')}:not([hidden])`, { timeout: within(5000) });
+      const text = await p.textContent(tid('estop-alert'));
+      if (!/token is needed/.test(text) || /401/.test(text)) throw new Error(`the e-stop alert reads "${text}"`);
+      await shot(p, 'estop-signed-out');
+    } finally {
+      await p.close();
+      await fresh?.close();
+    }
+  });
+}
+
+// The daemon stops (DAEMON_PID, the examples daemon): within seconds the supervisor and queue
+// read "unknown" with the time since the last update, and an E-STOP says it was NOT delivered.
+async function staleState(page) {
+  const pid = Number(process.env.STALE_PID || 0);
+  const base = (process.env.EXAMPLES_URL || '').replace(/\/+$/, '');
+  await check('with the daemon stopped, the state is unknown, never a stale OK', async () => {
+    if (!pid || !base) return 'skip';
+    await page.goto(`${base}/#/queue`);
+    await page.waitForSelector(`${tid('supervisor-state')}[data-state="ok"]`, { timeout: within(10000) });
+    await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(10000) });
+    process.kill(pid, 'SIGKILL');
+    await page.waitForSelector(`${tid('supervisor-state')}[data-state="unknown"]`, { timeout: within(10000) });
+    await page.waitForSelector(`${tid('queue-status')}[data-state="unknown"]`, { timeout: within(5000) });
+    await page.waitForSelector(`${tid('queue-state-badge')}[data-state="unknown"]`, { timeout: within(5000) });
+    await page.waitForTimeout(2100);
+    const sup = await page.textContent(tid('supervisor-state'));
+    const m = sup.match(/last update (\d+) s ago/);
+    if (!m || Number(m[1]) < 2) throw new Error(`the supervisor badge reads "${sup}"`);
+    if (/\bOK\b/.test(sup)) throw new Error(`the supervisor badge still says OK: "${sup}"`);
+    await shot(page, 'stale-unknown');
+  });
+  await check('a failed e-stop says loudly that it was NOT delivered', async () => {
+    if (!pid || !base) return 'skip';
+    await page.click(tid('estop'));
+    await page.waitForSelector(`${tid('estop-alert')}:not([hidden])`, { timeout: within(10000) });
+    const text = await page.textContent(tid('estop-alert'));
+    if (!/E-STOP NOT DELIVERED/.test(text)) throw new Error(`the e-stop alert reads "${text}"`);
+    await shot(page, 'estop-not-delivered');
+  });
+}
+
 async function main() {
   mkdirSync(ARTIFACTS, { recursive: true });
   let baseUrl = process.env.BASE_URL;
@@ -181,7 +444,7 @@ async function main() {
     await page.selectOption(tid('plan-type'), value);
     await page.waitForFunction(() => JSON.parse(document.querySelector('[data-testid="plan-json"]').value || '{}').type === 'backdrive', null, { timeout: within(5000) });
     // Client-side validation: a bounded number set far out of range must be flagged at its field.
-    const bounded = await page.$('[data-testid="generated-form"] input[type="number"][max]');
+    const bounded = await page.$('[data-testid="generated-form"] input[type="number"][max]:visible');
     if (bounded) {
       const before = await bounded.inputValue();
       const max = Number(await bounded.getAttribute('max'));
@@ -217,7 +480,9 @@ async function main() {
     await fillIfEmpty('input[type="text"][data-testid="field-controller.type"]', 'ttc_mnc');
     const duration = await page.$(`${form} input[type="number"][data-testid="field-duration_s"]`);
     if (duration) await duration.fill('4');
-    // The example's free load (a unilateral wall has no analytic response to compare with).
+    // The example's free load (a unilateral wall has no analytic response to compare with),
+    // among the sim overrides, which the form keeps folded.
+    await page.$eval(`${form} ${tid('collapsed-rig')}`, (d) => { d.open = true; }).catch(() => {});
     const mode = await page.$(`${form} select[data-testid="field-rig.environment.mode"]`);
     if (mode) {
       const none = await mode.evaluate((s) => [...s.options].find((o) => o.textContent.trim() === 'none')?.value ?? null);
@@ -260,6 +525,15 @@ async function main() {
     planId = Number(o.id);
     if (!Number.isInteger(planId) || planId <= 0) throw new Error(`bad id in the submit result: ${planId}`);
     await shot(page, 'queue-submitted');
+    // Progress over the stream, on the queue page (the 4 s run is paced in real time).
+    const prog = await page.waitForSelector(`${tid(`progress-${planId}`)}[data-state="known"]`, { timeout: within(6000) }).catch(() => null);
+    if (prog) {
+      const text = await prog.textContent();
+      if (!/elapsed [0-9.]+ s of 4 s · [0-9.]+ s remaining/.test(text)) throw new Error(`the queue page's progress reads "${text}"`);
+      await shot(page, 'queue-progress');
+    } else if (!FAST) {
+      throw new Error('no progress of the running experiment on the queue page within 6 s');
+    }
   }, { needs: ['generated form offers backdrive and shows field errors'] });
 
   await check('rig page streams live telemetry of the running experiment', async () => {
@@ -363,6 +637,10 @@ async function main() {
     await shot(page, 'reset');
     return undefined;
   }, { needs: ['E-STOP trips the supervisor and shows it'] });
+
+  await resultPages(page, pageErrors);
+  await signedOutEstop();
+  await staleState(page);
 
   await check('no uncaught errors in the page', async () => {
     // 401/403 of the admin probe and 409s the pages handle are logged by chromium as failed
