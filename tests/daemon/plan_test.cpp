@@ -75,8 +75,10 @@ TEST(Plan, ErrorsNameTheField) {
             "rig.environment.Ke_Nm_rad: must be >= 0 (got -5)");
   EXPECT_NE(field_error("/rig/sensors", R"({"noise": 1})").find("rig.sensors.noise: unknown field"),
             std::string::npos);
-  EXPECT_EQ(field_error("/controller/type", R"("pid")").substr(0, 35),
-            "controller.type: unknown controller");
+  // The schema's enum of controllers answers first, listing them.
+  EXPECT_NE(field_error("/controller/type", R"("pid")")
+                .find(R"(controller.type: must be one of "none", "dob", "ltc_dob")"),
+            std::string::npos);
   EXPECT_NE(field_error("/controller/options", R"({"wrong": 1})")
                 .find("controller.options.wrong: unknown option"),
             std::string::npos);

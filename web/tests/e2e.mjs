@@ -5,7 +5,8 @@
 // Without BASE_URL it starts the dev mock (tests/mock_server.mjs) on a free port and signs in
 // with its admin token (E2E_MOCK_AUTH=off: the mock has no tokens, as a loopback-only daemon). Screenshots go to ARTIFACTS_DIR (default <repo>/test-artifacts/e2e).
 // Prints one line per check and, last, "N passed, M failed[, K skipped]"; exits 1 on a failure.
-// Waits on conditions only; the whole run is capped at E2E_TIMEOUT_S (default 120) seconds.
+// Waits on conditions only; the whole run is capped at E2E_TIMEOUT_S (default 300) seconds (about 2 minutes on an idle
+// 2-core machine; a loaded one takes longer).
 
 import { chromium } from 'playwright-core';
 import { mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync } from 'node:fs';
@@ -16,7 +17,7 @@ import { fileURLToPath } from 'node:url';
 const HERE = dirname(fileURLToPath(import.meta.url));
 const REPO = resolve(HERE, '..', '..');
 const ARTIFACTS = resolve(process.env.ARTIFACTS_DIR || join(REPO, 'test-artifacts', 'e2e'));
-const LIMIT_MS = Number(process.env.E2E_TIMEOUT_S || 120) * 1000;
+const LIMIT_MS = Number(process.env.E2E_TIMEOUT_S || 300) * 1000;
 const T0 = Date.now();
 const remaining = () => Math.max(1000, LIMIT_MS - (Date.now() - T0) - 3000);
 const within = (ms) => Math.min(ms, remaining());
@@ -37,7 +38,8 @@ function report() {
 async function shutdown(code) {
   try { await context?.close(); } catch { /* already gone */ }
   try { await mock?.close(); } catch { /* already gone */ }
-  if (profileDir) rmSync(profileDir, { recursive: true, force: true });
+  // Chromium may still be writing its profile as it exits.
+  if (profileDir) try { rmSync(profileDir, { recursive: true, force: true, maxRetries: 5 }); } catch { /* left in tmp */ }
   process.exit(code);
 }
 
@@ -175,7 +177,7 @@ async function resultPages(page, pageErrors) {
       if (['completed', 'failed', 'tripped', 'cancelled', 'interrupted'].includes(e.status)) return e;
       await new Promise((r) => setTimeout(r, 100));
     }
-    throw new Error(`experiment ${id} did not finish`);
+    throw new Error(`experiment ${id} did not finish (queue: ${JSON.stringify(await api('GET', '/queue'))})`);
   };
   // Signed in on the examples daemon's origin (its own localStorage).
   await page.goto(`${base}/#/signin`);
@@ -211,7 +213,7 @@ async function resultPages(page, pageErrors) {
       }
       if (x.plan.type === 'contact') {
         const caption = await page.textContent(tid('contact-caption'));
-        if (!/\b[1-9]\d* in these/.test(caption)) throw new Error(`no contact instant marked: "${caption}"`);
+        if (!/\b[1-9]\d* found in the plotted samples/.test(caption)) throw new Error(`no contact instant marked: "${caption}"`);
       }
       const problems = await pageProblems(page);
       const px = await colouredPixels(page, 'main [data-testid^="result-"]');
@@ -311,6 +313,7 @@ async function resultPages(page, pageErrors) {
       throw new Error(`the E-STOP moves: ${wide} (1440) ${narrow} (1024) ${trippedNarrow} (1024, tripped) ${trippedWide} (1440, tripped)`);
     }
     await api('POST', '/reset').catch(() => {});
+    await api('POST', '/queue/resume').catch(() => {});  // an e-stop pauses the queue
   });
 }
 
@@ -400,6 +403,10 @@ async function main() {
   page.on('pageerror', (e) => pageErrors.push(`pageerror: ${e.message}`));
   page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
 
+  if (process.env.E2E_ONLY === 'results') {  // iterating on the result pages only
+    await resultPages(page, pageErrors);
+    return;
+  }
   let auth = true;
   await check('dashboard loads and reads /health', async () => {
     await page.goto(`${baseUrl}/#/rig`, { waitUntil: 'domcontentloaded', timeout: within(15000) });
@@ -524,7 +531,6 @@ async function main() {
     if (o.error) throw new Error(o.error);
     planId = Number(o.id);
     if (!Number.isInteger(planId) || planId <= 0) throw new Error(`bad id in the submit result: ${planId}`);
-    await shot(page, 'queue-submitted');
     // Progress over the stream, on the queue page (the 4 s run is paced in real time).
     const prog = await page.waitForSelector(`${tid(`progress-${planId}`)}[data-state="known"]`, { timeout: within(6000) }).catch(() => null);
     if (prog) {
@@ -534,6 +540,7 @@ async function main() {
     } else if (!FAST) {
       throw new Error('no progress of the running experiment on the queue page within 6 s');
     }
+    await shot(page, 'queue-submitted');
   }, { needs: ['generated form offers backdrive and shows field errors'] });
 
   await check('rig page streams live telemetry of the running experiment', async () => {

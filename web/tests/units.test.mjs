@@ -40,7 +40,9 @@ test('dimensionless and symbol keys have no unit, never a dash', () => {
 });
 
 test("a document's units win over the suffix, '-' is dimensionless", () => {
-  const units = { Kp: '(rad/s)/(N m)', gamma1: '-', K_d: 'A s/(N m)' };
+  const units = { Kp: '(rad/s)/(N m)', gamma1: '-', K_d: 'A s/(N m)', k3: 'rad/(s^3 N m)', J: 'kg m^2' };
+  assert.equal(unitOf('k3', units), 'rad/(s³·N·m)');
+  assert.equal(unitOf('J', units), 'kg·m²');
   assert.equal(unitOf('Kp', units), '(rad/s)/(N·m)');
   assert.equal(unitOf('gamma1', units), '');
   assert.equal(unitOf('K_d', units), 'A·s/(N·m)');

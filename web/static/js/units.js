@@ -30,6 +30,8 @@ const SUFFIXES = [
   ['_V', 'V'],
 ];
 
+const SUPERSCRIPT = { '-': '⁻', 0: '⁰', 1: '¹', 2: '²', 3: '³', 4: '⁴', 5: '⁵', 6: '⁶', 7: '⁷', 8: '⁸', 9: '⁹' };
+
 // Keys that end like a unit but are symbols: tau_s is the torsion torque, f_s a sample rate.
 const SYMBOL_KEYS = new Set(['tau_s', 'f_s', 'zeta_s']);
 
@@ -49,7 +51,7 @@ function suffixOf(key) {
  */
 export function unitOf(key, units) {
   const given = units && typeof units === 'object' ? units[key] : undefined;
-  if (typeof given === 'string') return given === '-' ? '' : given.replace(/ /g, '·').replace(/\^2/g, '²');
+  if (typeof given === 'string') return given === '-' ? '' : given.replace(/ /g, '·').replace(/\^(-?\d)/g, (_m, d) => [...d].map((c) => SUPERSCRIPT[c]).join(''));
   return suffixOf(key)?.[1] ?? '';
 }
 

@@ -16,7 +16,13 @@ import { verdictOf, expectationsOf, tripsOf, timingWarningsOf, pointProblem, spl
 import { predictStep } from '../prediction.js';
 
 const TERMINAL = new Set(['completed', 'failed', 'tripped', 'cancelled', 'interrupted']);
-const DEFAULT_CHANNELS = ['tau_s_Nm', 'omega_l_rad_s', 'a_l_rad_s2', 'iq_A', 'tau_d_Nm'];
+// The time plots shown first (the others are a click away): what the type is about.
+const DEFAULT_CHANNELS = {
+  backdrive: ['tau_s_Nm', 'a_l_rad_s2', 'tau_d_Nm'],
+  frf: ['iq_A', 'omega_m_rad_s', 'tau_s_Nm'],
+  contact: ['tau_s_Nm', 'omega_l_rad_s', 'iq_A'],
+  other: ['tau_s_Nm', 'omega_l_rad_s', 'iq_A'],
+};
 const TARGET_POINTS = 3000;
 
 /** How many samples a run recorded: run.samples, else estimated from the plan's duration. */
@@ -54,7 +60,7 @@ function metricsTable(m) {
   return h('div', { class: 'table-wrap' }, h('table', { 'data-testid': 'metrics-table' },
     h('thead', {}, h('tr', {}, h('th', { scope: 'col' }, 'Metric'), h('th', { scope: 'col', class: 'num' }, 'Value'), h('th', { scope: 'col' }, 'Unit'), h('th', { scope: 'col' }, 'Key'))),
     h('tbody', {}, entries.map(([k, v]) => h('tr', { 'data-testid': `metric-${k}` },
-      h('th', { scope: 'row' }, nameOf(k)), h('td', { class: typeof v === 'string' ? '' : 'num' }, typeof v === 'string' ? v : fmt(v)),
+      h('th', { scope: 'row' }, nameOf(k)), h('td', { class: typeof v === 'string' ? 'text-value' : 'num' }, typeof v === 'string' ? v : fmt(v, /coherence/.test(k) ? 6 : 4)),
       h('td', {}, typeof v === 'number' ? unitOf(k) : ''), h('td', {}, h('code', {}, k)))))));
 }
 
@@ -243,7 +249,7 @@ export default {
           h('td', {}, p.stable === true ? 'yes' : p.stable === false ? h('strong', { class: 'bad' }, 'no') : 'not run'),
           h('td', { class: 'num' }, fmt(p.growth_rate_1_s)),
           h('td', { class: 'num' }, fmt(p.overshoot_pct)),
-          h('td', { class: 'num' }, fmt(p.settling_time_s)),
+          h('td', { class: 'num' }, p.settling_time_s === null && p.stable !== null ? 'not settled' : fmt(p.settling_time_s)),
           h('td', {}, p.trip?.reason ? `${p.trip.reason} at tick ${p.trip.tick ?? '?'}${p.trip.value !== null && p.trip.value !== undefined ? ` (${fmt(p.trip.value)})` : ''}` : ''),
           h('td', {}, h('span', { class: `badge badge-${why ? 'failed' : 'completed'}`, 'data-testid': `point-verdict-${i}`, 'data-state': why ? 'fail' : 'pass' }, why ? 'FAIL' : 'PASS'),
             why ? h('span', { class: 'muted' }, ` ${why}`) : null));
@@ -285,7 +291,7 @@ export default {
       const id0 = m.identification || {};
       const markers = [id0.omega_a_rad_s ? { x: id0.omega_a_rad_s, label: 'ωa' } : null, id0.omega_r_rad_s ? { x: id0.omega_r_rad_s, label: 'ωr' } : null].filter(Boolean);
       box.append(h('p', { class: 'muted', 'data-testid': 'bode-caption' },
-        `The response the experiment excites: ${current ? 'motor acceleration over motor torque, a_m / τ_m = a_m / (K_t i_q), from the current excitation' : 'a_l / τ_d, from the disturbance excitation'}, in dB re 1 1/(kg·m²), over the fit band ${fmt(f[0])}–${fmt(f[f.length - 1])} Hz; mean coherence ${fmt(m.mean_coherence)}. `,
+        `The response the experiment excites: ${current ? 'motor acceleration over motor torque, a_m / τ_m = a_m / (K_t i_q), from the current excitation' : 'a_l / τ_d, from the disturbance excitation'}, in dB re 1 1/(kg·m²), over the fit band ${fmt(f[0])}–${fmt(f[f.length - 1])} Hz; mean coherence ${fmt(m.mean_coherence, 6)}. `,
         fit ? 'Dashed: the fitted two-inertia model (rt_core/frf.hpp).' : m.identified ? '' : `Not identified: ${m.identification_error || 'no reason given'}.`));
       resultPlots.push(bodePlot(box, { curves, coherence, markers, magLabel: current ? '|a_m/τ_m| [dB]' : '|a_l/τ_d| [dB]', testid: 'bode-plot' }));
       if (m.identified) {
@@ -323,7 +329,7 @@ export default {
       const markers = found.map((c, i) => ({ x: c.start_s, label: `contact ${i + 1}` }));
       if (!found.length && typeof m.first_contact_s === 'number') markers.push({ x: m.first_contact_s, label: 'first contact' });
       replace(note, `Vertical lines: the instants θl crosses the wall at θc = ${fmt(thetaC)} rad (the metric's rule, with ${fmt(hyst)} rad hysteresis), `,
-        `${found.length} in these ${ordinal(samples.decimate)}-sample points; the metrics count ${fmt(m.contacts)} contact${m.contacts === 1 ? '' : 's'}, the first at ${fmt(m.first_contact_s)} s.`);
+        `${found.length} found in the plotted samples (${samples.decimate === 1 ? 'every sample' : `every ${ordinal(samples.decimate)}`}); the metrics count ${fmt(m.contacts)} contact${m.contacts === 1 ? '' : 's'}, the first at ${fmt(m.first_contact_s)} s.`);
       const wall = t.map(() => thetaC ?? null);
       resultPlots.push(createPlot(box, { title: 'Load angle and the wall', xLabel: 'Time t [s]', yLabel: yLabelOf('theta_l_rad'),
         series: [{ label: labelOf('theta_l_rad'), color: COLORS[0] }, { label: 'wall θc', color: '#000000', dash: DASH.ideal }], data: [t, th, wall], height: 260, testid: 'contact-plot', markers }));
@@ -437,7 +443,7 @@ export default {
         try {
           samples = await loadSamples(exp);
           const chans = Object.keys(samples.channels);
-          for (const c of DEFAULT_CHANNELS) if (chans.includes(c)) selected.add(c);
+          for (const c of DEFAULT_CHANNELS[exp.type] || DEFAULT_CHANNELS.other) if (chans.includes(c)) selected.add(c);
           if (!selected.size) chans.filter((c) => c !== 't_s').slice(0, 4).forEach((c) => selected.add(c));
           renderPicker();
         } catch (e) {
