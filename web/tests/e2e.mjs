@@ -403,8 +403,10 @@ async function main() {
   page.on('pageerror', (e) => pageErrors.push(`pageerror: ${e.message}`));
   page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
 
-  if (process.env.E2E_ONLY === 'results') {  // iterating on the result pages only
+  if (process.env.E2E_ONLY === 'results') {  // iterating: the examples daemon's checks only
     await resultPages(page, pageErrors);
+    await signedOutEstop();
+    await staleState(page);
     return;
   }
   let auth = true;
@@ -463,7 +465,6 @@ async function main() {
       await shot(page, 'queue-form-error');
       await bounded.fill(before);
     }
-    await shot(page, 'queue-form-backdrive');
   }, { needs: ['sign in with the token'] });
 
   await check('submit a backdrive experiment from the generated form', async () => {
@@ -536,11 +537,12 @@ async function main() {
     if (prog) {
       const text = await prog.textContent();
       if (!/elapsed [0-9.]+ s of 4 s · [0-9.]+ s remaining/.test(text)) throw new Error(`the queue page's progress reads "${text}"`);
-      await shot(page, 'queue-progress');
+      await shot(page, 'queue-submitted-progress');
     } else if (!FAST) {
       throw new Error('no progress of the running experiment on the queue page within 6 s');
+    } else {
+      await shot(page, 'queue-submitted');
     }
-    await shot(page, 'queue-submitted');
   }, { needs: ['generated form offers backdrive and shows field errors'] });
 
   await check('rig page streams live telemetry of the running experiment', async () => {

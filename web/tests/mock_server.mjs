@@ -214,7 +214,22 @@ export function startMock(options = {}) {
     broadcast({ type: 'telemetry', t_s: rigT, dt_s: dt, experiment: e ? e.id : null, channels });
     rigT += 4 * dt;
   }, 20);
-  const timingTimer = setInterval(() => broadcast({ type: 'timing', ...timing(tick()) }), 1000);
+  // The running experiment's progress (API.md "Progress"), on its run-time clock.
+  const progress = () => {
+    const e = queue.running !== null ? experiments.get(queue.running) : null;
+    if (!e) return null;
+    const duration = e.plan.duration_s ?? 2;
+    const points = Array.isArray(e.plan.points) ? Math.max(1, e.plan.points.length) : 1;
+    const total = duration * points;
+    const elapsed = Math.min(total, (total * (Date.now() - e.startedMs)) / e.runtimeMs);
+    const ticks = Math.round(total / profile.period_s);
+    return { tick: Math.round(elapsed / profile.period_s), ticks, point: Math.min(points, Math.floor(elapsed / duration) + 1), points,
+      elapsed_s: elapsed, duration_s: total, remaining_s: total - elapsed };
+  };
+  const timingTimer = setInterval(() => {
+    const p = progress();
+    broadcast({ type: 'timing', ...timing(tick()), ...(p ? { experiment: queue.running, progress: p } : {}) });
+  }, 1000);
 
   // ---- HTTP ------------------------------------------------------------------------------------
   function identify(req, url) {

@@ -161,7 +161,15 @@ bus.on('ws-status', (s) => {
   lastWs = s;
   renderSupervisor(state.supervisor);
 });
-setInterval(() => renderSupervisor(state.supervisor), 1000);
+// Once a second: the age of the last update while stale; the state itself once fresh again
+// (not every second: the trip banner is an alert, read out on each change).
+let wasStale = false;
+setInterval(() => {
+  const stale = !isFresh();
+  if (stale || wasStale) renderSupervisor(state.supervisor);
+  else renderQueue();
+  wasStale = stale;
+}, 1000);
 
 function renderInfo() {
   const hl = state.health;
