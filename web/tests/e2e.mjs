@@ -219,7 +219,7 @@ async function resultPages(page, pageErrors) {
       const px = await colouredPixels(page, 'main [data-testid^="result-"]');
       if (px < 300) problems.push(`only ${px} coloured pixels on the result plots`);
       const verdict = await page.getAttribute(tid('verdict-status'), 'data-state');
-      const reasons = verdict === 'fail' ? await page.textContent(tid('verdict-reasons')).catch(() => '') : '';
+      const reasons = verdict === 'fail' ? (await page.$$eval(`${tid('verdict-reasons')} li`, (li) => li.map((x) => x.textContent))).join('; ') : '';
       console.log(`  ${x.file}: ${e.status}, verdict ${verdict}${reasons ? ` (${reasons.replace(/\s+/g, ' ').slice(0, 160)})` : ''}`);
       await shot(page, `result-${name}`);
       if (e.status !== 'completed' && verdict !== 'fail') problems.push(`status ${e.status} but verdict ${verdict}`);

@@ -340,6 +340,26 @@ export function startMock(options = {}) {
     if (kind === 'margins') {
       return { ...head, cut, headline: 'gain_margin_dB and phase_margin_deg are at the lowest-frequency crossover', results: use.map((r) => loopMargins(plant, ctrl, r)) };
     }
+    if (kind === 'response') {
+      // A made-up closed loop: second order at 300 rad/s, damping 0.7, DC gain 1.
+      const wn = 300;
+      const zeta = 0.7;
+      const curve = (r) => {
+        const mag = [];
+        const ph = [];
+        for (const x of w) {
+          const re = wn * wn - x * x;
+          const im = 2 * zeta * wn * x;
+          mag.push(20 * Math.log10((wn * wn) / Math.hypot(re, im)));
+          ph.push((-Math.atan2(im, re) * 180) / Math.PI);
+        }
+        const bw = w.find((x, i) => mag[i] < -3) ?? null;
+        return { ke_ratio: r, order: 2, dc_gain: 1, dc_gain_dB: 0, bandwidth_rad_s: bw, peak_dB: Math.max(...mag),
+          peak_omega_rad_s: w[mag.indexOf(Math.max(...mag))], peak_at_grid_edge: false, omega_rad_s: w, magnitude_dB: mag, phase_deg: ph };
+      };
+      return { ...head, input: body.input ?? 'ref', output: body.output ?? 'plant.tau_s_true_Nm',
+        bandwidth: 'the lowest frequency at which |G| falls 3 dB below |G(0)|', results: use.map(curve) };
+    }
     const ideal = -1 / plant.Jl_kgm2;
     const gbfCurve = () => {
       const c = bodeCurve(plant, ctrl, w);

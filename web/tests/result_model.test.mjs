@@ -3,7 +3,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 
-import { contactInstants, expectationsOf, frfFit, splitPoints, stepFromFrequencyResponse, tripsOf, verdictOf } from '../static/js/result_model.js';
+import { contactInstants, expectationsOf, frfFit, splitPoints, stepFromFrequencyResponse, timingWarningsOf, tripsOf, verdictOf } from '../static/js/result_model.js';
 
 const point = (ratio, extra = {}) => ({ ratio, Ke_Nm_rad: ratio * 2592, Ken_Nm_rad: 2592, stable: true, end: 'completed', ...extra });
 
@@ -34,6 +34,16 @@ test('a failed expectation fails, and the daemon verdict is believed when given'
   assert.deepEqual(d, { status: 'fail', reasons: ['point 2 unstable'], source: 'daemon' });
   assert.equal(verdictOf({ status: 'tripped', trip: { reason: 'estop', tick: 10 } }).status, 'fail');
   assert.equal(verdictOf({ status: 'running' }).status, 'pending');
+});
+
+test("the daemon's Verdict {passed, reasons} and RunWarning {code, message} (web/API.md)", () => {
+  assert.deepEqual(verdictOf({ status: 'completed', verdict: { passed: true, reasons: [] } }), { status: 'pass', reasons: [], source: 'daemon' });
+  const failed = verdictOf({ status: 'tripped', verdict: { passed: false, reasons: ['tripped: torsion_torque_limit at tick 1234 (value 3.02)'] } });
+  assert.equal(failed.status, 'fail');
+  assert.match(failed.reasons[0], /torsion_torque_limit/);
+  assert.equal(verdictOf({ status: 'running', verdict: null }).status, 'pending');
+  assert.deepEqual(timingWarningsOf({ warnings: [{ code: 'timing_degraded', message: '669 overruns, worst wake-up 14.9 ms' }] }), ['669 overruns, worst wake-up 14.9 ms']);
+  assert.deepEqual(timingWarningsOf({ warnings: [] }), []);
 });
 
 test('ke_sweep points are cut where the recorded experiment time restarts', () => {

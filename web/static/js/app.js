@@ -97,6 +97,7 @@ function renderQueue() {
   pausedBanner.hidden = !q.paused;
   if (q.paused) {
     const why = q.paused_reason ?? q.reason ?? null;
+    pausedBanner.dataset.cause = q.paused_cause ?? '';
     replace(pausedBanner, h('strong', {}, 'Queue paused'),
       h('span', { 'data-testid': 'paused-reason' }, why ? `: ${typeof why === 'string' ? why : JSON.stringify(why)}` : ' (by an operator, or after an e-stop).'),
       ' No queued experiment starts until an operator resumes the queue (Queue page).');

@@ -46,9 +46,10 @@ export function tripsOf(e) {
   return out;
 }
 
-/** Timing warnings as text: the daemon's own, else none (the page shows the figures anyway). */
+/** The run's warnings as text (API.md RunWarning: {code, message, ...}, e.g. timing_degraded):
+ *  the daemon's own, else none (the page shows the timing figures anyway). */
 export function timingWarningsOf(e) {
-  const w = e?.timing_warnings ?? e?.run?.timing_warnings ?? e?.run?.timing?.warnings ?? e?.metrics?.timing_warnings;
+  const w = e?.warnings ?? e?.timing_warnings ?? e?.run?.timing_warnings ?? e?.run?.timing?.warnings ?? e?.metrics?.timing_warnings;
   if (!Array.isArray(w)) return [];
   return w.map((x) => (typeof x === 'string' ? x : isObj(x) ? (x.message ?? x.reason ?? JSON.stringify(x)) : String(x)));
 }
