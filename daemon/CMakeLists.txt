@@ -9,7 +9,7 @@ jointrig_embed_text(daemon ${CMAKE_CURRENT_SOURCE_DIR}/plan_schema.json
                     daemon/plan_schema_embedded.hpp kPlanSchemaJson)
 target_link_libraries(daemon PUBLIC jointrig::rigs jointrig::rt_core jointrig::db jointrig::web
                              CLI11::CLI11 Boost::json spdlog::spdlog
-                      PRIVATE OpenSSL::Crypto jointrig::warnings)
+                      PRIVATE OpenSSL::SSL OpenSSL::Crypto jointrig::warnings)
 
 add_executable(jointrig jointrig_main.cpp)
 target_link_libraries(jointrig PRIVATE jointrig::daemon jointrig::warnings)

@@ -6,6 +6,7 @@
 #include <map>
 #include <string_view>
 
+#include "daemon/cli_client.hpp"
 #include "rigs/profile.hpp"
 #include "web/json_text.hpp"
 
@@ -62,6 +63,12 @@ int run(int argc, char** argv) {
   add(add_design);
   add(add_analyze);
   add(add_run);
+  add(add_submit);
+  add(add_status);
+  add(add_queue);
+  add(add_cancel);
+  add(add_abort);
+  add(add_fetch);
 
   try {
     app.parse(argc, argv);
@@ -83,6 +90,10 @@ int run(int argc, char** argv) {
     if (!sub->parsed()) continue;
     try {
       return verb();
+    } catch (const client::Unreachable& e) {  // the client verbs (cli_client.hpp)
+      return report(common.json, e);
+    } catch (const Refused& e) {
+      return report(common.json, e);
     } catch (const ProfileError& e) {  // every verb loads its profile from --profile
       return bad_input(common.json, e.what(), "--profile");
     } catch (const FieldError& e) {

@@ -1,6 +1,7 @@
 #pragma once
 // The `jointrig` command line. Each verb lives in its own cli_<verb>.cpp and registers itself on
-// the CLI11 app. Exit status: 0 success, 1 failed experiment or acceptance test, 2 bad input.
+// the CLI11 app. Exit status: 0 success, 1 failed experiment or acceptance test, 2 bad input;
+// the client verbs add 3 (daemon unreachable) and 4 (refused by the daemon), cli_client.hpp.
 
 #include <CLI/CLI.hpp>
 #include <boost/json.hpp>
@@ -40,6 +41,13 @@ using Verb = std::function<int()>;
 Verb add_design(CLI::App& app, const Common& common);
 Verb add_analyze(CLI::App& app, const Common& common);
 Verb add_run(CLI::App& app, const Common& common);
+// Client verbs against a jointrigd (daemon/cli_client.hpp: options, exit codes 3 and 4).
+Verb add_submit(CLI::App& app, const Common& common);
+Verb add_status(CLI::App& app, const Common& common);
+Verb add_queue(CLI::App& app, const Common& common);
+Verb add_cancel(CLI::App& app, const Common& common);
+Verb add_abort(CLI::App& app, const Common& common);
+Verb add_fetch(CLI::App& app, const Common& common);
 
 /// Prints a JSON value, pretty-printed, to stdout.
 void print_json(const boost::json::value& v);
