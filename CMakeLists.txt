@@ -24,6 +24,7 @@ find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(SQLiteCpp REQUIRED)
 find_package(Threads REQUIRED)
+find_package(HDF5 REQUIRED COMPONENTS CXX)  # the samples' HDF5 export (libhdf5-dev)
 find_package(OpenSSL REQUIRED)  # libcrypto: SHA-256 of access tokens; libssl: the CLI client's https
 
 # Warnings as errors for project code only (third-party headers are SYSTEM includes).

@@ -9,10 +9,11 @@ jointrig_embed_text(daemon ${CMAKE_CURRENT_SOURCE_DIR}/plan_schema.json
                     daemon/plan_schema_embedded.hpp kPlanSchemaJson)
 target_link_libraries(daemon PUBLIC jointrig::rigs jointrig::rt_core jointrig::db jointrig::web
                              CLI11::CLI11 Boost::json spdlog::spdlog
-                      PRIVATE OpenSSL::SSL OpenSSL::Crypto jointrig::warnings)
+                      PRIVATE OpenSSL::SSL OpenSSL::Crypto HDF5::HDF5 jointrig::warnings)
 
 add_executable(jointrig jointrig_main.cpp)
 target_link_libraries(jointrig PRIVATE jointrig::daemon jointrig::warnings)
+target_compile_definitions(jointrig PRIVATE JOINTRIG_VERSION="${PROJECT_VERSION}+${JOINTRIG_GIT_REVISION}")
 
 add_executable(jointrigd jointrigd_main.cpp)
 target_link_libraries(jointrigd PRIVATE jointrig::daemon jointrig::warnings)

@@ -48,10 +48,11 @@ void print_json(const boost::json::value& v) {
   std::cout << json_text_pretty(v) << "\n";
 }
 
-int run(int argc, char** argv) {
+int run(int argc, char** argv, const std::string& software_version) {
   CLI::App app{"jointrig: hardware-in-the-loop test rig for robot joints"};
   app.require_subcommand(1);
   Common common;
+  common.software_version = software_version;
   app.add_flag("--json", common.json, "Print JSON");
   app.fallthrough();  // options common to all verbs may also follow the verb (design ... --json)
   std::map<CLI::App*, Verb> verbs;

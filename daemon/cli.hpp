@@ -33,6 +33,7 @@ std::string option_of_parse_error(const std::string& message);
 /// Options every verb has.
 struct Common {
   bool json = false;
+  std::string software_version = "unknown";  ///< of this jointrig, for what it writes
 };
 
 /// A verb: registers its options and returns the function that runs it.
@@ -53,6 +54,6 @@ Verb add_fetch(CLI::App& app, const Common& common);
 void print_json(const boost::json::value& v);
 
 /// Runs the command line; returns the exit status.
-int run(int argc, char** argv);
+int run(int argc, char** argv, const std::string& software_version = "unknown");
 
 }  // namespace jointrig::cli

@@ -1,6 +1,7 @@
-// jointrig run PLAN.json [--out DIR] [--profile P]
+// jointrig run PLAN.json [--out DIR] [--hdf5 FILE] [--profile P]
 // Runs one experiment offline on the simulated rig, as fast as possible; prints its metrics and,
-// with --out, writes DIR/samples.csv and DIR/metrics.json. A bad plan exits 2 and writes nothing.
+// with --out, writes DIR/samples.csv and DIR/metrics.json; with --hdf5, every channel of every
+// tick to FILE (daemon/hdf5_export.hpp). A bad plan exits 2 and writes nothing.
 
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +11,7 @@
 
 #include "daemon/cli.hpp"
 #include "daemon/experiment_run.hpp"
+#include "daemon/hdf5_export.hpp"
 #include "daemon/plan.hpp"
 #include "web/json_text.hpp"
 
@@ -20,6 +22,7 @@ namespace {
 struct RunArgs {
   std::string plan;
   std::string out;
+  std::string hdf5;
   std::string profile = "default";
 };
 
@@ -58,6 +61,7 @@ Verb add_run(CLI::App& app, const Common& common) {
   auto* cmd = app.add_subcommand("run", "Run one experiment plan offline on the simulated rig");
   cmd->add_option("plan", args->plan, "Experiment plan (JSON)")->required();
   cmd->add_option("--out", args->out, "Directory for samples.csv and metrics.json");
+  cmd->add_option("--hdf5", args->hdf5, "HDF5 file for every channel of every tick");
   cmd->add_option("--profile", args->profile, "Builtin profile name or TOML path")
       ->capture_default_str();
   return [args, &common]() {
@@ -70,6 +74,15 @@ Verb add_run(CLI::App& app, const Common& common) {
     check_plan(*plan, profile);
     const ExperimentResult result = run_experiment(*plan, profile);
     const boost::json::object doc = result_document(*plan, profile, result);
+    if (!args->hdf5.empty()) {
+      try {
+        write_result_hdf5(args->hdf5, boost::json::parse(text.str()), *plan, profile, result, doc,
+                          common.software_version);
+      } catch (const std::exception& e) {
+        std::cerr << "jointrig: " << e.what() << "\n";
+        return kExitFailed;
+      }
+    }
     if (!args->out.empty()) {
       try {
         const std::filesystem::path dir(args->out);

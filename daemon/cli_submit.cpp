@@ -102,11 +102,23 @@ Verb add_submit(CLI::App& app, const Common& common) {
     const std::string target = "/api/v1/experiments/" + display(e.if_contains("id"));
     const std::string context = "experiment " + display(e.if_contains("id"));
     std::string last_status;
+    bool told_paused = false;
     while (!is_final(e)) {
       const std::string status = display(e.if_contains("status"));
-      if (status != last_status && !common.json) {
+      if (status != last_status) {
         std::cerr << "jointrig: " << context << " is " << status << "\n";
         last_status = status;
+      }
+      if (status == "queued" && !told_paused) {  // a paused queue would make this wait forever
+        const json::value q = expect_json(http.get("/api/v1/queue"), "queue");
+        const auto* paused = q.is_object() ? q.as_object().if_contains("paused") : nullptr;
+        if (paused != nullptr && paused->is_bool() && paused->as_bool()) {
+          const auto* why = q.as_object().if_contains("paused_reason");
+          std::cerr << "jointrig: the queue is paused"
+                    << (why != nullptr && why->is_string() ? ": " + display(why) : std::string())
+                    << "; waiting until it is resumed\n";
+          told_paused = true;
+        }
       }
       std::this_thread::sleep_for(std::chrono::duration<double>(args->poll_s));
       const json::value v = expect_json(http.get(target), context);

@@ -134,7 +134,8 @@ Endpoint parse_endpoint(const std::string& url, const std::string& field) {
   }
   e.host = u.host_address();
   if (u.has_port()) {
-    if (u.port().empty() || u.port_number() == 0) {
+    const std::string port(u.port());
+    if (port.empty() || port.size() > 5 || std::stoul(port) == 0 || std::stoul(port) > 65535) {
       throw FieldError(field, field + ": port '" + std::string(u.port()) + "' is not in 1..65535");
     }
     e.port = std::string(u.port());

@@ -1,14 +1,20 @@
 #include "daemon/lab_service.hpp"
 
 #include <spdlog/spdlog.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <numbers>
 
 #include "daemon/analysis_document.hpp"
 #include "daemon/design_document.hpp"
+#include "daemon/hdf5_export.hpp"
 #include "daemon/plan.hpp"
 #include "daemon/run_records.hpp"
 #include "db/errors.hpp"
@@ -374,6 +380,56 @@ web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
         },
         to_index(first), to_index(last));
     return s;
+  });
+}
+
+std::string LabService::samples_hdf5(std::int64_t id, const web::SampleQuery& q) {
+  return api([&] {
+    const db::ExperimentRecord record = store_.experiment(id);
+    const auto run = last_run(id);
+    if (!run) throw ApiError::conflict("experiment " + std::to_string(id) + " has not run yet");
+    const auto available = store_.channels(run->id);
+    const std::vector<std::string> names = q.channels.empty() ? available : q.channels;
+    for (const auto& n : names) {
+      if (std::find(available.begin(), available.end(), n) == available.end()) {
+        throw ApiError::bad_request("no channel '" + n + "' in this run", "channels");
+      }
+    }
+    const double period_s = period_of(*run);
+    std::uint64_t first = 0;
+    std::uint64_t last = std::numeric_limits<std::uint64_t>::max();
+    if (q.t0_s) first = static_cast<std::uint64_t>(std::ceil(*q.t0_s / period_s - 1e-9));
+    if (q.t1_s) last = static_cast<std::uint64_t>(std::floor(*q.t1_s / period_s + 1e-9));
+
+    Hdf5RunInfo info;
+    info.experiment = experiment_json(record);
+    info.profile_snapshot = run->info.profile_snapshot;
+    info.exported_by = version_;
+    try {  // the reference's unit and the gains' units, from the plan's controller
+      const auto plan = plan_from_json(json::parse(record.plan_json));
+      const Design design = design_controller(plan->controller, runner_.profile().plant);
+      info.reference_unit = unit_in_brackets(design.reference);
+      info.gain_units = gain_units(design.controller, design.gains);
+    } catch (const std::exception&) {  // a plan that no longer fits the profile: units unknown
+    }
+    std::string name =
+        (std::filesystem::temp_directory_path() / "jointrig-export-XXXXXX.h5").string();
+    const int fd = ::mkstemps(name.data(), 3);
+    if (fd < 0) throw std::runtime_error("HDF5 export: cannot create a temporary file");
+    ::close(fd);
+    const std::filesystem::path path(name);
+    struct Remove {
+      std::filesystem::path p;
+      ~Remove() {
+        std::error_code ignored;
+        std::filesystem::remove(p, ignored);
+      }
+    } remove{path};
+    export_run_hdf5(path, store_, run->id, names, period_s, first, last, q.decimate, info);
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) throw std::runtime_error(path.string() + ": read failed");
+    return bytes;
   });
 }
 

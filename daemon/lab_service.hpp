@@ -39,6 +39,9 @@ class LabService : public web::LabApi {
   boost::json::value resume(const std::string& who) override;
   boost::json::value move(std::int64_t id, std::size_t position, const std::string& who) override;
   web::SampleSet samples(std::int64_t id, const web::SampleQuery& query) override;
+  /// Written to a temporary file chunk by chunk from the store (daemon/hdf5_export.hpp), read
+  /// back and removed.
+  std::string samples_hdf5(std::int64_t id, const web::SampleQuery& query) override;
   boost::json::value metrics(std::int64_t id) override;
   boost::json::value frf(std::int64_t id) override;
   boost::json::value analysis(const std::string& kind, const boost::json::object& params) override;

@@ -177,8 +177,15 @@ void add_api_routes(Router& router, LabApi& lab) {
     }
     q.decimate = count_param(r, "decimate", 1, 1, 1000000);
     const std::string format = r.query.count("format") ? r.query.at("format") : "json";
-    if (format != "json" && format != "csv") {
-      throw ApiError::bad_request("format must be json or csv", "format");
+    if (format != "json" && format != "csv" && format != "hdf5") {
+      throw ApiError::bad_request("format must be json, csv or hdf5", "format");
+    }
+    if (format == "hdf5") {  // a file written by the daemon (daemon/hdf5_export.hpp)
+      return Response{200,
+                      "application/x-hdf5",
+                      lab.samples_hdf5(id, q),
+                      {{"Content-Disposition",
+                        "attachment; filename=\"experiment-" + std::to_string(id) + ".h5\""}}};
     }
     const SampleSet s = lab.samples(id, q);
     if (format == "csv") return Response{200, "text/csv; charset=utf-8", samples_csv(s), {}};

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "web/api_error.hpp"
 #include "web/json_text.hpp"
 
 namespace jointrig::web {
@@ -59,6 +60,13 @@ class LabApi {
                                   const std::string& who) = 0;
 
   virtual SampleSet samples(std::int64_t id, const SampleQuery& query) = 0;
+  /// The same samples as an HDF5 file's bytes (daemon/hdf5_export.hpp: one dataset per channel,
+  /// the plan, gains, units, profile, software version and timing as attributes).
+  virtual std::string samples_hdf5(std::int64_t id, const SampleQuery& query) {
+    (void)id;
+    (void)query;
+    throw ApiError::bad_request("format hdf5 is not available here", "format");
+  }
   virtual boost::json::value metrics(std::int64_t id) = 0;
   virtual boost::json::value frf(std::int64_t id) = 0;
 
