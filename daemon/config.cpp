@@ -142,6 +142,8 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
         r.integer_or("http.max_connections_per_client",
                      static_cast<long long>(c.http_max_connections_per_client), 1, 1000000));
     check_auth_address(c, source + ": http.auth");
+    c.max_queued = static_cast<std::size_t>(
+        r.integer_or("queue.max_queued", static_cast<long long>(c.max_queued), 1, 1000000));
     c.rt_priority = static_cast<int>(r.integer_or("realtime.priority", c.rt_priority, 1, 99));
     c.rt_cpu = static_cast<int>(r.integer_or("realtime.cpu", c.rt_cpu, -1, 1023));
     c.pace = parse_pace(r.string_or("realtime.pace", "realtime"), source + ": realtime.pace");

@@ -18,6 +18,9 @@
 //                                # may send mutating requests and open the stream
 //   max_connections = 256        # open connections in total (WebSockets included)
 //   max_connections_per_client = 32   # open connections per client IP address
+//   [queue]
+//   max_queued = 1000            # experiments queued at most; a submit beyond is refused 409
+//                                # (queue_full). Running and finished ones do not count.
 //   [realtime]
 //   priority = 80                # SCHED_FIFO priority 1..99
 //   cpu = -1                     # CPU to pin the loop to; -1 = do not pin
@@ -65,6 +68,7 @@ struct DaemonConfig {
   std::vector<std::string> http_allowed_origins;
   std::size_t http_max_connections = 256;
   std::size_t http_max_connections_per_client = 32;
+  std::size_t max_queued = 1000;  ///< [queue] max_queued (Scheduler::kDefaultMaxQueued)
   int rt_priority = 80;
   int rt_cpu = -1;
   Pace pace = Pace::realtime;

@@ -46,6 +46,7 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
             {"allowed_origins", boost::json::value_from(c.http_allowed_origins)},
             {"max_connections", c.http_max_connections},
             {"max_connections_per_client", c.http_max_connections_per_client}}},
+          {"queue", {{"max_queued", c.max_queued}}},
           {"realtime",
            {{"priority", c.rt_priority},
             {"cpu", c.rt_cpu},
@@ -137,7 +138,7 @@ int run_daemon(int argc, char** argv) {
     auto telemetry = std::make_unique<TelemetryQueue>();
     Recorder recorder(store, *telemetry);
     recorder.start();
-    Scheduler scheduler(store, runner, &recorder, &safety.heartbeat);
+    Scheduler scheduler(store, runner, &recorder, &safety.heartbeat, config.max_queued);
     for (const auto id : scheduler.recovered()) {
       spdlog::warn("jointrigd: experiment {} was running at the last stop: now interrupted", id);
     }

@@ -38,6 +38,8 @@ auto api(F&& f) -> decltype(f()) {
     return f();
   } catch (const PlanError& e) {
     throw ApiError::bad_request(e.what(), e.field());
+  } catch (const QueueFull& e) {
+    throw ApiError(409, "queue_full", e.what());
   } catch (const db::NotFound& e) {
     throw ApiError::not_found(e.what());
   } catch (const db::Conflict& e) {
@@ -110,9 +112,11 @@ LabService::LabService(db::Store& store, Scheduler& scheduler, DaemonRunner& run
       version_(std::move(version)),
       publish_(std::move(publish)) {}
 
+// The stream carries the queue's summary, not its order: a message costs the same whatever the
+// queue's length (a page that shows the order reads GET /queue).
 void LabService::event(const std::string& name, std::optional<std::int64_t> id) {
   if (!publish_) return;
-  json::object o{{"type", "queue"}, {"event", name}, {"queue", queue()}};
+  json::object o{{"type", "queue"}, {"event", name}, {"queue", queue_summary()}};
   o["id"] = id ? json::value(*id) : json::value(nullptr);
   publish_(json_text(o));
 }
@@ -287,13 +291,20 @@ json::value LabService::rerun(std::int64_t id, const std::string& who) {
   });
 }
 
-json::value LabService::queue() {
-  json::array order;
-  for (const auto& e : store_.queue()) order.emplace_back(e.id);
+json::object LabService::queue_summary() {
   const auto running = scheduler_.current();
   return {{"paused", scheduler_.paused()},
           {"running", running ? json::value(*running) : json::value(nullptr)},
-          {"order", std::move(order)}};
+          {"length", scheduler_.queued()},
+          {"max_queued", scheduler_.max_queued()}};
+}
+
+json::value LabService::queue() {
+  json::object q = queue_summary();
+  json::array order;
+  for (const auto id : store_.queue_ids()) order.emplace_back(id);
+  q["order"] = std::move(order);
+  return q;
 }
 
 json::value LabService::pause(const std::string& who) {

@@ -1,7 +1,8 @@
 #pragma once
 // The daemon's implementation of web::LabApi: the REST API's view of the scheduler, the store,
 // the runner (rig, supervisor) and the analysis. Translates the daemon's errors into API errors:
-// a bad plan is 400 naming its field, db::NotFound 404, db::Conflict 409.
+// a bad plan is 400 naming its field, db::NotFound 404, db::Conflict 409 (QueueFull: 409
+// queue_full).
 
 #include <functional>
 #include <mutex>
@@ -58,6 +59,8 @@ class LabService : public web::LabApi {
   void set_token_ops(TokenOps ops) { token_ops_ = std::move(ops); }
 
  private:
+  /// {paused, running, length, max_queued}: the queue without its order (O(1)).
+  boost::json::object queue_summary();
   boost::json::object experiment_json(const db::ExperimentRecord& e);
   boost::json::object build_experiment_json(const db::ExperimentRecord& e);
   std::optional<db::RunRecord> last_run(std::int64_t id);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
 
 namespace jointrig {
 
@@ -56,10 +57,25 @@ constexpr std::uint64_t kMiB = std::uint64_t{1024} * 1024;
 
 }  // namespace
 
+QueueFull::QueueFull(std::size_t queued, std::size_t max_queued)
+    : db::Conflict("the queue is full: " + std::to_string(queued) +
+                   " experiments are queued and the cap is " + std::to_string(max_queued) +
+                   " ([queue] max_queued of the daemon's configuration); wait for some to run "
+                   "or cancel some"),
+      max_queued_(max_queued) {}
+
 Scheduler::Scheduler(db::Store& store, ExperimentRunner& runner, Recorder* recorder,
-                     std::atomic<std::uint64_t>* heartbeat)
-    : store_(store), runner_(runner), recorder_(recorder), heartbeat_(heartbeat) {
+                     std::atomic<std::uint64_t>* heartbeat, std::size_t max_queued)
+    : store_(store),
+      runner_(runner),
+      recorder_(recorder),
+      heartbeat_(heartbeat),
+      max_queued_(max_queued) {
+  if (max_queued_ == 0) throw std::invalid_argument("max_queued must be at least 1");
   paused_ = store_.setting(kPausedKey).value_or("false") == "true";
+  // A database from before the cap (or from a larger one) may hold more: nothing is dropped,
+  // submits are refused until the queue is below the cap again.
+  queued_ = static_cast<std::size_t>(store_.count_queued());
   recovered_ = store_.interrupt_running("the daemon stopped while it ran; partial samples kept");
   for (const auto id : recovered_) {
     store_.log_event("recovery", name(id) + " was running at startup: interrupted", id);
@@ -76,9 +92,20 @@ void Scheduler::beat() {
 
 std::int64_t Scheduler::submit(const std::string& type, const std::string& plan_json,
                                const std::string& submitted_by) {
-  const std::int64_t id = store_.add_experiment({type, plan_json, submitted_by, {}});
+  std::int64_t id = 0;
+  {
+    const std::lock_guard lock(mutex_);
+    if (queued_ >= max_queued_) throw QueueFull(queued_, max_queued_);
+    id = store_.add_experiment({type, plan_json, submitted_by, {}});
+    ++queued_;
+  }
   wake_.notify_all();
   return id;
+}
+
+std::size_t Scheduler::queued() const {
+  const std::lock_guard lock(mutex_);
+  return queued_;
 }
 
 void Scheduler::cancel(std::int64_t id) {
@@ -93,6 +120,7 @@ void Scheduler::cancel(std::int64_t id) {
     throw Conflict(name(id) + " is " + std::string(db::to_string(e.status)) +
                    ": only a queued experiment can be cancelled");
   }
+  if (queued_ > 0) --queued_;
 }
 
 void Scheduler::abort(std::int64_t id) {
@@ -115,8 +143,8 @@ void Scheduler::move(std::int64_t id, std::size_t position) {
                    ": only a queued experiment can be moved");
   }
   std::vector<std::int64_t> order;
-  for (const auto& q : store_.queue()) {
-    if (q.id != id) order.push_back(q.id);
+  for (const auto q : store_.queue_ids()) {
+    if (q != id) order.push_back(q);
   }
   if (position > order.size()) {
     throw std::invalid_argument("position must be between 0 and " + std::to_string(order.size()) +
@@ -133,7 +161,13 @@ std::int64_t Scheduler::rerun(std::int64_t id, const std::string& submitted_by) 
     throw Conflict(name(id) + " is " + std::string(db::to_string(e.status)) +
                    ": only a finished experiment can be re-run");
   }
-  const std::int64_t copy = store_.add_experiment({e.type, e.plan_json, submitted_by, id});
+  std::int64_t copy = 0;
+  {
+    const std::lock_guard lock(mutex_);
+    if (queued_ >= max_queued_) throw QueueFull(queued_, max_queued_);
+    copy = store_.add_experiment({e.type, e.plan_json, submitted_by, id});
+    ++queued_;
+  }
   wake_.notify_all();
   return copy;
 }
@@ -189,11 +223,12 @@ bool Scheduler::run_next() {
     const std::lock_guard lock(mutex_);
     if (stopping_ && worker_.joinable()) return false;
     if (paused()) return false;
-    const auto queue = store_.queue();
-    if (queue.empty()) return false;
-    experiment = queue.front();
+    const auto head = store_.queue_head();
+    if (!head) return false;
+    experiment = *head;
     const auto run = store_.start_experiment(experiment.id, {});
     if (!run) return true;  // left the queue meanwhile; look again
+    if (queued_ > 0) --queued_;
     run_id = *run;
     experiment = store_.experiment(experiment.id);
     current_ = experiment.id;
@@ -240,9 +275,13 @@ bool Scheduler::run_next() {
         outcome.timing->dropped_frames = r.dropped;
       }
       if (const auto lost = loss(r)) {
-        if (outcome.kind == ExperimentOutcome::Kind::completed) {
+        // A run the runner stopped because the store lost samples (no operator asked) ends
+        // cancelled by the runner's reckoning; it failed.
+        const bool stopped_for_loss =
+            outcome.kind == ExperimentOutcome::Kind::cancelled && !stop.stop_requested();
+        if (outcome.kind == ExperimentOutcome::Kind::completed || stopped_for_loss) {
           outcome.kind = ExperimentOutcome::Kind::failed;
-          outcome.message = *lost;
+          outcome.message = *lost + (stopped_for_loss ? "; the run was stopped at the loss" : "");
         } else {
           outcome.message += (outcome.message.empty() ? "" : "; ") + *lost;
         }

@@ -19,10 +19,16 @@
 //
 // No silent loss: a run whose samples were not all stored (the store refused a batch, the tick
 // dropped frames on a full recorder queue, frames were malformed) is never `completed`: it ends
-// `failed` with "N of M samples were not stored: <why>". Before a run starts, the database's
-// filesystem must have room for its expected samples (RunSetup::expected_samples x channels x
-// 8 bytes, plus a quarter and 16 MiB), or the run fails unrun. A run's metrics, timing, trip and
-// final state are written in one transaction (Store::finish_run).
+// `failed` with "N of M samples were not stored: <why>", also when the runner stopped it for the
+// loss (it reports that as cancelled; an operator's abort stays cancelled). Before a run starts,
+// the database's filesystem must have room for its expected samples (RunSetup::expected_samples x
+// channels x 8 bytes, plus a quarter and 16 MiB), or the run fails unrun. A run's metrics, timing,
+// trip and final state are written in one transaction (Store::finish_run).
+//
+// The queue is capped (max_queued, the configuration's [queue] max_queued): a submit or a re-run
+// beyond it throws QueueFull and stores nothing. A submit costs the same whatever the queue's
+// length: the cap is checked against a count kept in memory (every change of the queue goes
+// through this class), and the run that starts next is read as the head alone.
 //
 // Errors: an unknown id throws db::NotFound, a request that does not fit the experiment's state
 // (cancel a running or finished one, abort one that is not running, move one that is not
@@ -45,12 +51,27 @@
 
 namespace jointrig {
 
+/// A submit or re-run refused because the queue holds max_queued experiments already; what()
+/// names the cap and the configuration key.
+class QueueFull : public db::Conflict {
+ public:
+  QueueFull(std::size_t queued, std::size_t max_queued);
+  [[nodiscard]] std::size_t max_queued() const { return max_queued_; }
+
+ private:
+  std::size_t max_queued_;
+};
+
 class Scheduler {
  public:
+  /// The default of [queue] max_queued.
+  static constexpr std::size_t kDefaultMaxQueued = 1000;
+
   /// `recorder` (optional) records telemetry; `heartbeat` (optional) is bumped by the worker
-  /// and by RunContext::alive (the supervisor's watchdog input).
+  /// and by RunContext::alive (the supervisor's watchdog input); `max_queued` caps the queue.
   Scheduler(db::Store& store, ExperimentRunner& runner, Recorder* recorder = nullptr,
-            std::atomic<std::uint64_t>* heartbeat = nullptr);
+            std::atomic<std::uint64_t>* heartbeat = nullptr,
+            std::size_t max_queued = kDefaultMaxQueued);
   ~Scheduler();
   Scheduler(const Scheduler&) = delete;
   Scheduler& operator=(const Scheduler&) = delete;
@@ -58,7 +79,7 @@ class Scheduler {
   /// Experiments that construction found `running` and marked `interrupted`.
   [[nodiscard]] const std::vector<std::int64_t>& recovered() const { return recovered_; }
 
-  /// Queues a new experiment at the end; returns its id.
+  /// Queues a new experiment at the end; returns its id. QueueFull at the cap.
   std::int64_t submit(const std::string& type, const std::string& plan_json,
                       const std::string& submitted_by);
   /// queued -> cancelled.
@@ -68,7 +89,8 @@ class Scheduler {
   /// Moves a queued experiment to `position` (0 = next); std::invalid_argument naming
   /// "position" when out of range.
   void move(std::int64_t id, std::size_t position);
-  /// Queues a copy of a finished experiment (same type and plan); returns the new id.
+  /// Queues a copy of a finished experiment (same type and plan); returns the new id. QueueFull
+  /// at the cap.
   std::int64_t rerun(std::int64_t id, const std::string& submitted_by);
 
   /// Pauses at once; never throws for a store that cannot record it (logged).
@@ -76,6 +98,9 @@ class Scheduler {
   /// Writes the resume, then resumes; a store error propagates and the queue stays paused.
   void resume();
   [[nodiscard]] bool paused() const { return paused_.load(std::memory_order_acquire); }
+  /// Experiments queued now, and the cap.
+  [[nodiscard]] std::size_t queued() const;
+  [[nodiscard]] std::size_t max_queued() const { return max_queued_; }
   /// The experiment being run, if any.
   [[nodiscard]] std::optional<std::int64_t> current() const;
 
@@ -101,8 +126,10 @@ class Scheduler {
   std::atomic<std::uint64_t>* heartbeat_;
   std::vector<std::int64_t> recovered_;
   std::atomic<bool> paused_{false};
+  std::size_t max_queued_;
 
   mutable std::mutex mutex_;  // queue decisions; never held while the runner runs
+  std::size_t queued_ = 0;    // experiments queued in the store
   std::optional<std::int64_t> current_;
   std::stop_source stop_source_;
 

@@ -382,6 +382,7 @@ std::optional<ExperimentRecord> Store::find_experiment(std::int64_t id) {
     const Reuse q(c.cached(kFindExperiment));
     q->bind(1, id);
     if (!q->executeStep()) return std::nullopt;
+    experiment_rows_read_.fetch_add(1, std::memory_order_relaxed);
     return read_experiment(*q);
   });
 }
@@ -401,7 +402,7 @@ std::vector<ExperimentRecord> Store::experiments(std::int64_t limit) {
     SQLite::Statement q(c.db, std::string("SELECT ") + kExperimentColumns +
                                   " FROM experiments ORDER BY id DESC LIMIT ?");
     q.bind(1, limit);
-    return read_experiments(q);
+    return counted(read_experiments(q));
   });
 }
 
@@ -425,7 +426,7 @@ ExperimentPage Store::experiment_page(const ExperimentFilter& f) {
     bind_filter(q);
     q.bind(3, f.limit);
     q.bind(4, f.offset);
-    page.items = read_experiments(q);
+    page.items = counted(read_experiments(q));
     snapshot.commit();
     return page;
   });
@@ -436,7 +437,37 @@ std::vector<ExperimentRecord> Store::queue() {
     SQLite::Statement q(c.db, std::string("SELECT ") + kExperimentColumns +
                                   " FROM experiments WHERE status = 'queued' "
                                   "ORDER BY queue_position, id");
-    return read_experiments(q);
+    return counted(read_experiments(q));
+  });
+}
+
+std::vector<std::int64_t> Store::queue_ids() {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        "SELECT id FROM experiments WHERE status = 'queued' "
+                        "ORDER BY queue_position, id");
+    std::vector<std::int64_t> ids;
+    while (q.executeStep()) ids.push_back(q.getColumn(0).getInt64());
+    return ids;
+  });
+}
+
+std::optional<ExperimentRecord> Store::queue_head() {
+  return read([&](Connection& c) -> std::optional<ExperimentRecord> {
+    SQLite::Statement q(c.db, std::string("SELECT ") + kExperimentColumns +
+                                  " FROM experiments WHERE status = 'queued' "
+                                  "ORDER BY queue_position, id LIMIT 1");
+    if (!q.executeStep()) return std::nullopt;
+    experiment_rows_read_.fetch_add(1, std::memory_order_relaxed);
+    return read_experiment(q);
+  });
+}
+
+std::int64_t Store::count_queued() {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db, "SELECT COUNT(*) FROM experiments WHERE status = 'queued'");
+    q.executeStep();
+    return q.getColumn(0).getInt64();
   });
 }
 
@@ -445,7 +476,7 @@ std::vector<ExperimentRecord> Store::with_status(ExperimentStatus status) {
     SQLite::Statement q(c.db, std::string("SELECT ") + kExperimentColumns +
                                   " FROM experiments WHERE status = ? ORDER BY id");
     q.bind(1, std::string(to_string(status)));
-    return read_experiments(q);
+    return counted(read_experiments(q));
   });
 }
 

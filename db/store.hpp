@@ -30,6 +30,7 @@
 #include <SQLiteCpp/Database.h>
 #include <SQLiteCpp/Exception.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <functional>
@@ -99,6 +100,17 @@ class Store {
   [[nodiscard]] ExperimentPage experiment_page(const ExperimentFilter& filter);
   /// Queued experiments in queue order.
   [[nodiscard]] std::vector<ExperimentRecord> queue();
+  /// The ids of the queued experiments in queue order (the index only: no experiment rows).
+  [[nodiscard]] std::vector<std::int64_t> queue_ids();
+  /// The head of the queue, if any (one row, whatever the queue's length).
+  [[nodiscard]] std::optional<ExperimentRecord> queue_head();
+  /// How many experiments are queued.
+  [[nodiscard]] std::int64_t count_queued();
+  /// Experiment rows this store has read and decoded since it opened (every read above that
+  /// returns ExperimentRecords): what a request costs, for tests that count work.
+  [[nodiscard]] std::uint64_t experiment_rows_read() const {
+    return experiment_rows_read_.load(std::memory_order_relaxed);
+  }
   /// Experiments in `status`, oldest first.
   [[nodiscard]] std::vector<ExperimentRecord> with_status(ExperimentStatus status);
 
@@ -188,6 +200,13 @@ class Store {
 
   std::string path_;
   bool memory_ = false;
+  std::atomic<std::uint64_t> experiment_rows_read_{0};
+  /// Counts the rows of `records` as read; returns them.
+  template <class Records>
+  Records counted(Records records) {
+    experiment_rows_read_.fetch_add(records.size(), std::memory_order_relaxed);
+    return records;
+  }
 
   std::mutex write_mutex_;  // the writer's; taken by every read too for ":memory:"
   std::unique_ptr<Connection> writer_;

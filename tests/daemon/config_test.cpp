@@ -131,6 +131,11 @@ TEST(Config, BadOptionsAndMissingFileAreNamed) {
             std::string::npos);
 }
 
+TEST(Config, QueueCap) {
+  EXPECT_EQ(resolve_config({}).max_queued, 1000u);
+  EXPECT_EQ(parse_config("[queue]\nmax_queued = 25\n", "lab.toml").max_queued, 25u);
+}
+
 TEST(Config, HttpSecurityKeys) {
   EXPECT_EQ(resolve_config({}).http_auth, web::AuthMode::tokens);  // secure by default
   const DaemonConfig c = parse_config(R"(
@@ -158,6 +163,9 @@ max_connections_per_client = 4
       {"[http]\nhost_names = \"rig\"\n", "http.host_names"},
       {"[http]\nallowed_origins = [1]\n", "http.allowed_origins"},
       {"[http]\nmax_connections = 0\n", "http.max_connections"},
+      {"[queue]\nmax_queued = 0\n", "queue.max_queued"},
+      {"[queue]\nmax_queued = \"many\"\n", "queue.max_queued"},
+      {"[queue]\nmax_length = 10\n", "queue.max_length"},
   };
   for (const auto& k : cases) {
     const std::string e = error_of([&] { parse_config(k.text, "x.toml"); });

@@ -435,6 +435,123 @@ TEST(Scheduler, ARunWhoseSamplesTheStoreRefusedFailsNamingTheLoss) {
   EXPECT_TRUE(store.channels(store.runs(a).at(0).id).empty());
 }
 
+// The disk fills during a run and the runner stops the run for it (DaemonRunner aborts the loop
+// when RunContext::unstored_samples is non-zero, and reports the aborted loop as cancelled):
+// the run failed, it was not cancelled, and the message names the loss. Found by
+// scripts/fault-campaign (disk-full), where it ended "cancelled: aborted".
+TEST(Scheduler, ARunStoppedBecauseTheStoreLostSamplesFailsNotCancelled) {
+  db::Store store(":memory:");
+  auto queue = std::make_unique<TelemetryQueue>();
+  Recorder recorder(store, *queue, {1000, std::chrono::milliseconds(5)});
+  FakeRunner runner;
+  runner.on_run = [&](const db::ExperimentRecord&, const RunContext& ctx) {
+    store.set_writer_pragma("max_page_count", store.page_count() + 2);
+    ExperimentOutcome o = push_frames(ctx);
+    recorder.drain();
+    o.kind = ExperimentOutcome::Kind::cancelled;  // what DaemonRunner reports for the stop
+    o.message = "aborted";
+    return o;
+  };
+  Scheduler s(store, runner, &recorder);
+  const auto a = s.submit("step", "{}", "");
+  s.run_next();
+  const auto rec = store.experiment(a);
+  EXPECT_EQ(rec.status, S::failed) << rec.message;
+  EXPECT_EQ(rec.message.rfind("3000 of 3000 samples were not stored: ", 0), 0u) << rec.message;
+  EXPECT_NE(rec.message.find("the run was stopped at the loss"), std::string::npos) << rec.message;
+}
+
+// An operator's abort of a run that also lost samples stays cancelled (the abort is stored
+// first); the loss is in the run's events, not turned into a failure the operator did not see.
+TEST(Scheduler, AnAbortedRunThatLostSamplesStaysCancelled) {
+  db::Store store(":memory:");
+  auto queue = std::make_unique<TelemetryQueue>();
+  Recorder recorder(store, *queue, {1000, std::chrono::milliseconds(5)});
+  FakeRunner runner;
+  Scheduler* sched = nullptr;
+  runner.on_run = [&](const db::ExperimentRecord& e, const RunContext& ctx) {
+    sched->abort(e.id);
+    store.set_writer_pragma("max_page_count", store.page_count() + 2);
+    ExperimentOutcome o = push_frames(ctx);
+    recorder.drain();
+    o.kind = ExperimentOutcome::Kind::cancelled;
+    return o;
+  };
+  Scheduler s(store, runner, &recorder);
+  sched = &s;
+  const auto a = s.submit("step", "{}", "");
+  s.run_next();
+  EXPECT_EQ(store.experiment(a).status, S::cancelled);
+}
+
+// The cap: a submit or a re-run beyond it is refused with QueueFull naming the cap and the
+// configuration key, and stores nothing (no experiment, no event); a slot that frees (a cancel,
+// a start) takes a submit again.
+TEST(Scheduler, SubmitAndRerunBeyondTheCapAreRefusedAndStoreNothing) {
+  db::Store store(":memory:");
+  FakeRunner runner;
+  Scheduler s(store, runner, nullptr, nullptr, 2);
+  EXPECT_EQ(s.max_queued(), 2u);
+  const auto a = s.submit("step", "{}", "alice");
+  const auto b = s.submit("step", "{}", "alice");
+  EXPECT_EQ(s.queued(), 2u);
+  const auto events = store.events(1000).size();
+  try {
+    s.submit("step", "{}", "alice");
+    ADD_FAILURE() << "no QueueFull";
+  } catch (const QueueFull& e) {
+    EXPECT_EQ(e.max_queued(), 2u);
+    const std::string what = e.what();
+    EXPECT_NE(what.find("2 experiments are queued and the cap is 2"), std::string::npos) << what;
+    EXPECT_NE(what.find("[queue] max_queued"), std::string::npos) << what;
+  }
+  EXPECT_THROW(s.submit("step", "{}", "alice"), Conflict);  // a QueueFull is a Conflict
+  EXPECT_EQ(store.experiments().size(), 2u);
+  EXPECT_EQ(store.events(1000).size(), events);
+  EXPECT_EQ(s.queued(), 2u);
+
+  s.cancel(b);
+  EXPECT_EQ(s.queued(), 1u);
+  const auto c = s.submit("step", "{}", "alice");
+  EXPECT_EQ(s.queued(), 2u);
+  EXPECT_TRUE(s.run_next());  // a starts: a slot frees
+  EXPECT_EQ(store.experiment(a).status, S::completed);
+  EXPECT_EQ(s.queued(), 1u);
+  const auto d = s.rerun(a, "bob");  // the last slot
+  EXPECT_EQ(s.queued(), 2u);
+  EXPECT_THROW(s.rerun(a, "bob"), QueueFull);
+  EXPECT_EQ(store.experiments().size(), 4u);
+  EXPECT_EQ(store.queue_ids(), (std::vector<std::int64_t>{c, d}));
+}
+
+// A database that holds more queued experiments than the cap (made with a larger one) keeps them
+// all; submits are refused until the queue is below the cap.
+TEST(Scheduler, AQueueAboveTheCapAtStartKeepsItsExperimentsAndRefusesSubmits) {
+  db::Store store(":memory:");
+  for (int i = 0; i < 3; ++i) store.add_experiment({"step", "{}", "", {}});
+  FakeRunner runner;
+  Scheduler s(store, runner, nullptr, nullptr, 2);
+  EXPECT_EQ(s.queued(), 3u);
+  EXPECT_THROW(s.submit("step", "{}", ""), QueueFull);
+  EXPECT_TRUE(s.run_next());
+  EXPECT_TRUE(s.run_next());
+  EXPECT_EQ(s.queued(), 1u);
+  EXPECT_NO_THROW(s.submit("step", "{}", ""));
+  EXPECT_THROW(Scheduler(store, runner, nullptr, nullptr, 0), std::invalid_argument);
+}
+
+// Starting the next run reads the head of the queue, not the whole queue.
+TEST(Scheduler, StartingARunReadsOneQueuedRowWhateverTheQueueLength) {
+  db::Store store(":memory:");
+  FakeRunner runner;
+  Scheduler s(store, runner, nullptr, nullptr, 5000);
+  for (int i = 0; i < 2000; ++i) s.submit("step", "{}", "");
+  const auto before = store.experiment_rows_read();
+  EXPECT_TRUE(s.run_next());
+  // The head, then the started experiment again (its started_at).
+  EXPECT_EQ(store.experiment_rows_read() - before, 2u);
+}
+
 // A run that cannot fit on the database's filesystem is refused before it starts.
 TEST(Scheduler, ARunThatDoesNotFitOnTheDiskIsRefusedUnrun) {
   test::TempDir dir;

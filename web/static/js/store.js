@@ -25,7 +25,8 @@ export const state = {
 };
 
 bus.on('supervisor', (s) => { state.supervisor = stripType(s); });
-bus.on('queue', (q) => { if (q?.queue) state.queue = q.queue; });
+// A stream message carries the queue's summary (no order): it updates what it has.
+bus.on('queue', (q) => { if (q?.queue) state.queue = { ...state.queue, ...q.queue }; });
 bus.on('timing', (t) => { state.timing = stripType(t); });
 bus.on('health', (hl) => {
   state.health = hl;
