@@ -42,7 +42,8 @@ export function sinceLastUpdate(now = Date.now()) {
 }
 
 bus.on('supervisor', (s) => { state.supervisor = stripType(s); });
-bus.on('queue', (q) => { if (q?.queue) state.queue = q.queue; });
+// A stream message carries the queue's summary (no order): it updates what it has.
+bus.on('queue', (q) => { if (q?.queue) state.queue = { ...state.queue, ...q.queue }; });
 bus.on('timing', (t) => {
   state.timing = stripType(t);
   if (t?.progress && typeof t.progress === 'object') state.progress = { experiment: t.experiment, ...t.progress };
