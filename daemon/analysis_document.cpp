@@ -81,9 +81,18 @@ AnalysisError field_error(const std::string& field, const std::invalid_argument&
 
 class Analysis {
  public:
-  Analysis(const AnalysisRequest& r, const RigProfile& profile, const AnalysisLimits& limits,
+  Analysis(const AnalysisRequest& request, const RigProfile& profile, const AnalysisLimits& limits,
            AnalysisCsv csv)
-      : r_(r), profile_(profile), with_csv_(csv == AnalysisCsv::yes) {
+      : r_(request), profile_(profile), with_csv_(csv == AnalysisCsv::yes) {
+    const AnalysisRequest& r = r_;
+    try {
+      require_allowed(profile_, r.controller.type, "controller");
+    } catch (const ProfileError& e) {
+      std::string m = e.what();
+      m = m.substr(m.find(": ") + 2);
+      throw AnalysisError("controller", m);
+    }
+    if (!r.no_profile_design) r_.controller = profile_design(profile_, r.controller);
     const auto& kinds = analysis_kinds();
     if (std::find(kinds.begin(), kinds.end(), r.what) == kinds.end()) {
       std::string known;
@@ -110,6 +119,16 @@ class Analysis {
       throw AnalysisError("w_min_rad_s", "must be positive and finite");
     }
     period_s_ = r.discrete ? profile_.period_s : 0.0;
+    if (r.delay_periods && (*r.delay_periods < 0 || *r.delay_periods > kMaxDelayPeriods)) {
+      throw AnalysisError("delay_periods", "must be between 0 and " +
+                                               std::to_string(kMaxDelayPeriods) + " (got " +
+                                               std::to_string(*r.delay_periods) + ")");
+    }
+    if (r.delay_periods && *r.delay_periods > 0 && !r.discrete) {
+      throw AnalysisError("delay_periods",
+                          "needs {discrete}: a delay of whole periods has no continuous model");
+    }
+    delay_ = r.delay_periods.value_or(r.discrete ? profile_.delay_periods : 0);
     const double nyquist = std::numbers::pi / profile_.period_s;
     if (r.w_max_rad_s && !(*r.w_max_rad_s > 0.0)) {
       throw AnalysisError("w_max_rad_s", "must be positive (leave it out for the default)");
@@ -163,7 +182,18 @@ class Analysis {
     boost::json::object out{
         {"what", r_.what},          {"controller", r_.controller.type},
         {"profile", profile_.name}, {"discrete", r_.discrete},
-        {"period_s", period_s_},    {"Ken_Nm_rad", nominal_ke(r_.controller, profile_.plant)}};
+        {"period_s", period_s_},    {"Ken_Nm_rad", nominal_ke(r_.controller, profile_.plant)},
+        {"delay_periods", delay_}};
+    boost::json::object spec{{"type", r_.controller.type}};
+    boost::json::object opts;
+    for (const auto& [k, v] : r_.controller.options) opts[k] = v;
+    spec["options"] = std::move(opts);
+    spec["poles_rad_s"] = arr(r_.controller.poles_rad_s);
+    out["design"] = std::move(spec);
+    if (delay_ > 0) {
+      text_ += "command delay z^-" + std::to_string(delay_) + " (" + brief(delay_ * period_s_) +
+               " s) between the controller and the plant\n";
+    }
     out["plant_model"] = {
         {"torque_sensor_lag", model_.torque_sensor_lag},
         {"accelerometer_lag", model_.accelerometer_lag},
@@ -193,6 +223,7 @@ class Analysis {
     JointLoopOptions o;
     o.ke_ratio = ke_ratio;
     o.model = model_;
+    o.delay_periods = delay_;
     return joint_loop(r_.controller, profile_.plant, profile_.period_s, o);
   }
 
@@ -516,10 +547,11 @@ class Analysis {
     out["results"] = std::move(results);
   }
 
-  const AnalysisRequest& r_;
+  AnalysisRequest r_;  // a copy: the controller takes the profile's [design] defaults
   const RigProfile& profile_;
   bool with_csv_;
   double period_s_ = 0.0;
+  int delay_ = 0;
   double w_max_ = 0.0;
   std::vector<double> grid_;
   PlantModelOptions model_;
@@ -590,6 +622,8 @@ AnalysisRequest analysis_request(const std::string& what, const boost::json::obj
                                                  "w_max_rad_s",
                                                  "points",
                                                  "discrete",
+                                                 "delay_periods",
+                                                 "no_profile_design",
                                                  "sensor_lags",
                                                  "torque_sensor_lag",
                                                  "accelerometer_lag",
@@ -628,6 +662,12 @@ AnalysisRequest analysis_request(const std::string& what, const boost::json::obj
       r.points = p > 1e9 ? 1000000000 : p < -1e9 ? -1000000000 : static_cast<int>(p);
     }
     if (k == "discrete") r.discrete = flag(v, k);
+    if (k == "no_profile_design") r.no_profile_design = flag(v, k);
+    if (k == "delay_periods") {
+      const double n = number(v, k);
+      if (!std::isfinite(n) || n != std::floor(n)) throw AnalysisError(k, "must be an integer");
+      r.delay_periods = n > 1e6 ? 1000000 : n < -1e6 ? -1000000 : static_cast<int>(n);
+    }
     if (k == "sensor_lags") r.sensor_lags = flag(v, k);
     if (k == "torque_sensor_lag") r.torque_sensor_lag = flag(v, k);
     if (k == "accelerometer_lag") r.accelerometer_lag = flag(v, k);

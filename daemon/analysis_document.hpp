@@ -37,8 +37,15 @@ struct AnalysisRequest {
   double w_min_rad_s = 1.0;  ///< lowest frequency (--w-min)
   /// Highest frequency (--w-max); empty: 1e5, or the Nyquist frequency if discrete.
   std::optional<double> w_max_rad_s;
-  int points = 1000;         ///< log-spaced frequencies (--points)
-  bool discrete = false;     ///< the ZOH-discretised loop at the profile's period (--discrete)
+  int points = 1000;      ///< log-spaced frequencies (--points)
+  bool discrete = false;  ///< the ZOH-discretised loop at the profile's period (--discrete)
+  /// The rig's command delay z^-N on the command path, N in control periods
+  /// (--delay-periods); empty: the profile's [rig] delay_periods with {discrete}, none without.
+  /// N > 0 needs {discrete} (a sampled delay has no continuous-time model).
+  std::optional<int> delay_periods;
+  /// Design with the controller's own defaults instead of the profile's [design] options
+  /// (--no-profile-design): the seed's gains on a profile that carries its own.
+  bool no_profile_design = false;
   bool sensor_lags = false;  ///< both sensor lags below (--sensor-lags)
   bool torque_sensor_lag =
       false;  ///< tau_s measured through g_trq/(s + g_trq) (--torque-sensor-lag)
@@ -95,7 +102,8 @@ enum class AnalysisCsv : std::uint8_t { no, yes };
 
 /// The request of a JSON body (the API's): {"controller": str (required), "options": {name:
 /// number}, "poles_rad_s": [number], "ke_ratios": [number], "w_min_rad_s", "w_max_rad_s":
-/// number, "points": integer, "discrete", "sensor_lags", "torque_sensor_lag",
+/// number, "points": integer, "delay_periods": integer, "discrete", "no_profile_design",
+/// "sensor_lags", "torque_sensor_lag",
 /// "accelerometer_lag", "free_load": bool, "current_bandwidth_rad_s": number, "cut", "input",
 /// "output": str, "ke_min", "ke_max": number, "profile": str (read by the caller)}, what =
 /// `what`. Throws

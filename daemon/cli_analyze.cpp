@@ -1,6 +1,7 @@
 // jointrig analyze --profile P --controller C --what bode|margins|poles|drivability|robustness|
 //                  ke-boundary|response [--ke-ratio R ...] [--w-min W --w-max W --points N]
-//                  [--discrete] [--free-load] [--cut SIGNAL] [--input IN --output SIGNAL]
+//                  [--discrete [--delay-periods N]] [--no-profile-design] [--free-load] [--cut
+//                  SIGNAL] [--input IN --output SIGNAL]
 //                  [--sensor-lags | --torque-sensor-lag --accelerometer-lag]
 //                  [--current-bandwidth W] [--ke-min R --ke-max R] [--csv]
 //                  [--poles ..] [--ken K] [--option key=value]...
@@ -28,7 +29,9 @@ struct AnalyzeArgs {
   // Options whose absence is the request's default (an empty std::optional), read after parsing.
   double w_max_rad_s = 0.0;
   double current_bandwidth_rad_s = 0.0;
+  int delay_periods = 0;
   std::string cut, input, output;
+  CLI::Option* delay_opt = nullptr;
   CLI::Option* w_max_opt = nullptr;
   CLI::Option* current_bandwidth_opt = nullptr;
   CLI::Option* cut_opt = nullptr;
@@ -50,6 +53,8 @@ std::string option_of(const std::string& field) {
       {"cut", "--cut"},
       {"controller", "--controller"},
       {"discrete", "--discrete"},
+      {"delay_periods", "--delay-periods"},
+      {"no_profile_design", "--no-profile-design"},
       {"input", "--input"},
       {"output", "--output"},
       {"current_bandwidth_rad_s", "--current-bandwidth"}};
@@ -64,6 +69,7 @@ int analyze_verb(AnalyzeArgs& a, const Common& common) {
   if (a.current_bandwidth_opt->count() > 0) {
     a.request.current_bandwidth_rad_s = a.current_bandwidth_rad_s;
   }
+  if (a.delay_opt->count() > 0) a.request.delay_periods = a.delay_periods;
   if (a.cut_opt->count() > 0) a.request.cut = a.cut;
   if (a.input_opt->count() > 0) a.request.input = a.input;
   if (a.output_opt->count() > 0) a.request.output = a.output;
@@ -81,7 +87,10 @@ int analyze_verb(AnalyzeArgs& a, const Common& common) {
     if (e.problem().empty()) {
       // The design's own error: the controller's, with its own field, as `jointrig design`
       // reports it (rebuilding it throws that error again).
-      (void)make_controller(a.request.controller, profile.plant, profile.period_s);
+      (void)make_controller(a.request.no_profile_design
+                                ? a.request.controller
+                                : profile_design(profile, a.request.controller),
+                            profile.plant, profile.period_s);
       throw;
     }
     throw BadInput(option_of(e.field()), AnalysisError::render(e.problem(), option_of));
@@ -115,6 +124,12 @@ Verb add_analyze(CLI::App& app, const Common& common) {
                       "Highest frequency [rad/s] (default 1e5, or Nyquist with --discrete)");
   cmd->add_option("--points", r.points, "Number of log-spaced frequencies")->capture_default_str();
   cmd->add_flag("--discrete", r.discrete, "Analyse the ZOH-discretised loop at the period");
+  args->delay_opt = cmd->add_option(
+      "--delay-periods", args->delay_periods,
+      "With --discrete: the rig's command delay z^-N [periods] (default: the profile's [rig] "
+      "delay_periods)");
+  cmd->add_flag("--no-profile-design", r.no_profile_design,
+                "Design with the controller's own defaults, not the profile's [design] options");
   cmd->add_flag("--csv", args->csv, "Print the curves as CSV");
   cmd->add_flag("--sensor-lags", r.sensor_lags,
                 "Both sensor lags (--torque-sensor-lag and --accelerometer-lag)");

@@ -17,7 +17,7 @@ Verb add_design(CLI::App& app, const Common& common) {
   add_spec_options(*cmd, *args);
   return [args, &common]() {
     const RigProfile profile = load_profile(args->profile);
-    const Design d = design_controller(spec_from(*args), profile.plant);
+    const Design d = design_controller(profile_design(profile, spec_from(*args)), profile.plant);
     if (common.json) {
       print_json(design_document(d, profile));
     } else {

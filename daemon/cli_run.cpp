@@ -1,6 +1,9 @@
-// jointrig run PLAN.json [--out DIR] [--profile P]
+// jointrig run PLAN.json [--out DIR] [--profile P] [--override-stability]
 // Runs one experiment offline on the simulated rig, as fast as possible; prints its metrics and,
-// with --out, writes DIR/samples.csv and DIR/metrics.json. A bad plan exits 2 and writes nothing.
+// with --out, writes DIR/samples.csv and DIR/metrics.json. A bad plan exits 2 and writes nothing,
+// and so does a plan whose loop is unstable on the profile's discrete model with its delay (the
+// daemon's pre-run check, daemon/stability_check.hpp), unless --override-stability (or the
+// plan's "override_stability": true) runs it anyway.
 
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +14,7 @@
 #include "daemon/cli.hpp"
 #include "daemon/experiment_run.hpp"
 #include "daemon/plan.hpp"
+#include "daemon/stability_check.hpp"
 #include "web/json_text.hpp"
 
 namespace jointrig::cli {
@@ -21,6 +25,7 @@ struct RunArgs {
   std::string plan;
   std::string out;
   std::string profile = "default";
+  bool override_stability = false;
 };
 
 std::string text(const boost::json::value& v) {
@@ -60,14 +65,24 @@ Verb add_run(CLI::App& app, const Common& common) {
   cmd->add_option("--out", args->out, "Directory for samples.csv and metrics.json");
   cmd->add_option("--profile", args->profile, "Builtin profile name or TOML path")
       ->capture_default_str();
+  cmd->add_flag("--override-stability", args->override_stability,
+                "Run even if the loop is unstable on the profile's discrete model with its delay");
   return [args, &common]() {
     std::ifstream in(args->plan);
     if (!in) throw FieldError("plan", args->plan + ": cannot read the plan");
     std::stringstream text;
     text << in.rdbuf();
     const RigProfile profile = load_profile(args->profile);
-    const auto plan = parse_plan(text.str());
+    const auto plan = for_profile(parse_plan(text.str()), profile);
     check_plan(*plan, profile);
+    const StabilityReport stability = check_stability(*plan, profile);
+    if (stability.refuses()) {
+      if (!args->override_stability && !plan->override_stability) {
+        throw BadInput("controller", "stability: " + stability.summary +
+                                         " (--override-stability runs it anyway)");
+      }
+      std::cerr << "jointrig: stability check overridden: " << stability.summary << "\n";
+    }
     const ExperimentResult result = run_experiment(*plan, profile);
     const boost::json::object doc = result_document(*plan, profile, result);
     if (!args->out.empty()) {

@@ -291,7 +291,7 @@ void DaemonRunner::reset() {
 
 RunSetup DaemonRunner::prepare(const db::ExperimentRecord& e) {
   if (tripped()) throw std::runtime_error("the rig is tripped: reset it before running");
-  const auto plan = parse_plan(e.plan_json);
+  const auto plan = for_profile(parse_plan(e.plan_json), options_.profile);
   check_plan(*plan, options_.profile);
   const Design design = design_controller(plan->controller, options_.profile.plant);
   json::object gains;

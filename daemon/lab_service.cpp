@@ -11,6 +11,7 @@
 #include "daemon/design_document.hpp"
 #include "daemon/plan.hpp"
 #include "daemon/run_records.hpp"
+#include "daemon/stability_check.hpp"
 #include "db/errors.hpp"
 #include "rt_core/analysis/drivability.hpp"
 #include "rt_core/analysis/frequency_response.hpp"
@@ -208,13 +209,29 @@ json::value LabService::rig() {
 
 json::value LabService::submit(const json::value& plan_value, const std::string& who) {
   return api([&] {
-    const auto plan = plan_from_json(plan_value);
-    check_plan(*plan, runner_.profile());
+    const RigProfile& profile = runner_.profile();
+    const auto plan = for_profile(plan_from_json(plan_value), profile);
+    check_plan(*plan, profile);
+    check_stability_of(*plan, who);
     const std::int64_t id =
         scheduler_.submit(std::string(to_string(plan->type)), json_text(plan_value), who);
     event("submitted", id);
     return json::value(experiment_json(store_.experiment(id)));
   });
+}
+
+void LabService::check_stability_of(const ExperimentPlan& plan, const std::string& who) const {
+  const StabilityReport report = check_stability(plan, runner_.profile());
+  if (!report.refuses()) return;
+  if (!plan.override_stability) {
+    throw ApiError(409, "unstable",
+                   "stability: " + report.summary +
+                       ". Use design options that keep the loop stable (the profile's [design] "
+                       "section, jointrig analyze --discrete), or an admin may submit the plan "
+                       "with \"override_stability\": true",
+                   "controller");
+  }
+  spdlog::warn("stability check overridden by {}: {}", who, report.summary);
 }
 
 json::value LabService::list(const web::ListQuery& q) {
@@ -281,6 +298,9 @@ json::value LabService::abort(std::int64_t id, const std::string& /*who*/) {
 
 json::value LabService::rerun(std::int64_t id, const std::string& who) {
   return api([&] {
+    const auto original = store_.experiment(id);
+    const RigProfile& profile = runner_.profile();
+    check_stability_of(*for_profile(parse_plan(original.plan_json), profile), who);
     const std::int64_t copy = scheduler_.rerun(id, who);
     event("submitted", copy);
     return get(copy);
@@ -475,7 +495,8 @@ json::value LabService::analysis(const std::string& kind, const json::object& pa
     const RigProfile profile = profile_of(params);
     if (kind != "design") return analyze(request, profile, kAnalysisLimits).document;
     try {
-      return design_document(design_controller(request.controller, profile.plant), profile);
+      return design_document(
+          design_controller(profile_design(profile, request.controller), profile.plant), profile);
     } catch (const std::invalid_argument& e) {
       throw AnalysisError::of_design(e);
     }

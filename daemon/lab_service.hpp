@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "daemon/daemon_runner.hpp"
+#include "daemon/plan.hpp"
 #include "daemon/scheduler.hpp"
 #include "db/store.hpp"
 #include "web/lab_api.hpp"
@@ -64,6 +65,10 @@ class LabService : public web::LabApi {
   /// The run's own sample period (the profile's only for a run that never stored one).
   [[nodiscard]] double period_of(const db::RunRecord& run) const;
   RigProfile profile_of(const boost::json::object& params) const;
+  /// The pre-run stability check (daemon/stability_check.hpp): throws 409 "unstable" with the
+  /// margins for an unstable loop, unless the plan overrides it (the route has checked that the
+  /// caller is an admin), which is logged.
+  void check_stability_of(const ExperimentPlan& plan, const std::string& who) const;
   void event(const std::string& name, std::optional<std::int64_t> id);
 
   db::Store& store_;

@@ -231,6 +231,7 @@ std::shared_ptr<const ExperimentPlan> plan_from_json(const json::value& v) {
       p.instability_trip = t->as_bool();
     }
   }
+  if (const auto* v = o.if_contains("override_stability")) p.override_stability = v->as_bool();
   p.duration_s = o.at("duration_s").to_number<double>();
   if (const auto* r = o.if_contains("reference")) {
     p.reference = parse_signal(*r, "reference");
@@ -313,7 +314,20 @@ std::string step_output_channel(const ExperimentPlan& plan, const Design& design
                   "required for controller " + design.controller + " (its reference is " + r + ")");
 }
 
+std::shared_ptr<const ExperimentPlan> for_profile(const std::shared_ptr<const ExperimentPlan>& plan,
+                                                  const RigProfile& profile) {
+  auto bound = std::make_shared<ExperimentPlan>(*plan);
+  bound->controller = profile_design(profile, plan->controller);
+  return bound;
+}
+
 void check_plan(const ExperimentPlan& plan, const RigProfile& profile) {
+  try {
+    require_allowed(profile, plan.controller.type, "controller.type");
+  } catch (const ProfileError& e) {
+    std::string m = e.what();
+    throw PlanError("controller.type", m.substr(m.find(": ") + 2));
+  }
   const SimConfig sim = sim_config_for(plan, profile);
   const bool sweep = plan.type == ExperimentType::ke_sweep;
   if (sweep && plan.controller.options.count("Ken_Nm_rad") != 0) {

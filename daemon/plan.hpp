@@ -74,6 +74,10 @@ struct ExperimentPlan {
   ContactSpec contact;      ///< theta_c and Jl_nominal are filled in at run time
   std::vector<KeSweepPoint> points;
 
+  /// "override_stability": true: run even if the pre-run stability check
+  /// (daemon/stability_check.hpp) finds the loop unstable. Only an admin may submit it.
+  bool override_stability = false;
+
   boost::json::value source;  ///< the plan as given
 };
 
@@ -84,7 +88,14 @@ const boost::json::value& plan_schema();
 std::shared_ptr<const ExperimentPlan> parse_plan(std::string_view json_text);
 std::shared_ptr<const ExperimentPlan> plan_from_json(const boost::json::value& plan);
 
-/// Checks a plan against a profile (see above). Throws PlanError.
+/// The plan as it runs on `profile`: its controller takes the profile's [design.<type>] options
+/// as defaults (rigs/profile.hpp profile_design(); the plan's own options win). Every path that
+/// runs or checks a plan on a profile (submit, the daemon's prepare, `jointrig run`) uses it.
+std::shared_ptr<const ExperimentPlan> for_profile(const std::shared_ptr<const ExperimentPlan>& plan,
+                                                  const RigProfile& profile);
+
+/// Checks a plan against a profile (see above); a controller that the profile's [design]
+/// controllers does not list is refused ("controller.type"). Throws PlanError.
 void check_plan(const ExperimentPlan& plan, const RigProfile& profile);
 
 /// The profile's simulated rig with the plan's overrides applied. Throws PlanError.

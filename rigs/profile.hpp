@@ -4,11 +4,13 @@
 // Every key is checked: a missing, negative or non-finite value, or an unknown key, is an error
 // that names the key and the file.
 
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "rigs/sim_config.hpp"
+#include "rt_core/controller.hpp"
 #include "rt_core/field_error.hpp"
 #include "rt_core/limits.hpp"
 #include "rt_core/plant_params.hpp"
@@ -20,8 +22,24 @@ struct RigProfile {
   std::string description;  ///< [rig] description
   std::string source;       ///< where it was loaded from ("builtin:default" or a path)
   double period_s = 0.0;    ///< [rig] period_s, the control period Ts [s]
-  PlantParams plant;        ///< [plant]
-  Limits limits;            ///< [limits]
+  /// [rig] delay_periods, optional (default 0): the rig's transport and computation delay N in
+  /// control periods, from the tick that computes a command to the tick from which the actuator
+  /// applies it (a drive that applies its target at the next SYNC: 1). The discrete analysis
+  /// puts z^-N on the command path, the pre-run stability check judges every plan's loop with
+  /// it, and the simulated rig holds its commands back by N periods, so that all three see the
+  /// same loop. At most kMaxDelayPeriods.
+  int delay_periods = 0;
+  /// [design] controllers, optional: the controllers this rig allows (empty: every one). A plan
+  /// or analysis of another is refused, naming the profile.
+  std::vector<std::string> allowed_controllers;
+  /// [design.<controller>], optional: design options chosen for this rig's period and delay,
+  /// the defaults of every controller of that type built on this profile (a plan's or command's
+  /// own options override them key by key; its poles_rad_s replace the profile's). Keys are
+  /// those of the controller's options, plus poles_rad_s = [...]; checked at load by designing
+  /// the controller with them.
+  std::map<std::string, ControllerSpec> design;
+  PlantParams plant;  ///< [plant]
+  Limits limits;      ///< [limits]
   /// [sim], optional: how the simulated rig emulates this joint. Without the table, the ideal
   /// rig of the nominal plant (SimConfig::nominal); has_sim says whether the table was there.
   SimConfig sim;
@@ -35,6 +53,17 @@ class ProfileError : public FieldError {
   explicit ProfileError(const std::string& message, std::string field = {})
       : FieldError(std::move(field), message) {}
 };
+
+/// Upper bound of [rig] delay_periods (the simulated rig's command FIFO is this long).
+inline constexpr int kMaxDelayPeriods = kMaxSimDelayPeriods;
+
+/// `given` with the profile's [design.<type>] options as defaults: each of the profile's
+/// options that `given` does not set, and its poles if `given` has none. Does not check.
+ControllerSpec profile_design(const RigProfile& profile, const ControllerSpec& given);
+
+/// Throws ProfileError with field `field` if the profile's [design] controllers does not list
+/// `type` (an empty list allows every controller).
+void require_allowed(const RigProfile& profile, const std::string& type, const std::string& field);
 
 /// Names of the profiles compiled in.
 std::vector<std::string> builtin_profiles();

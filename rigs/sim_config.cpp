@@ -251,6 +251,10 @@ void SimConfig::validate() const {
     check_kind(n.field.kind, n.ref(copy), "sim." + std::string(n.field.key));
   }
   if (substeps < 1) fail("sim.substeps", "must be at least 1");
+  if (command_delay_periods < 0 || command_delay_periods > kMaxSimDelayPeriods) {
+    fail("rig.delay_periods", "must be between 0 and " + std::to_string(kMaxSimDelayPeriods) +
+                                  " (got " + std::to_string(command_delay_periods) + ")");
+  }
   if (sensors.encoder_counts < 0) fail("sim.sensors.encoder_counts", "must not be negative");
   if (sensors.load_encoder_counts < 0) {
     fail("sim.sensors.load_encoder_counts", "must not be negative");

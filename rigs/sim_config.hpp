@@ -34,6 +34,9 @@ std::string_view to_string(SimIntegrator i);
 /// Throws std::invalid_argument naming `field` for an unknown mode.
 EnvironmentMode environment_mode(const std::string& name, const std::string& field);
 
+/// Length of the simulated rig's command FIFO: the largest command_delay_periods.
+inline constexpr int kMaxSimDelayPeriods = 16;
+
 struct SimConfig {
   /// true: the linear, ideal rig of the analysis, whatever the other keys say: no Coulomb
   /// friction, no current or torque saturation, ideal current loop and disturbance actuator,
@@ -42,6 +45,11 @@ struct SimConfig {
   bool ideal = false;
   std::uint64_t seed = 1;  ///< of the sensor noise
   int substeps = 4;        ///< integration steps per control period
+  /// The rig's command delay N in control periods: a command written in tick k is applied from
+  /// tick k + N on (held over that period), zero before. Not a [sim] key, nor a plan's: it is
+  /// the profile's [rig] delay_periods (rigs/profile.hpp), which the analysis and the pre-run
+  /// check see too. In [0, 16] (kMaxSimDelayPeriods).
+  int command_delay_periods = 0;
   SimIntegrator integrator = SimIntegrator::exponential;
 
   /// The true plant (Kt, Jm, Dm, Jl, Ks, Rg are used; Ke, g_trq, g_acc are not). J_l is the load

@@ -85,6 +85,8 @@ void SimRig::activate() {
   omega_m_prev_ = 0.0;
   iq_cmd_ = 0.0;
   td_cmd_ = 0.0;
+  pending_.fill(Actuation{});
+  pending_head_ = 0;
   theta_m_meas_prev_ = 0.0;
   theta_l_meas_prev_ = 0.0;
   omega_m_est_ = 0.0;
@@ -239,8 +241,15 @@ RigStatus SimRig::write(const Actuation& command) noexcept {
   if (!std::isfinite(command.iq_ref_A) || !std::isfinite(command.tau_d_cmd_Nm)) {
     return RigStatus::fault;
   }
-  iq_cmd_ = saturate(command.iq_ref_A, c_.max_current_A);
-  td_cmd_ = saturate(command.tau_d_cmd_Nm, c_.disturbance.max_torque_Nm);
+  Actuation applied = command;
+  if (c_.command_delay_periods > 0) {
+    auto& slot = pending_[static_cast<std::size_t>(pending_head_)];
+    applied = slot;
+    slot = command;
+    pending_head_ = pending_head_ + 1 == c_.command_delay_periods ? 0 : pending_head_ + 1;
+  }
+  iq_cmd_ = saturate(applied.iq_ref_A, c_.max_current_A);
+  td_cmd_ = saturate(applied.tau_d_cmd_Nm, c_.disturbance.max_torque_Nm);
   if (c_.integrator == SimIntegrator::exponential) {
     // The inputs but the friction are held over the period: their Bd u once, not per substep.
     Vector held[2];

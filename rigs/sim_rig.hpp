@@ -35,7 +35,11 @@
 // Everything is deterministic: the
 // noise comes from the rig's own xoshiro256** (rigs/rng.hpp) seeded by config.seed at activate().
 // write() advances the plant by one period; read() returns the sample taken at the end of the
-// last write(); both are noexcept and allocation-free.
+// last write(); both are noexcept and allocation-free. With a command delay of N periods
+// (config.command_delay_periods, the profile's [rig] delay_periods), the command that write()
+// applies is the one written N writes before (zero for the first N): a fixed FIFO, so that the
+// simulated rig is the same loop as a drive that applies its target at the next SYNC (N = 1).
+// The measured current is the applied one.
 
 #include <Eigen/Dense>
 #include <array>
@@ -131,6 +135,10 @@ class SimRig final : public Rig, public ChannelSource {
   double omega_m_prev_ = 0.0;  // motor velocity one substep ago (friction extrapolation)
   double iq_cmd_ = 0.0;        // saturated commands held over the period
   double td_cmd_ = 0.0;
+  // The command delay (config.command_delay_periods = N): the commands of the last N writes,
+  // the oldest at pending_head_, preallocated.
+  std::array<Actuation, kMaxSimDelayPeriods> pending_{};
+  int pending_head_ = 0;
   double theta_m_meas_prev_ = 0.0;
   double theta_l_meas_prev_ = 0.0;
   double omega_m_est_ = 0.0;

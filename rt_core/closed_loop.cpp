@@ -1,12 +1,19 @@
 #include "rt_core/closed_loop.hpp"
 
+#include <stdexcept>
+#include <string>
+
 #include "rt_core/controller.hpp"
 #include "rt_core/plant_model.hpp"
 
 namespace jointrig {
 
 Diagram close_loop(const Diagram& controller, const StateSpace& plant,
-                   const std::vector<std::string>& outputs) {
+                   const std::vector<std::string>& outputs, int command_delay_periods) {
+  if (command_delay_periods < 0) {
+    throw std::invalid_argument("delay_periods: must not be negative (got " +
+                                std::to_string(command_delay_periods) + ")");
+  }
   Diagram d;
   d.input("ref");
   d.input("tau_ext_in_Nm");
@@ -18,7 +25,11 @@ Diagram close_loop(const Diagram& controller, const StateSpace& plant,
     if (name != "ref") bind[std::string(name)] = "plant." + std::string(name);
   }
   d.include(controller, "ctrl.", bind);
-  d.gain("iq_ref_A", 1.0, "ctrl.iq_ref_A");
+  if (command_delay_periods > 0) {
+    d.delay("iq_ref_A", command_delay_periods, "ctrl.iq_ref_A");
+  } else {
+    d.gain("iq_ref_A", 1.0, "ctrl.iq_ref_A");
+  }
   for (const auto& o : outputs) d.output(o);
   return d;
 }

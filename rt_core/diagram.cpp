@@ -63,6 +63,32 @@ Diagram& Diagram::block(const std::string& name, StateSpace continuous, std::vec
   return *this;
 }
 
+Diagram& Diagram::delay(const std::string& out, int samples, const std::string& in) {
+  if (samples < 1) fail("delay '" + out + "' must be of at least one sample");
+  const std::string name = "delay:" + out;
+  if (find(name) != nullptr) fail("block name '" + name + "' is used twice");
+  const auto n = static_cast<Eigen::Index>(samples);
+  // x[k+1] = S x[k] + e1 u[k], y[k] = x_N[k]: x_i[k] = u[k - i].
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n);
+  a.diagonal(-1).setOnes();
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 1);
+  b(0, 0) = 1.0;
+  Eigen::MatrixXd c = Eigen::MatrixXd::Zero(1, n);
+  c(0, n - 1) = 1.0;
+  define(out);
+  nodes_.push_back({name, StateSpace(a, b, c, Eigen::MatrixXd::Zero(1, 1)), {in}, {out}, samples});
+  return *this;
+}
+
+Diagram& Diagram::node(const Node& n, std::vector<std::string> in, std::vector<std::string> out) {
+  if (n.delay_samples == 0) return block(n.name, n.model, std::move(in), std::move(out));
+  if (in.size() != 1 || out.size() != 1) fail("delay '" + n.name + "' has one input and output");
+  const std::size_t before = nodes_.size();
+  delay(out.front(), n.delay_samples, in.front());
+  nodes_[before].name = n.name;
+  return *this;
+}
+
 Diagram& Diagram::sum(const std::string& out,
                       const std::vector<std::pair<double, std::string>>& terms) {
   if (terms.empty()) fail("sum '" + out + "' has no terms");
@@ -102,7 +128,9 @@ Diagram& Diagram::include(const Diagram& sub, const std::string& prefix,
     std::vector<std::string> out;
     for (const auto& s : node.inputs) in.push_back(rename(s));
     for (const auto& s : node.outputs) out.push_back(rename(s));
-    block(prefix + node.name, node.model, std::move(in), std::move(out));
+    Node renamed = node;
+    renamed.name = prefix + node.name;
+    this->node(renamed, std::move(in), std::move(out));
   }
   for (const auto& s : sub.applied_commands_) applied_command(rename(s));
   for (const auto& b : sub.back_calculations_) back_calculation(prefix + b.block, b.column);
@@ -154,7 +182,17 @@ StateSpace Diagram::linear_model(double period_s,
   int nu = 0;
   int ny = 0;
   for (const auto& node : nodes_) {
-    models.push_back(period_s > 0.0 ? discretize_zoh(node.model, period_s) : node.model);
+    if (node.delay_samples > 0) {
+      if (!(period_s > 0.0)) {
+        fail("'" + node.name + "' is a delay of " + std::to_string(node.delay_samples) +
+             " samples, which has no continuous-time model (use the discrete model)");
+      }
+      StateSpace shift = node.model;
+      shift.period_s = period_s;
+      models.push_back(std::move(shift));
+    } else {
+      models.push_back(period_s > 0.0 ? discretize_zoh(node.model, period_s) : node.model);
+    }
     nx += models.back().states();
     nu += models.back().inputs();
     ny += models.back().outputs();
@@ -301,7 +339,7 @@ Eigen::VectorXd saturation_feedback(const Diagram& diagram, const SignalTable& t
       for (auto& s : in) {
         if (std::find(applied.begin(), applied.end(), s) != applied.end()) s = fed;
       }
-      cut.block(node.name, node.model, std::move(in), node.outputs);
+      cut.node(node, std::move(in), node.outputs);
     }
     for (const auto& name : diagram.outputs()) cut.output(name);
     const StateSpace m = cut.linear_model(period_s);

@@ -25,6 +25,10 @@ class Diagram {
     StateSpace model;  ///< continuous time
     std::vector<std::string> inputs;
     std::vector<std::string> outputs;
+    /// 0 for a block. N > 0: a delay of N samples, y[k] = u[k - N], which has no continuous-time
+    /// model; `model` is then its shift register in samples (N states, no feedthrough), used as
+    /// it is by linear_model(period_s > 0).
+    int delay_samples = 0;
   };
 
   /// Declares an external input signal; inputs keep the order in which they are declared.
@@ -32,6 +36,14 @@ class Diagram {
   /// Adds a linear block; its inputs may name signals that are defined later (feedback).
   Diagram& block(const std::string& name, StateSpace continuous, std::vector<std::string> inputs,
                  std::vector<std::string> outputs);
+  /// Defines signal `out` = `in` delayed by `samples` (>= 1) periods, y[k] = u[k - samples]:
+  /// z^-samples, a sampled-data element (a drive that applies its target at the next SYNC) with
+  /// no continuous-time model, so only linear_model(period_s > 0) accepts a diagram with one.
+  Diagram& delay(const std::string& out, int samples, const std::string& in);
+  /// Adds a copy of `node` (a block or a delay) wired to `inputs` and `outputs`: what a
+  /// transformation of the diagram (a loop cut, a rerouted input) uses to rebuild it.
+  Diagram& node(const Node& node, std::vector<std::string> inputs,
+                std::vector<std::string> outputs);
   /// Defines signal `out` = sum of weight * signal over `terms`.
   Diagram& sum(const std::string& out, const std::vector<std::pair<double, std::string>>& terms);
   /// Defines signal `out` = k * `in`.
@@ -78,9 +90,9 @@ class Diagram {
   [[nodiscard]] const Node* find(const std::string& node_name) const;
 
   /// The interconnected linear system from inputs() to outputs(): continuous if period_s == 0,
-  /// else every block discretised by ZOH at period_s (the loop that DiagramRuntime runs).
-  /// Extra outputs may name any internal signal. Throws on undefined signals or algebraic loops
-  /// that cannot be solved.
+  /// else every block discretised by ZOH at period_s (the loop that DiagramRuntime runs) and every
+  /// delay as its shift register. Extra outputs may name any internal signal. Throws on undefined
+  /// signals, algebraic loops that cannot be solved, and a delay in continuous time.
   [[nodiscard]] StateSpace linear_model(double period_s = 0.0,
                                         const std::vector<std::string>& extra_outputs = {}) const;
 

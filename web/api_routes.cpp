@@ -156,16 +156,37 @@ void add_api_routes(Router& router, LabApi& lab) {
     q.offset = count_param(r, "offset", 0, 0, SIZE_MAX);
     return Response::json(lab.list_body(q));
   });
-  router.add(verb::post, "/api/v1/experiments", Role::operator_,
-             [&](const Request& r) { return ok(lab.submit(body_json(r), r.caller), 201); });
+  // Overriding the pre-run stability check is an admin's decision (DESIGN.md, issue 13): an
+  // operator's plan with "override_stability": true is refused before it is checked or queued,
+  // and so is an operator's rerun of an admin's overridden plan.
+  const auto require_override_role = [](const Request& r, const json::value& plan) {
+    const auto* o = plan.if_object();
+    const auto* v = o != nullptr ? o->if_contains("override_stability") : nullptr;
+    if (v != nullptr && v->is_bool() && v->as_bool() && r.role < Role::admin) {
+      throw ApiError(403, "forbidden",
+                     "override_stability: overriding the stability check needs the admin role",
+                     "override_stability");
+    }
+  };
+  router.add(verb::post, "/api/v1/experiments", Role::operator_, [&](const Request& r) {
+    json::value plan = body_json(r);
+    require_override_role(r, plan);
+    return ok(lab.submit(plan, r.caller), 201);
+  });
   router.add(verb::get, "/api/v1/experiments/{id}", Role::viewer,
              [&](const Request& r) { return ok(lab.get(id_of(r))); });
   router.add(verb::post, "/api/v1/experiments/{id}/cancel", Role::operator_,
              [&](const Request& r) { return ok(lab.cancel(id_of(r), r.caller)); });
   router.add(verb::post, "/api/v1/experiments/{id}/abort", Role::operator_,
              [&](const Request& r) { return ok(lab.abort(id_of(r), r.caller)); });
-  router.add(verb::post, "/api/v1/experiments/{id}/rerun", Role::operator_,
-             [&](const Request& r) { return ok(lab.rerun(id_of(r), r.caller), 201); });
+  router.add(verb::post, "/api/v1/experiments/{id}/rerun", Role::operator_, [&](const Request& r) {
+    const std::int64_t id = id_of(r);
+    const json::value original = lab.get(id);
+    if (const auto* plan = original.as_object().if_contains("plan")) {
+      require_override_role(r, *plan);
+    }
+    return ok(lab.rerun(id, r.caller), 201);
+  });
   router.add(verb::get, "/api/v1/experiments/{id}/samples", Role::viewer, [&](const Request& r) {
     const std::int64_t id = id_of(r);
     SampleQuery q;

@@ -19,7 +19,7 @@ Diagram joint_loop(const ControllerSpec& spec, const PlantParams& plant, double 
   require_non_negative("ke_ratio", options.ke_ratio);
   const Controller controller = make_controller(spec, plant, period_s);
   return joint_loop(controller.diagram(), plant, options.ke_ratio * nominal_ke(spec, plant),
-                    options.model);
+                    options.model, options.delay_periods);
 }
 
 StateSpace response(const Diagram& loop, const std::string& input, const std::string& output,
@@ -46,10 +46,10 @@ StateSpace response(const Diagram& loop, const std::string& input, const std::st
 }
 
 Diagram joint_loop(const Diagram& controller, const PlantParams& plant, double Ke_Nm_rad,
-                   const PlantModelOptions& model) {
+                   const PlantModelOptions& model, int delay_periods) {
   PlantModelOptions m = model;
   m.Ke_Nm_rad = Ke_Nm_rad;
-  const Diagram loop = close_loop(controller, two_inertia_model(plant, m), {});
+  const Diagram loop = close_loop(controller, two_inertia_model(plant, m), {}, delay_periods);
   return add_input(loop, "iq_ref_A", "tau_m_Nm", 1.0 / plant.Kt_Nm_A);
 }
 

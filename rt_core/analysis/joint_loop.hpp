@@ -28,6 +28,10 @@ struct JointLoopOptions {
   /// Plant model options besides K_e (sensor lags, current loop, damping); its Ke_Nm_rad is
   /// ignored and replaced by ke_ratio * K_en.
   PlantModelOptions model;
+  /// The rig's command delay N in control periods (transport and computation: the command of
+  /// tick k reaches the plant at tick k + N), z^-N between ctrl.iq_ref_A and the plant
+  /// (closed_loop.hpp). N > 0 has only a discrete model.
+  int delay_periods = 0;
 };
 
 /// K_en the controller is designed for: the spec's option "Ken_Nm_rad" where given, else the
@@ -50,8 +54,8 @@ StateSpace response(const Diagram& loop, const std::string& input, const std::st
                     double period_s = 0.0);
 
 /// The same for a controller diagram built elsewhere, around the plant with K_e = Ke_Nm_rad
-/// (model.Ke_Nm_rad is ignored).
+/// (model.Ke_Nm_rad is ignored), with the command delay of delay_periods periods.
 Diagram joint_loop(const Diagram& controller, const PlantParams& plant, double Ke_Nm_rad,
-                   const PlantModelOptions& model = {});
+                   const PlantModelOptions& model = {}, int delay_periods = 0);
 
 }  // namespace jointrig::analysis

@@ -27,7 +27,7 @@ Diagram reroute(const Diagram& d, const std::string& signal, const std::string& 
   for (const auto& node : d.nodes()) {
     std::vector<std::string> in = node.inputs;
     std::replace(in.begin(), in.end(), signal, replacement);
-    out.block(node.name, node.model, std::move(in), node.outputs);
+    out.node(node, std::move(in), node.outputs);
   }
   for (const auto& name : d.outputs()) out.output(name);
   return out;

@@ -27,7 +27,7 @@ Diagram cut_at(const Diagram& d, const std::string& signal) {
       ++dropped;
       continue;
     }
-    cut.block(node.name, node.model, node.inputs, node.outputs);
+    cut.node(node, node.inputs, node.outputs);
   }
   if (dropped != 1) throw std::invalid_argument("cut_at: no node defines '" + signal + "'");
   for (const auto& name : d.outputs()) cut.output(name);
