@@ -53,7 +53,11 @@ StabilityReport judge(const ControllerSpec& spec, const PlantParams& nominal,
   r.cut = cut_of(loop);
   const std::vector<double> grid =
       logspace(kGridMin_rad_s, std::numbers::pi / ts * (1.0 - 1e-9), kGridPoints);
-  const LoopMargins m = margins(open_loop(loop, r.cut, ts), grid);
+  const StateSpace l = open_loop(loop, r.cut, ts);
+  const PoleReport open = pole_report(l);
+  r.open_loop_max_abs_z = open.worst;
+  r.open_loop_unstable = !open.stable && !open.marginal;
+  const LoopMargins m = margins(l, grid);
   if (m.gain_margin) {
     r.gain_margin_dB = m.gain_margin->margin;
     r.gain_margin_omega_rad_s = m.gain_margin->omega_rad_s;
@@ -141,6 +145,7 @@ boost::json::object stability_json(const StabilityReport& r, const RigProfile& p
           {"Ken_Nm_rad", r.Ken_Nm_rad},
           {"ke_ratio", r.ke_ratio},
           {"cut", r.cut},
+          {"open_loop_max_abs_z", r.open_loop_max_abs_z},
           {"gain_margin_dB", opt(r.gain_margin_dB)},
           {"gain_margin_omega_rad_s", opt(r.gain_margin_omega_rad_s)},
           {"phase_margin_deg", opt(r.phase_margin_deg)},

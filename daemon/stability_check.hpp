@@ -47,7 +47,8 @@ struct StabilityReport {
 StabilityReport check_stability(const ExperimentPlan& plan, const RigProfile& profile);
 
 /// The report as JSON: {"verdict": "stable"|"marginal"|"unstable", "max_abs_z", "period_s",
-/// "delay_periods", "Ken_Nm_rad", "ke_ratio", "cut", "gain_margin_dB", ..., "summary"}.
+/// "delay_periods", "Ken_Nm_rad", "ke_ratio", "cut", "open_loop_max_abs_z", "gain_margin_dB", ...,
+/// "summary"}.
 boost::json::object stability_json(const StabilityReport& report, const RigProfile& profile);
 
 }  // namespace jointrig

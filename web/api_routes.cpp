@@ -31,6 +31,19 @@ std::int64_t id_of(const Request& r) {
   return id;
 }
 
+// Overriding the pre-run stability check is an admin's decision (issue 13): an operator's plan
+// with "override_stability": true is refused before it is checked or queued, and so is an
+// operator's rerun of an admin's overridden plan.
+void require_override_role(const Request& r, const json::value& plan) {
+  const auto* o = plan.if_object();
+  const auto* v = o != nullptr ? o->if_contains("override_stability") : nullptr;
+  if (v != nullptr && v->is_bool() && v->as_bool() && r.role < Role::admin) {
+    throw ApiError(403, "forbidden",
+                   "override_stability: overriding the stability check needs the admin role",
+                   "override_stability");
+  }
+}
+
 json::value body_json(const Request& r) {
   if (r.body.empty()) throw ApiError::bad_request("a JSON body is required", "body");
   boost::system::error_code ec;
@@ -156,18 +169,6 @@ void add_api_routes(Router& router, LabApi& lab) {
     q.offset = count_param(r, "offset", 0, 0, SIZE_MAX);
     return Response::json(lab.list_body(q));
   });
-  // Overriding the pre-run stability check is an admin's decision (DESIGN.md, issue 13): an
-  // operator's plan with "override_stability": true is refused before it is checked or queued,
-  // and so is an operator's rerun of an admin's overridden plan.
-  const auto require_override_role = [](const Request& r, const json::value& plan) {
-    const auto* o = plan.if_object();
-    const auto* v = o != nullptr ? o->if_contains("override_stability") : nullptr;
-    if (v != nullptr && v->is_bool() && v->as_bool() && r.role < Role::admin) {
-      throw ApiError(403, "forbidden",
-                     "override_stability: overriding the stability check needs the admin role",
-                     "override_stability");
-    }
-  };
   router.add(verb::post, "/api/v1/experiments", Role::operator_, [&](const Request& r) {
     json::value plan = body_json(r);
     require_override_role(r, plan);

@@ -2,6 +2,7 @@ file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cp
 add_executable(jointrig_bench ${BENCH_SOURCES})
 target_link_libraries(jointrig_bench PRIVATE jointrig::daemon jointrig::rigs jointrig::rt_core
                                              benchmark::benchmark_main jointrig::warnings)
+target_compile_definitions(jointrig_bench PRIVATE JOINTRIG_SOURCE_DIR_PATH="${PROJECT_SOURCE_DIR}")
 
 # The real-time loop's wake-up latency, run by scripts/bench-latency next to cyclictest.
 add_executable(jointrig_rt_latency rt_latency_main.cpp)

@@ -41,13 +41,18 @@ fs::path source_dir() {
 
 // errc_ltc with the seed's velocity loop (omega_n = 1000 rad/s, zeta = 1): unstable at 1 kHz with
 // one period of delay (max |z| = 2.0). The same controller without options takes the 1 kHz
-// profile's [design.errc_ltc] and is stable.
+// profile's [design.errc_ltc] and is stable. The rig's sensors are those of the analysed plant
+// (exact encoders and velocity): the realistic [sim] drive's velocity estimate, a backward
+// difference of the encoder angle, lags by half a period, which at 1 kHz the analysis does not
+// model and which makes the tuned loop trip on torsion_torque_limit (README: open).
 const char* const kSeedErrc = R"({"type":"step","controller":{"type":"errc_ltc",
   "options":{"omega_n_rad_s":1000,"zeta":1}},
-  "rig":{"environment":{"mode":"bilateral","Ke_Nm_rad":2592,"theta_c_rad":0}},
+  "rig":{"environment":{"mode":"bilateral","Ke_Nm_rad":2592,"theta_c_rad":0},
+         "sensors":{"encoder_counts":0,"load_encoder_counts":0,"velocity_filter_rad_s":0}},
   "duration_s":0.5,"reference":{"type":"step","amplitude":1.0,"start_s":0.05}})";
 const char* const kProfileErrc = R"({"type":"step","controller":{"type":"errc_ltc"},
-  "rig":{"environment":{"mode":"bilateral","Ke_Nm_rad":2592,"theta_c_rad":0}},
+  "rig":{"environment":{"mode":"bilateral","Ke_Nm_rad":2592,"theta_c_rad":0},
+         "sensors":{"encoder_counts":0,"load_encoder_counts":0,"velocity_filter_rad_s":0}},
   "duration_s":0.5,"reference":{"type":"step","amplitude":1.0,"start_s":0.05}})";
 
 void write_file(const std::string& path, const std::string& text) {
@@ -77,7 +82,7 @@ TEST(StabilityCheck, RefusesTheSeedGainsOnTheOneKilohertzProfileWithMarginsInThe
   EXPECT_TRUE(seed.refuses());
   EXPECT_GT(seed.max_abs_z, 1.9);
   for (const char* part : {"unstable", "largest |z| = 2", "GM", "PM", "command delay 1 period",
-                           "Ts = 0.001 s", "ctrl.loop_feedback"}) {
+                           "Ts = 0.001 s", "ctrl.loop_feedback", "open loop at"}) {
     EXPECT_NE(seed.summary.find(part), std::string::npos) << part << " in " << seed.summary;
   }
   const StabilityReport tuned = check(kProfileErrc, profile);

@@ -50,8 +50,13 @@ TEST(Profile, BuiltinProfilesLoadAndValidate) {
     const RigProfile p = load_profile(name);
     EXPECT_EQ(p.name, name);
     EXPECT_NO_THROW(p.plant.validate());
-    EXPECT_DOUBLE_EQ(p.period_s, 125e-6);
+    EXPECT_GT(p.period_s, 0.0);
   }
+  EXPECT_DOUBLE_EQ(load_profile("default").period_s, 125e-6);
+  EXPECT_DOUBLE_EQ(load_profile("printed").period_s, 125e-6);
+  EXPECT_EQ(load_profile("default").delay_periods, 0);
+  EXPECT_DOUBLE_EQ(load_profile("sim_1khz").period_s, 1e-3);
+  EXPECT_EQ(load_profile("sim_1khz").delay_periods, 1);
   EXPECT_DOUBLE_EQ(load_profile("printed").plant.Jl_kgm2, 0.16);
 }
 
@@ -87,7 +92,7 @@ TEST(Profile, UnknownKeyIsNamed) {
 // A misspelt table is named as unknown (with the file), not reported as the first key it hides.
 TEST(Profile, MisspeltTableIsNamedAsUnknown) {
   expect_error(std::regex_replace(default_text(), std::regex("\\[limits\\]"), "[limitz]"),
-               "test.toml: limitz: unknown table (known tables: rig, plant, limits, sim)");
+               "test.toml: limitz: unknown table (known tables: rig, plant, limits, sim, design)");
   expect_error("stray = 1\n" + default_text(), "test.toml: stray: unknown key");
 }
 

@@ -68,8 +68,11 @@ TEST(SimDelay, WriteWithDelayDoesNotAllocate) {
 }
 
 // Growth rate per tick of |tau_s| after a one-tick load disturbance, closed loop on the ideal
-// simulated rig of the nominal plant (bilateral K_e = K_en) with the profile's delay.
-double simulated_growth_per_tick(const ControllerSpec& spec, const RigProfile& p) {
+// simulated rig of the nominal plant (bilateral K_e = K_en) with the profile's delay: the slope of
+// log max |tau_s| over two windows. `expected` (the analysis' log max |z|) only places the
+// windows, early enough for a fast-growing loop to stay finite and late enough for the slowest
+// to have risen out of its transient.
+double simulated_growth_per_tick(const ControllerSpec& spec, const RigProfile& p, double expected) {
   SimConfig c = SimConfig::nominal(p.plant);
   c.command_delay_periods = p.delay_periods;
   SimRig rig(c, p.period_s);
@@ -78,8 +81,11 @@ double simulated_growth_per_tick(const ControllerSpec& spec, const RigProfile& p
   Sensors s;
   constexpr int kTicks = 3000;
   constexpr int kWindow = 200;
+  const bool fast = expected > 0.05;
+  const int k1 = fast ? 100 : 1000;
+  const int k2 = fast ? 200 : kTicks - kWindow;
   std::vector<double> tau(kTicks);
-  for (int k = 0; k < kTicks; ++k) {
+  for (int k = 0; k < k2 + kWindow; ++k) {
     (void)rig.read(s);
     tau[static_cast<std::size_t>(k)] = std::abs(s.tau_s_Nm);
     const double iq = ctrl.step(s, 0.0);
@@ -88,8 +94,6 @@ double simulated_growth_per_tick(const ControllerSpec& spec, const RigProfile& p
   const auto peak = [&](int from) {
     return *std::max_element(tau.begin() + from, tau.begin() + from + kWindow);
   };
-  const int k1 = 1000;
-  const int k2 = kTicks - kWindow;
   return (std::log(peak(k2)) - std::log(peak(k1))) / (k2 - k1);
 }
 
@@ -105,7 +109,7 @@ TEST(SimDelay, SimulatedRigAgreesWithTheDiscreteAnalysisWithDelay) {
       const auto poles = analysis::pole_report(
           analysis::joint_loop(spec, p.plant, p.period_s, o).linear_model(p.period_s));
       const double predicted = std::log(poles.worst);  // per tick
-      const double measured = simulated_growth_per_tick(spec, p);
+      const double measured = simulated_growth_per_tick(spec, p, predicted);
       const std::string what =
           std::string(type) + (profile_options ? " with the profile's options" : " (seed)");
       // The seed's loops are unstable with the delay, the profile's are not (issue 13).
