@@ -1,8 +1,11 @@
-// jointrig run PLAN.json [--out DIR] [--hdf5 FILE] [--profile P]
+// jointrig run PLAN.json [--out DIR] [--hdf5 FILE] [--profile P] [--override-stability]
 // Runs one experiment offline on the simulated rig, as fast as possible; prints its metrics and,
 // with --out, writes DIR/samples.csv and DIR/metrics.json; with --hdf5, every channel of every
-// tick to FILE (daemon/hdf5_export.hpp). A bad plan exits 2 and writes nothing; a failed verdict
-// (a trip, an early end, an unstable point, a failed expectation) exits 1.
+// tick to FILE (daemon/hdf5_export.hpp). A bad plan exits 2 and writes nothing, and so does a
+// plan whose loop is unstable on the profile's discrete model with its delay (the daemon's
+// pre-run check, daemon/stability_check.hpp), unless --override-stability (or the plan's
+// "override_stability": true) runs it anyway. A failed verdict (a trip, an early end, an
+// unstable point, a failed expectation) exits 1.
 
 #include <cctype>
 #include <cstdio>
@@ -15,6 +18,7 @@
 #include "daemon/experiment_run.hpp"
 #include "daemon/hdf5_export.hpp"
 #include "daemon/plan.hpp"
+#include "daemon/stability_check.hpp"
 #include "web/json_text.hpp"
 
 namespace jointrig::cli {
@@ -26,6 +30,7 @@ struct RunArgs {
   std::string out;
   std::string hdf5;
   std::string profile = "default";
+  bool override_stability = false;
 };
 
 std::string text(const boost::json::value& v) {
@@ -77,14 +82,24 @@ Verb add_run(CLI::App& app, const Common& common) {
   cmd->add_option("--hdf5", args->hdf5, "HDF5 file for every channel of every tick");
   cmd->add_option("--profile", args->profile, "Builtin profile name or TOML path")
       ->capture_default_str();
+  cmd->add_flag("--override-stability", args->override_stability,
+                "Run even if the loop is unstable on the profile's discrete model with its delay");
   return [args, &common]() {
     std::ifstream in(args->plan);
     if (!in) throw FieldError("plan", args->plan + ": cannot read the plan");
     std::stringstream text;
     text << in.rdbuf();
     const RigProfile profile = load_profile(args->profile);
-    const auto plan = parse_plan(text.str());
+    const auto plan = for_profile(parse_plan(text.str()), profile);
     check_plan(*plan, profile);
+    const StabilityReport stability = check_stability(*plan, profile);
+    if (stability.refuses()) {
+      if (!args->override_stability && !plan->override_stability) {
+        throw BadInput("controller", "stability: " + stability.summary +
+                                         " (--override-stability runs it anyway)");
+      }
+      std::cerr << "jointrig: stability check overridden: " << stability.summary << "\n";
+    }
     const ExperimentResult result = run_experiment(*plan, profile);
     const boost::json::object doc = result_document(*plan, profile, result);
     if (!args->hdf5.empty()) {
