@@ -12,6 +12,7 @@
 #include "daemon/token_store.hpp"
 #include "rigs/profile.hpp"
 #include "web/api_error.hpp"
+#include "web/json_text.hpp"
 
 namespace jointrig {
 namespace {
@@ -159,8 +160,8 @@ TEST(LabService, SubmitAtTheCapIs409QueueFullAndChangesNothing) {
   EXPECT_EQ(fx.published.size(), broadcasts);
   EXPECT_EQ(fx.store.revision(), revision);
   const auto q = fx.lab.queue().as_object();
-  EXPECT_EQ(q.at("length").as_int64(), 2);
-  EXPECT_EQ(q.at("max_queued").as_int64(), 2);
+  EXPECT_EQ(q.at("length").to_number<std::int64_t>(), 2);
+  EXPECT_EQ(q.at("max_queued").to_number<std::int64_t>(), 2);
   EXPECT_EQ(q.at("order").as_array().size(), 2u);
 
   fx.lab.cancel(first, "alice");        // final now, and a slot frees
@@ -183,7 +184,7 @@ struct SubmitCost {
 SubmitCost submit_cost(QueueFixture& fx) {
   const auto rows = fx.store.experiment_rows_read();
   const auto messages = fx.published.size();
-  const auto answer = web::json_text(fx.lab.submit(step_plan(), "alice"));
+  const auto answer = json_text(fx.lab.submit(step_plan(), "alice"));
   SubmitCost c;
   c.rows_read = fx.store.experiment_rows_read() - rows;
   for (std::size_t i = messages; i < fx.published.size(); ++i) {
@@ -207,12 +208,12 @@ TEST(LabService, ASubmitsWorkIsIndependentOfTheQueueLength) {
   EXPECT_LE(full.broadcast_bytes, empty.broadcast_bytes + 8);
   EXPECT_LE(full.answer_bytes, empty.answer_bytes + 8);
   const auto message = boost::json::parse(fx.published.back()).as_object();
-  EXPECT_EQ(message.at("type").as_string(), "queue");
-  EXPECT_EQ(message.at("event").as_string(), "submitted");
+  EXPECT_EQ(std::string(message.at("type").as_string()), "queue");
+  EXPECT_EQ(std::string(message.at("event").as_string()), "submitted");
   const auto& q = message.at("queue").as_object();
   EXPECT_FALSE(q.contains("order"));
-  EXPECT_EQ(q.at("length").as_int64(), 3002);
-  EXPECT_EQ(q.at("max_queued").as_int64(), 5000);
+  EXPECT_EQ(q.at("length").to_number<std::int64_t>(), 3002);
+  EXPECT_EQ(q.at("max_queued").to_number<std::int64_t>(), 5000);
 }
 
 }  // namespace

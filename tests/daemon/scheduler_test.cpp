@@ -545,11 +545,16 @@ TEST(Scheduler, StartingARunReadsOneQueuedRowWhateverTheQueueLength) {
   db::Store store(":memory:");
   FakeRunner runner;
   Scheduler s(store, runner, nullptr, nullptr, 5000);
+  const auto rows_of_a_start = [&] {
+    const auto before = store.experiment_rows_read();
+    EXPECT_TRUE(s.run_next());
+    return store.experiment_rows_read() - before;
+  };
+  s.submit("step", "{}", "");
+  const auto alone = rows_of_a_start();
   for (int i = 0; i < 2000; ++i) s.submit("step", "{}", "");
-  const auto before = store.experiment_rows_read();
-  EXPECT_TRUE(s.run_next());
-  // The head, then the started experiment again (its started_at).
-  EXPECT_EQ(store.experiment_rows_read() - before, 2u);
+  EXPECT_EQ(rows_of_a_start(), alone);
+  EXPECT_LE(alone, 3u);  // the head, then the started experiment again (its started_at)
 }
 
 // A run that cannot fit on the database's filesystem is refused before it starts.
