@@ -192,7 +192,11 @@ async function resultPages(page, pageErrors) {
     await check(`result page of ${x.file} (${x.plan.type})`, async () => {
       const e = await final(ids[x.file]);
       await page.goto(`${base}/#/results/${e.id}`);
-      await page.waitForSelector('main[data-ready="true"]', { timeout: within(20000) });
+      // What the user must never see is checked first, so that its report names it.
+      const ready = await page.waitForSelector('main[data-ready="true"]', { timeout: within(20000) }).then(() => true, () => false);
+      const seen = await pageProblems(page);
+      if (!ready) { await shot(page, `result-${name}`); throw new Error(['the page never finished loading', ...seen].join(' | ')); }
+      if (seen.length) { await shot(page, `result-${name}`); throw new Error(seen.join(' | ')); }
       const want = EXPECT[x.plan.type] || { testids: [] };
       for (const t of ['verdict-status', 'metrics-table', ...want.testids]) await page.waitForSelector(tid(t), { timeout: within(5000) });
       for (const [plot, res] of Object.entries(want.labels || {})) {
