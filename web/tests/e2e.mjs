@@ -111,6 +111,7 @@ async function colouredPixels(page, selector) {
 
 
 const FAST = process.env.E2E_FAST === '1';
+let daemonKilled = false;
 
 // Every example plan's result page, on a second daemon in fast mode (EXAMPLES_URL): submitted
 // through the API, opened when final, and checked for what a user must never see.
@@ -356,6 +357,7 @@ async function staleState(page) {
     await page.goto(`${base}/#/queue`);
     await page.waitForSelector(`${tid('supervisor-state')}[data-state="ok"]`, { timeout: within(10000) });
     await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(10000) });
+    daemonKilled = true;
     process.kill(pid, 'SIGKILL');
     await page.waitForSelector(`${tid('supervisor-state')}[data-state="unknown"]`, { timeout: within(10000) });
     await page.waitForSelector(`${tid('queue-status')}[data-state="unknown"]`, { timeout: within(5000) });
@@ -405,7 +407,12 @@ async function main() {
   page.setDefaultTimeout(15000);
   const pageErrors = [];
   page.on('pageerror', (e) => pageErrors.push(`pageerror: ${e.message}`));
-  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
+  page.on('console', (m) => {
+    if (m.type() !== 'error') return;
+    // After the stale check killed its daemon, the page's reconnects fail: expected.
+    if (daemonKilled && /WebSocket connection to .* failed|ERR_CONNECTION_REFUSED/.test(m.text())) return;
+    pageErrors.push(`console: ${m.text()}`);
+  });
 
   if (process.env.E2E_ONLY === 'results') {  // iterating: the examples daemon's checks only
     await resultPages(page, pageErrors);
