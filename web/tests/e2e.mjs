@@ -497,6 +497,13 @@ async function main() {
     const name = await page.$(`${form} [data-testid="field-name"]`);
     if (name) await name.fill(`e2e backdrive ${new Date().toISOString()}`);
     await fillIfEmpty('input[type="text"][data-testid="field-controller.type"]', 'ttc_mnc');
+    // The daemon's schema makes the controller a drop-down of its enum.
+    const ctrl = await page.$(`${form} select[data-testid="field-controller.type"]`);
+    if (ctrl) {
+      const v = await ctrl.evaluate((s) => [...s.options].find((o) => o.textContent.trim() === 'ttc_mnc')?.value ?? null);
+      if (v === null) throw new Error('no ttc_mnc in the controller drop-down');
+      await ctrl.selectOption(v);
+    }
     const duration = await page.$(`${form} input[type="number"][data-testid="field-duration_s"]`);
     if (duration) await duration.fill('4');
     // The example's free load (a unilateral wall has no analytic response to compare with),
