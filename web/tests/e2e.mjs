@@ -111,6 +111,7 @@ async function colouredPixels(page, selector) {
 
 
 const FAST = process.env.E2E_FAST === '1';
+let daemonKilled = false;
 
 // Every example plan's result page, on a second daemon in fast mode (EXAMPLES_URL): submitted
 // through the API, opened when final, and checked for what a user must never see.
@@ -192,7 +193,11 @@ async function resultPages(page, pageErrors) {
     await check(`result page of ${x.file} (${x.plan.type})`, async () => {
       const e = await final(ids[x.file]);
       await page.goto(`${base}/#/results/${e.id}`);
-      await page.waitForSelector('main[data-ready="true"]', { timeout: within(20000) });
+      // What the user must never see is checked first, so that its report names it.
+      const ready = await page.waitForSelector('main[data-ready="true"]', { timeout: within(20000) }).then(() => true, () => false);
+      const seen = await pageProblems(page);
+      if (!ready) { await shot(page, `result-${name}`); throw new Error(['the page never finished loading', ...seen].join(' | ')); }
+      if (seen.length) { await shot(page, `result-${name}`); throw new Error(seen.join(' | ')); }
       const want = EXPECT[x.plan.type] || { testids: [] };
       for (const t of ['verdict-status', 'metrics-table', ...want.testids]) await page.waitForSelector(tid(t), { timeout: within(5000) });
       for (const [plot, res] of Object.entries(want.labels || {})) {
@@ -352,6 +357,7 @@ async function staleState(page) {
     await page.goto(`${base}/#/queue`);
     await page.waitForSelector(`${tid('supervisor-state')}[data-state="ok"]`, { timeout: within(10000) });
     await page.waitForSelector(`${tid('ws-status')}[data-state="open"]`, { timeout: within(10000) });
+    daemonKilled = true;
     process.kill(pid, 'SIGKILL');
     await page.waitForSelector(`${tid('supervisor-state')}[data-state="unknown"]`, { timeout: within(10000) });
     await page.waitForSelector(`${tid('queue-status')}[data-state="unknown"]`, { timeout: within(5000) });
@@ -401,7 +407,12 @@ async function main() {
   page.setDefaultTimeout(15000);
   const pageErrors = [];
   page.on('pageerror', (e) => pageErrors.push(`pageerror: ${e.message}`));
-  page.on('console', (m) => { if (m.type() === 'error') pageErrors.push(`console: ${m.text()}`); });
+  page.on('console', (m) => {
+    if (m.type() !== 'error') return;
+    // After the stale check killed its daemon, the page's reconnects fail: expected.
+    if (daemonKilled && /WebSocket connection to .* failed|ERR_CONNECTION_REFUSED/.test(m.text())) return;
+    pageErrors.push(`console: ${m.text()}`);
+  });
 
   if (process.env.E2E_ONLY === 'results') {  // iterating: the examples daemon's checks only
     await resultPages(page, pageErrors);
@@ -486,6 +497,13 @@ async function main() {
     const name = await page.$(`${form} [data-testid="field-name"]`);
     if (name) await name.fill(`e2e backdrive ${new Date().toISOString()}`);
     await fillIfEmpty('input[type="text"][data-testid="field-controller.type"]', 'ttc_mnc');
+    // The daemon's schema makes the controller a drop-down of its enum.
+    const ctrl = await page.$(`${form} select[data-testid="field-controller.type"]`);
+    if (ctrl) {
+      const v = await ctrl.evaluate((s) => [...s.options].find((o) => o.textContent.trim() === 'ttc_mnc')?.value ?? null);
+      if (v === null) throw new Error('no ttc_mnc in the controller drop-down');
+      await ctrl.selectOption(v);
+    }
     const duration = await page.$(`${form} input[type="number"][data-testid="field-duration_s"]`);
     if (duration) await duration.fill('4');
     // The example's free load (a unilateral wall has no analytic response to compare with),
