@@ -26,7 +26,7 @@ Verb add_queue(CLI::App& app, const Common& common) {
     }
     const json::object& queue = q.as_object();
     const auto describe = [&](const json::value& id) {
-      const std::string context = "experiment " + json::serialize(id);
+      std::string context = "experiment " + json::serialize(id);
       const json::value e =
           expect_json(http.get("/api/v1/experiments/" + json::serialize(id)), context);
       if (!e.is_object()) return context;
