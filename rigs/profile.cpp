@@ -68,11 +68,12 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
   TomlReader r(root, source);
   // A misspelt table ([limitz]) is reported as what it is, before the keys it hides from their
   // table are reported missing.
-  static constexpr std::array<std::string_view, 4> kTables = {"rig", "plant", "limits", "sim"};
+  static constexpr std::array<std::string_view, 5> kTables = {"rig", "plant", "limits", "sim",
+                                                              "can"};
   for (const auto& [key, node] : root) {
     if (std::find(kTables.begin(), kTables.end(), key.str()) != kTables.end()) continue;
     r.fail(std::string(key.str()), std::string(node.is_table() ? "unknown table" : "unknown key") +
-                                       " (known tables: rig, plant, limits, sim)");
+                                       " (known tables: rig, plant, limits, sim, can)");
   }
   RigProfile p;
   p.source = source;
@@ -102,6 +103,17 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
     r.fail("limits.load_angle_min_rad", "must be below limits.load_angle_max_rad");
   }
   read_sim(r, p);
+  p.has_can = r.has("can");
+  if (p.has_can) {
+    p.can = read_can_config(r, p.period_s, k.Kt_Nm_A);
+    r.finish();
+    try {
+      check_bus_budget(p.can, p.period_s);
+    } catch (const ProfileError& e) {
+      throw ProfileError(p.source + ": " + e.what(), e.field());
+    }
+    return p;
+  }
   r.finish();
   return p;
 }

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "rigs/can_config.hpp"
 #include "rigs/sim_config.hpp"
 #include "rt_core/field_error.hpp"
 #include "rt_core/limits.hpp"
@@ -26,6 +27,10 @@ struct RigProfile {
   /// rig of the nominal plant (SimConfig::nominal); has_sim says whether the table was there.
   SimConfig sim;
   bool has_sim = false;
+  /// [can], optional: how the CAN rig (rigs/can_rig.hpp) reaches this joint's devices;
+  /// has_can says whether the table was there. Its bus budget is checked at load.
+  CanConfig can;
+  bool has_can = false;
 };
 
 /// Thrown for any invalid profile; what() names the file and the key, field() the key where one

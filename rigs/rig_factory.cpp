@@ -3,6 +3,7 @@
 #include <map>
 #include <stdexcept>
 
+#include "rigs/can_rig.hpp"
 #include "rigs/sim_bench.hpp"
 #include "rt_core/rt_loop.hpp"
 
@@ -12,9 +13,12 @@ namespace {
 
 std::map<std::string, RigMaker>& makers() {
   static std::map<std::string, RigMaker> m = {
-      {"sim", [](const RigProfile& p) -> std::unique_ptr<Rig> {
+      {"sim",
+       [](const RigProfile& p) -> std::unique_ptr<Rig> {
          return std::make_unique<SimBench>(p.sim, p.period_s);
-       }}};
+       }},
+      {"can", [](const RigProfile& p) { return make_can_rig(p); }},
+      {"can-emulated", [](const RigProfile& p) { return make_emulated_can_rig(p); }}};
   return m;
 }
 

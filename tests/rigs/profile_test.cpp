@@ -50,7 +50,8 @@ TEST(Profile, BuiltinProfilesLoadAndValidate) {
     const RigProfile p = load_profile(name);
     EXPECT_EQ(p.name, name);
     EXPECT_NO_THROW(p.plant.validate());
-    EXPECT_DOUBLE_EQ(p.period_s, 125e-6);
+    // The seed's 8 kHz, except on the CAN profiles, whose bus carries 1 kHz.
+    EXPECT_DOUBLE_EQ(p.period_s, p.has_can ? 1e-3 : 125e-6) << name;
   }
   EXPECT_DOUBLE_EQ(load_profile("printed").plant.Jl_kgm2, 0.16);
 }
@@ -87,7 +88,7 @@ TEST(Profile, UnknownKeyIsNamed) {
 // A misspelt table is named as unknown (with the file), not reported as the first key it hides.
 TEST(Profile, MisspeltTableIsNamedAsUnknown) {
   expect_error(std::regex_replace(default_text(), std::regex("\\[limits\\]"), "[limitz]"),
-               "test.toml: limitz: unknown table (known tables: rig, plant, limits, sim)");
+               "test.toml: limitz: unknown table (known tables: rig, plant, limits, sim, can)");
   expect_error("stray = 1\n" + default_text(), "test.toml: stray: unknown key");
 }
 
