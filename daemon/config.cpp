@@ -168,7 +168,9 @@ DaemonConfig load_config(const std::string& path) {
 
 void add_daemon_options(CLI::App& app, DaemonOptions& o) {
   app.add_option("--config", o.config_path, "TOML configuration file");
-  app.add_option("--rig", o.rig, "Rig: sim");
+  app.add_option("--rig", o.rig, "Rig: sim, can (the profile's [can] bus), can-emulated");
+  app.add_flag("--emulate", o.emulate,
+               "With --rig can: the CAN devices emulated in this process over a socket pair");
   app.add_option("--profile", o.profile, "Rig profile: a builtin name or a file");
   app.add_option("--db", o.database_path, "SQLite database file");
   app.add_option("--http", o.http_address, "HTTP address host:port");
@@ -186,6 +188,10 @@ DaemonConfig resolve_config(const DaemonOptions& o) {
   if (o.rig) {
     check_rig(*o.rig, "--rig");
     c.rig = *o.rig;
+  }
+  if (o.emulate) {
+    if (c.rig != "can") throw ConfigError("--emulate: only with --rig can (got '" + c.rig + "')");
+    c.rig = "can-emulated";
   }
   if (o.profile) {
     if (o.profile->empty()) throw ConfigError("--profile: must not be empty");

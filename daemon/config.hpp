@@ -92,10 +92,13 @@ struct DaemonOptions {
   std::string config_path;
   std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace, rt_setup;
   std::optional<int> rt_priority, rt_cpu;
+  /// --emulate: with --rig can, the device emulators in this process over a socket pair
+  /// (rig kind "can-emulated", rigs/can_emulator.hpp).
+  bool emulate = false;
 };
 
 /// Registers --config, --rig, --profile, --db, --http, --auth, --rt-priority, --rt-cpu, --pace,
-/// --rt-setup.
+/// --rt-setup, --emulate.
 void add_daemon_options(CLI::App& app, DaemonOptions& options);
 /// The file (if --config was given) with the options applied. Throws ConfigError, also for
 /// http.auth = "none" on an address that is not loopback.

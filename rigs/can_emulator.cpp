@@ -3,6 +3,9 @@
 #include <linux/can/error.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <thread>
 #include <cmath>
 #include <deque>
 #include <numbers>
@@ -50,13 +53,14 @@ struct CanEmulator::Impl {
   };
 
   Impl(const RigProfile& p, std::unique_ptr<CanTransport> b)
-      : profile(p), cfg(p.can), bus(std::move(b)), plant(p.sim, p.period_s) {
+      : profile(p), cfg(p.can), bus(std::move(b)),
+        plant(std::make_unique<SimRig>(p.sim, p.period_s)) {
     joint.cfg = &cfg.joint;
     joint.is_joint = true;
     dist.cfg = &cfg.disturbance;
-    plant.configure();
-    plant.activate();
-    (void)plant.read(sample);
+    plant->configure();
+    plant->activate();
+    (void)plant->read(sample);
     const std::int64_t now = monotonic_ns();
     joint.last_command_ns = dist.last_command_ns = master_heartbeat_ns = now;
   }
@@ -64,7 +68,7 @@ struct CanEmulator::Impl {
   RigProfile profile;
   CanConfig cfg;
   std::unique_ptr<CanTransport> bus;
-  SimRig plant;
+  std::unique_ptr<SimRig> plant;
   Sensors sample;
   Device joint;
   Device dist;
@@ -157,13 +161,30 @@ struct CanEmulator::Impl {
     owner->joint_enabled_.store(joint.enabled());
     owner->dist_enabled_.store(dist.enabled());
     owner->joint_torque_.store(joint.torque_Nm());
-    (void)plant.write(a);
-    (void)plant.read(sample);
+    if (SimRig* fresh = owner->pending_plant_.exchange(nullptr)) {
+      plant.reset(fresh);  // a run's plant, from its first period on
+    }
+    (void)plant->write(a);
+    (void)plant->read(sample);
     owner->periods_.fetch_add(1);
   }
 
+  void event(const std::string& text) {
+    if (owner->event_) owner->event_(text);
+  }
+
   void stop_drive(Device& d, bool timeout) {
-    if (timeout) owner->hb_timeouts_.fetch_add(1);
+    if (timeout) {
+      owner->hb_timeouts_.fetch_add(1);
+      const std::int64_t last = d.cfg->codec == Codec::cia402 ? master_heartbeat_ns : d.last_command_ns;
+      char line[160];
+      std::snprintf(line, sizeof line,
+                    "%s drive (node %u) stopped: %s after %.1f ms of silence (timeout %.1f ms)",
+                    d.is_joint ? "joint" : "disturbance", d.cfg->node_id,
+                    d.cfg->codec == Codec::cia402 ? "heartbeat consumer timeout" : "watchdog",
+                    (monotonic_ns() - last) / 1e6, d.cfg->heartbeat_timeout_s * 1e3);
+      event(line);
+    }
     if (d.cfg->codec == Codec::cia402) {
       if (d.state == cia402::DriveState::operation_enabled) d.state = cia402::DriveState::fault;
     } else {
@@ -316,9 +337,20 @@ struct CanEmulator::Impl {
     }
   }
 
-  void loop(const std::atomic<bool>& stop) {
+  void loop(const std::atomic<bool>& stop, bool exit_when_orphaned) {
     CanFrame f;
-    while (!stop.load(std::memory_order_acquire) && bus->connected()) {
+    bool told = false;
+    while (!stop.load(std::memory_order_acquire)) {
+      if (!bus->connected()) {
+        if (!told) {
+          event("the bus master is gone; the devices run on");
+          told = true;
+        }
+        housekeeping();
+        if (exit_when_orphaned && !joint.enabled() && !dist.enabled()) return;
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        continue;
+      }
       (void)bus->wait(monotonic_ns() + 2'000'000);
       if (owner->faults().frozen.load()) {
         while (bus->receive(f)) {
@@ -338,11 +370,17 @@ CanEmulator::CanEmulator(const RigProfile& profile, std::unique_ptr<CanTransport
 
 CanEmulator::~CanEmulator() {
   stop();
+  delete pending_plant_.exchange(nullptr);
+}
+
+bool CanEmulator::hand_plant(SimRig* plant) noexcept {
+  SimRig* expected = nullptr;
+  return pending_plant_.compare_exchange_strong(expected, plant);
 }
 
 void CanEmulator::start() {
   stop_.store(false);
-  thread_ = std::thread([this] { impl_->loop(stop_); });
+  thread_ = std::thread([this] { impl_->loop(stop_, false); });
 }
 
 void CanEmulator::stop() {
@@ -351,7 +389,7 @@ void CanEmulator::stop() {
 }
 
 void CanEmulator::run(const std::atomic<bool>& stop_flag) {
-  impl_->loop(stop_flag);
+  impl_->loop(stop_flag, true);
 }
 
 }  // namespace jointrig

@@ -13,11 +13,14 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <string>
 #include <thread>
 
 #include "rigs/can_transport.hpp"
 #include "rigs/profile.hpp"
+#include "rigs/sim_rig.hpp"
 
 namespace jointrig {
 
@@ -44,10 +47,19 @@ class CanEmulator {
   /// Runs the devices on a thread of their own until stop() or destruction.
   void start();
   void stop();
-  /// Runs on the calling thread until the peer goes or `stop_flag` is set (`jointrig emulate`).
+  /// Runs on the calling thread until `stop_flag` is set, or until the peer has gone and every
+  /// drive has stopped (`jointrig emulate`): a bus whose master died keeps its devices running
+  /// until their heartbeat consumer or watchdog stops them.
   void run(const std::atomic<bool>& stop_flag);
+  /// Called on the emulator's thread for every event worth a line ("joint drive stopped:
+  /// heartbeat timeout after 52.1 ms of silence"). Set before start()/run().
+  void on_event(std::function<void(const std::string&)> f) { event_ = std::move(f); }
 
   CanFaults& faults() noexcept { return faults_; }
+  /// Any thread: the plant to put behind the devices at the next period (a run's fresh plant,
+  /// configured and activated). Takes ownership and returns true, unless another plant is still
+  /// waiting (false: the caller keeps it). Lock-free, allocation-free.
+  bool hand_plant(SimRig* plant) noexcept;
   /// Periods the plant has advanced.
   [[nodiscard]] std::uint64_t periods() const noexcept { return periods_.load(); }
   /// Whether each drive is producing torque (enabled and not stopped).
@@ -63,6 +75,7 @@ class CanEmulator {
   struct Impl;
 
  private:
+  std::function<void(const std::string&)> event_;
   std::unique_ptr<Impl> impl_;
   CanFaults faults_;
   std::thread thread_;
@@ -73,6 +86,7 @@ class CanEmulator {
   std::atomic<double> joint_torque_{0.0};
   std::atomic<std::uint64_t> stops_{0};
   std::atomic<std::uint64_t> hb_timeouts_{0};
+  std::atomic<SimRig*> pending_plant_{nullptr};
 };
 
 }  // namespace jointrig

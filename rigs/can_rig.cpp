@@ -10,6 +10,7 @@
 
 #include "rigs/can_emulator.hpp"
 #include "rigs/odrive_can.hpp"
+#include "rigs/sim_rig.hpp"
 
 namespace jointrig {
 
@@ -49,6 +50,7 @@ CanRig::CanRig(const RigProfile& profile, Opener open)
     throw FieldError("can", profile.source + ": the CAN rig needs a [can] section in the profile");
   }
   cfg_ = profile.can;
+  sim_ = profile.sim;
   bus_load_ = bus_budget(cfg_, period_s_).load;
   joint_.cfg = &cfg_.joint;
   joint_.is_joint = true;
@@ -446,6 +448,40 @@ void CanRig::activate() {
   stop_sent_ = false;
 }
 
+void CanRig::attach(std::shared_ptr<CanEmulator> emulator) {
+  emulator_ = std::move(emulator);
+}
+
+namespace {
+class EmulatedRunState final : public RigRunState {
+ public:
+  explicit EmulatedRunState(std::unique_ptr<SimRig> plant) : plant_(std::move(plant)) {}
+  [[nodiscard]] std::uint64_t seed() const override {
+    return plant_ ? plant_->config().seed : seed_;
+  }
+  std::unique_ptr<SimRig>& plant() noexcept { return plant_; }
+  std::uint64_t seed_ = 0;
+
+ private:
+  std::unique_ptr<SimRig> plant_;
+};
+}  // namespace
+
+std::unique_ptr<RigRunState> CanRig::prepare_run(std::span<const RigSetting> settings) const {
+  if (!emulator_) return Rig::prepare_run(settings);  // hardware: every setting refused
+  auto plant = std::make_unique<SimRig>(with_settings(sim_, settings), period_s_);
+  plant->configure();
+  plant->activate();
+  return std::make_unique<EmulatedRunState>(std::move(plant));
+}
+
+void CanRig::begin_run(std::unique_ptr<RigRunState>& state) noexcept {
+  if (!state || !emulator_) return;
+  auto& s = static_cast<EmulatedRunState&>(*state);  // only prepare_run() makes them
+  s.seed_ = s.plant()->config().seed;
+  if (emulator_->hand_plant(s.plant().get())) (void)s.plant().release();
+}
+
 std::unique_ptr<Rig> make_can_rig(const RigProfile& profile) {
   return std::make_unique<CanRig>(profile, [](CanRig& rig) -> std::unique_ptr<CanTransport> {
     const CanConfig& c = rig.config();
@@ -461,7 +497,7 @@ std::unique_ptr<Rig> make_emulated_can_rig(const RigProfile& profile) {
     auto [rig_end, device_end] = seqpacket_pair(profile.can.fd);
     auto emulator = std::make_shared<CanEmulator>(profile, std::move(device_end));
     emulator->start();
-    rig.attach(emulator);
+    rig.attach(std::move(emulator));
     return std::move(rig_end);
   });
 }

@@ -58,6 +58,8 @@ struct CanRigHealth {
   std::atomic<std::uint32_t> last_wait_ns{0};  ///< how long the last read() waited
 };
 
+class CanEmulator;
+
 class CanRig final : public Rig {
  public:
   /// Opens the rig's end of the bus (at configure()).
@@ -84,8 +86,13 @@ class CanRig final : public Rig {
   /// What the last read() saw of each drive (for `rig check` and messages).
   [[nodiscard]] cia402::DriveState joint_state() const noexcept { return joint_.state; }
   [[nodiscard]] cia402::DriveState disturbance_state() const noexcept { return disturbance_.state; }
-  /// Keeps something alive as long as the rig (the in-process emulators).
-  void attach(std::shared_ptr<void> keep_alive) { keep_alive_ = std::move(keep_alive); }
+  /// The in-process emulators (kind "can-emulated"), kept alive as long as the rig. With them, a
+  /// plan's rig settings ("environment.mode") configure the plant behind the devices, as on the
+  /// simulated rig: prepare_run() builds a fresh plant, begin_run() hands it to the emulators.
+  void attach(std::shared_ptr<CanEmulator> emulator);
+  [[nodiscard]] std::unique_ptr<RigRunState> prepare_run(
+      std::span<const RigSetting> settings) const override;
+  void begin_run(std::unique_ptr<RigRunState>& state) noexcept override;
 
  private:
   struct Drive {
@@ -113,7 +120,8 @@ class CanRig final : public Rig {
   double period_s_;
   double bus_load_;
   std::unique_ptr<CanTransport> transport_;
-  std::shared_ptr<void> keep_alive_;
+  std::shared_ptr<CanEmulator> emulator_;
+  SimConfig sim_;  // the profile's [sim]: the emulated plant's base
   Drive joint_;
   Drive disturbance_;
   bool any_cia402_ = false;

@@ -11,3 +11,7 @@ target_link_libraries(jointrig_rt_latency PRIVATE jointrig::rt_core CLI11::CLI11
 # The store's read latency beside a busy writer (one writer, pooled readers under WAL).
 add_executable(jointrig_store_read_latency store_read_latency_main.cpp)
 target_link_libraries(jointrig_store_read_latency PRIVATE jointrig::db jointrig::warnings)
+
+# The CAN rig's per-tick I/O time over the socket pair (rigs/README.md, "Bus budget").
+add_executable(jointrig_can_io can_io_main.cpp)
+target_link_libraries(jointrig_can_io PRIVATE jointrig::rigs jointrig::warnings)
