@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
-#include <thread>
 #include <cmath>
+#include <cstdio>
 #include <deque>
 #include <numbers>
+#include <thread>
 #include <vector>
 
 #include "rigs/cia402.hpp"
@@ -53,7 +53,9 @@ struct CanEmulator::Impl {
   };
 
   Impl(const RigProfile& p, std::unique_ptr<CanTransport> b)
-      : profile(p), cfg(p.can), bus(std::move(b)),
+      : profile(p),
+        cfg(p.can),
+        bus(std::move(b)),
         plant(std::make_unique<SimRig>(p.sim, p.period_s)) {
     joint.cfg = &cfg.joint;
     joint.is_joint = true;
@@ -176,7 +178,8 @@ struct CanEmulator::Impl {
   void stop_drive(Device& d, bool timeout) {
     if (timeout) {
       owner->hb_timeouts_.fetch_add(1);
-      const std::int64_t last = d.cfg->codec == Codec::cia402 ? master_heartbeat_ns : d.last_command_ns;
+      const std::int64_t last =
+          d.cfg->codec == Codec::cia402 ? master_heartbeat_ns : d.last_command_ns;
       char line[160];
       std::snprintf(line, sizeof line,
                     "%s drive (node %u) stopped: %s after %.1f ms of silence (timeout %.1f ms)",

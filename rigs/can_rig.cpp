@@ -1,6 +1,7 @@
 #include "rigs/can_rig.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -255,10 +256,10 @@ RigStatus CanRig::write(const Actuation& command) noexcept {
   // What came after the last read()'s deadline belongs to a period already gone.
   CanFrame f;
   while (transport_->receive(f)) {
-    health_.late_frames.fetch_add(1, std::memory_order_relaxed);
-    const std::uint32_t before = got_;
+    got_ = 0;
     dispatch(f);  // keeps drive states and heartbeats current
-    got_ = before;
+    if (got_ != 0) health_.late_frames.fetch_add(1, std::memory_order_relaxed);  // feedback only
+    got_ = 0;
   }
   if (cfg_.torque_sensor.on_request)
     send(CanFrame::remote(cfg_.torque_sensor.id, cfg_.torque_sensor.length));
@@ -446,6 +447,28 @@ void CanRig::activate() {
   }
   active_ = true;
   stop_sent_ = false;
+}
+
+namespace {
+constexpr std::array<std::string_view, 7> kHealthChannels = {
+    "can_frames_sent",  "can_frames_received", "can_missing_frames", "can_late_frames",
+    "can_error_frames", "can_bus_state",       "can_read_wait_us"};
+}  // namespace
+
+std::span<const std::string_view> CanRig::channel_names() const {
+  return kHealthChannels;
+}
+
+void CanRig::sample_channels(std::span<double> out) const noexcept {
+  const auto r = std::memory_order_relaxed;
+  const double v[kHealthChannels.size()] = {static_cast<double>(health_.frames_sent.load(r)),
+                                            static_cast<double>(health_.frames_received.load(r)),
+                                            static_cast<double>(health_.missing_frames.load(r)),
+                                            static_cast<double>(health_.late_frames.load(r)),
+                                            static_cast<double>(health_.error_frames.load(r)),
+                                            static_cast<double>(health_.bus_state.load(r)),
+                                            health_.last_wait_ns.load(r) / 1e3};
+  for (std::size_t i = 0; i < out.size() && i < kHealthChannels.size(); ++i) out[i] = v[i];
 }
 
 void CanRig::attach(std::shared_ptr<CanEmulator> emulator) {

@@ -38,6 +38,7 @@
 #include "rigs/can_transport.hpp"
 #include "rigs/cia402.hpp"
 #include "rigs/profile.hpp"
+#include "rt_core/recording.hpp"
 #include "rt_core/rig.hpp"
 
 namespace jointrig {
@@ -60,7 +61,7 @@ struct CanRigHealth {
 
 class CanEmulator;
 
-class CanRig final : public Rig {
+class CanRig final : public Rig, public ChannelSource {
  public:
   /// Opens the rig's end of the bus (at configure()).
   using Opener = std::function<std::unique_ptr<CanTransport>(CanRig&)>;
@@ -78,6 +79,12 @@ class CanRig final : public Rig {
   RigStatus write(const Actuation& command) noexcept override;
   [[nodiscard]] double period_s() const override { return period_s_; }
   [[nodiscard]] bool can_run_fast() const override { return false; }
+  /// The bus's health, recorded with every run's samples (cumulative since configure()):
+  /// can_frames_sent, can_frames_received, can_missing_frames, can_late_frames,
+  /// can_error_frames, can_bus_state (0 error-active .. 3 bus-off), can_read_wait_us.
+  [[nodiscard]] const ChannelSource* channels() const override { return this; }
+  [[nodiscard]] std::span<const std::string_view> channel_names() const override;
+  void sample_channels(std::span<double> out) const noexcept override;
 
   [[nodiscard]] const CanRigHealth& health() const noexcept { return health_; }
   [[nodiscard]] double bus_load() const noexcept { return bus_load_; }

@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
   clock_gettime(CLOCK_MONOTONIC, &next);
   Sensors s;
   long stale = 0;
+  long fault = 0;
   for (long k = 0; k < ticks; ++k) {
     next.tv_nsec += period_ns;
     while (next.tv_nsec >= 1'000'000'000) {
@@ -42,7 +43,9 @@ int main(int argc, char** argv) {
     }
     clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
     const std::int64_t t0 = monotonic_ns();
-    if (rig->read(s) != RigStatus::ok) ++stale;
+    const RigStatus st = rig->read(s);
+    if (st == RigStatus::stale) ++stale;
+    if (st == RigStatus::fault) ++fault;
     (void)rig->write(Actuation{0.1, 0.0});
     io_us.push_back((monotonic_ns() - t0) / 1e3);
   }
@@ -51,7 +54,7 @@ int main(int argc, char** argv) {
   auto q = [&](double p) { return io_us[static_cast<std::size_t>(p * (io_us.size() - 1))]; };
   std::printf(
       "profile %s, %ld ticks at %.0f Hz: CAN I/O per tick p50 %.1f us, p99 %.1f us, "
-      "max %.1f us; %ld periods with missing feedback\n",
+      "max %.1f us; %ld periods with missing feedback, %ld with a fault\n",
       profile_name.c_str(), ticks, 1.0 / profile.period_s, q(0.5), q(0.99), io_us.back(), stale);
   return 0;
 }

@@ -3,10 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
 #include <thread>
+#include <vector>
 
 #include "rigs/can_emulator.hpp"
 #include "rigs/profile.hpp"
@@ -95,6 +97,14 @@ TEST_P(CanRigBoth, DroppedFeedbackIsStaleAndTripsRigLost) {
   EXPECT_EQ(sup.trip().reason, TripReason::rig_lost);
   EXPECT_LE(k - 20, static_cast<int>(params.stale_ticks) + 1);
   EXPECT_GE(b.rig->health().missing_frames.load(), params.stale_ticks);
+  // The same count is what every run records in its can_missing_frames channel.
+  const auto names = b.rig->channel_names();
+  std::vector<double> row(names.size());
+  b.rig->sample_channels(row);
+  const auto at = std::find(names.begin(), names.end(), "can_missing_frames") - names.begin();
+  ASSERT_LT(static_cast<std::size_t>(at), names.size());
+  EXPECT_EQ(row[static_cast<std::size_t>(at)],
+            static_cast<double>(b.rig->health().missing_frames.load()));
   // The trip's deactivate() puts the stop on the bus; the drives hold zero torque.
   b.rig->deactivate();
   for (int i = 0; i < 3; ++i) b.tick({}, s);
