@@ -264,7 +264,11 @@ std::unique_ptr<SocketCanTransport> connect_seqpacket(const std::string& path, b
     const std::string why = std::strerror(errno);
     ::close(s);
     if (std::chrono::steady_clock::now() >= until) {
-      throw std::runtime_error("can.socket: cannot connect to '" + path + "': " + why);
+      std::string msg = "can.socket: cannot connect to '";
+      msg += path;
+      msg += "': ";
+      msg += why;
+      throw std::runtime_error(msg);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }

@@ -224,13 +224,11 @@ DriveState next_state(DriveState s, std::uint16_t cw, std::uint16_t previous) no
   }
   switch (s) {
     case D::switch_on_disabled:
-      return s;  // switch on needs ready to switch on first
-    case D::ready_to_switch_on:
-      return enable ? D::operation_enabled : D::switched_on;  // 3 (+4)
-    case D::switched_on:
-      return enable ? D::operation_enabled : D::switched_on;  // 4
-    case D::operation_enabled:
-      return enable ? D::operation_enabled : D::switched_on;  // 5
+      return s;                  // switch on needs ready to switch on first
+    case D::ready_to_switch_on:  // 3 (+4)
+    case D::switched_on:         // 4
+    case D::operation_enabled:   // 5
+      return enable ? D::operation_enabled : D::switched_on;
     case D::quick_stop_active:
       return enable ? D::operation_enabled : s;  // 16
     default:
