@@ -70,6 +70,7 @@ int run(int argc, char** argv, const std::string& software_version) {
   add(add_cancel);
   add(add_abort);
   add(add_fetch);
+  add(add_emulate);
 
   try {
     app.parse(argc, argv);

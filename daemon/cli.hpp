@@ -49,6 +49,7 @@ Verb add_queue(CLI::App& app, const Common& common);
 Verb add_cancel(CLI::App& app, const Common& common);
 Verb add_abort(CLI::App& app, const Common& common);
 Verb add_fetch(CLI::App& app, const Common& common);
+Verb add_emulate(CLI::App& app, const Common& common);
 
 /// Prints a JSON value, pretty-printed, to stdout.
 void print_json(const boost::json::value& v);

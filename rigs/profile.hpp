@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "rigs/can_config.hpp"
 #include "rigs/sim_config.hpp"
 #include "rt_core/controller.hpp"
 #include "rt_core/field_error.hpp"
@@ -54,6 +55,10 @@ struct RigProfile {
   SimConfig sim;
   bool has_sim = false;
   TimingThresholds timing;  ///< [timing]
+  /// [can], optional: how the CAN rig (rigs/can_rig.hpp) reaches this joint's devices;
+  /// has_can says whether the table was there. Its bus budget is checked at load.
+  CanConfig can;
+  bool has_can = false;
 };
 
 /// Thrown for any invalid profile; what() names the file and the key, field() the key where one
