@@ -137,7 +137,7 @@ void add_api_routes(Router& router, LabApi& lab) {
   using http::verb;
   router.add(
       verb::get, "/api/v1/health", Role::none, [&](const Request&) { return ok(lab.health()); },
-      "Liveness, version and supervisor state");
+      "Liveness, version and supervisor state", Lane::urgent);
   router.add(
       verb::get, "/api/v1/openapi.json", Role::none,
       [](const Request&) { return Response::json(openapi_document()); }, "This document");
@@ -162,8 +162,9 @@ void add_api_routes(Router& router, LabApi& lab) {
              [&](const Request& r) { return ok(lab.get(id_of(r))); });
   router.add(verb::post, "/api/v1/experiments/{id}/cancel", Role::operator_,
              [&](const Request& r) { return ok(lab.cancel(id_of(r), r.caller)); });
-  router.add(verb::post, "/api/v1/experiments/{id}/abort", Role::operator_,
-             [&](const Request& r) { return ok(lab.abort(id_of(r), r.caller)); });
+  router.add(
+      verb::post, "/api/v1/experiments/{id}/abort", Role::operator_,
+      [&](const Request& r) { return ok(lab.abort(id_of(r), r.caller)); }, {}, Lane::urgent);
   router.add(verb::post, "/api/v1/experiments/{id}/rerun", Role::operator_,
              [&](const Request& r) { return ok(lab.rerun(id_of(r), r.caller), 201); });
   router.add(verb::get, "/api/v1/experiments/{id}/samples", Role::viewer, [&](const Request& r) {
@@ -208,12 +209,17 @@ void add_api_routes(Router& router, LabApi& lab) {
     return ok(lab.move(id->as_int64(), static_cast<std::size_t>(pos->as_int64()), r.caller));
   });
 
-  router.add(verb::post, "/api/v1/analysis/{kind}", Role::viewer, [&](const Request& r) {
-    return ok(lab.analysis(r.params.at("kind"), r.body.empty() ? json::object{} : body_object(r)));
-  });
+  router.add(
+      verb::post, "/api/v1/analysis/{kind}", Role::viewer,
+      [&](const Request& r) {
+        return ok(
+            lab.analysis(r.params.at("kind"), r.body.empty() ? json::object{} : body_object(r)));
+      },
+      {}, Lane::analysis);
 
-  router.add(verb::post, "/api/v1/estop", Role::viewer,
-             [&](const Request& r) { return ok(lab.estop(r.caller)); });
+  router.add(
+      verb::post, "/api/v1/estop", Role::viewer,
+      [&](const Request& r) { return ok(lab.estop(r.caller)); }, {}, Lane::urgent);
   router.add(verb::post, "/api/v1/reset", Role::admin,
              [&](const Request& r) { return ok(lab.reset(r.caller)); });
 

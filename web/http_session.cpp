@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
 #include <boost/beast/websocket.hpp>
 
 #include "web/api_error.hpp"
@@ -261,7 +262,7 @@ void HttpSession::handle() {
         return;
       }
     } else if (r.path.rfind("/api/", 0) == 0) {
-      out = ctx_.router.dispatch(std::move(r));
+      return dispatch(version, keep_alive, head);
     } else if (r.method != http::verb::get && r.method != http::verb::head) {
       out = error_response(405, "method_not_allowed", "static files are read-only");
     } else if (auto f = find_static(r.path)) {
@@ -278,6 +279,41 @@ void HttpSession::handle() {
     out = internal_error("unknown exception");
   }
   send(std::move(out), version, keep_alive, head);
+}
+
+void HttpSession::dispatch(unsigned version, bool keep_alive, bool head) {
+  // No timer runs while the handler does (the read is over, the write not begun).
+  stream_.expires_never();
+  const Lane lane = ctx_.router.lane_of(request_.method, request_.path);
+  boost::asio::any_io_executor where = ctx_.work;
+  if (lane == Lane::urgent) where = ctx_.urgent;
+  if (lane == Lane::analysis) {
+    if (ctx_.analysis_in_flight->fetch_add(1) >= ctx_.options.analysis_concurrency) {
+      ctx_.analysis_in_flight->fetch_sub(1);
+      const auto retry = std::to_string(ctx_.options.analysis_retry_after.count());
+      Response busy = error_response(
+          503, "unavailable",
+          "every analysis slot is taken (" + std::to_string(ctx_.options.analysis_concurrency) +
+              " at once, http.analysis_concurrency); retry in " + retry + " s");
+      busy.headers.emplace_back("Retry-After", retry);
+      return send(std::move(busy), version, keep_alive, head);
+    }
+    where = ctx_.analysis;
+  }
+  boost::asio::post(where, [self = shared_from_this(), lane, version, keep_alive, head] {
+    // Router::dispatch never throws; what it returns goes back to the connection's strand.
+    Response out;
+    try {
+      out = self->ctx_.router.dispatch(std::move(self->request_));
+    } catch (const std::exception& e) {  // std::bad_alloc, say
+      out = internal_error(e.what());
+    }
+    if (lane == Lane::analysis) self->ctx_.analysis_in_flight->fetch_sub(1);
+    boost::asio::post(self->stream_.get_executor(),
+                      [self, out = std::move(out), version, keep_alive, head]() mutable {
+                        self->send(std::move(out), version, keep_alive, head);
+                      });
+  });
 }
 
 void HttpSession::reject(Response out) {

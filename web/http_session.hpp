@@ -35,6 +35,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   /// The caller's identity from the header, or the refusal (401, 429).
   std::optional<Response> authenticate(bool has_body);
   void handle();
+  /// Runs the API request's route on its lane's executor and sends the answer from the strand.
+  void dispatch(unsigned version, bool keep_alive, bool head);
   /// Answers a request whose body may be unread, and closes.
   void reject(Response out);
   /// Answers a read error that is the client's fault (400, 413, 431); false for a dropped

@@ -93,8 +93,17 @@ Response error_response(unsigned status, const std::string& code, const std::str
 }
 
 void Router::add(http::verb method, std::string pattern, Role min_role, Handler handler,
-                 std::string summary) {
-  routes_.push_back({method, std::move(pattern), min_role, std::move(handler), std::move(summary)});
+                 std::string summary, Lane lane) {
+  routes_.push_back(
+      {method, std::move(pattern), min_role, std::move(handler), std::move(summary), lane});
+}
+
+Lane Router::lane_of(http::verb method, const std::string& path) const {
+  std::map<std::string, std::string> params;
+  for (const auto& r : routes_) {
+    if (r.method == method && match(r.pattern, path, params)) return r.lane;
+  }
+  return Lane::work;
 }
 
 bool Router::match(const std::string& pattern, const std::string& path,

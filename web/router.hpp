@@ -47,6 +47,13 @@ Response error_response(unsigned status, const std::string& code, const std::str
 
 using Handler = std::function<Response(const Request&)>;
 
+/// Where a route's handler runs (web/server.hpp). The I/O threads only read, screen and route.
+enum class Lane {
+  work,      ///< the general worker threads (everything not named below)
+  urgent,    ///< e-stop, abort, health: a thread of their own that nothing else occupies
+  analysis,  ///< the bounded analysis pool: 503 with Retry-After when every slot is taken
+};
+
 class Router {
  public:
   struct Route {
@@ -55,11 +62,12 @@ class Router {
     Role min_role;
     Handler handler;
     std::string summary;
+    Lane lane = Lane::work;
   };
 
   /// Registers a handler; `min_role` is the least role that may call it (Role::none: public).
   void add(boost::beast::http::verb method, std::string pattern, Role min_role, Handler handler,
-           std::string summary = {});
+           std::string summary = {}, Lane lane = Lane::work);
 
   /// Finds the route, checks the role (401 without credentials, 403 with too few rights), runs
   /// the handler and converts exceptions into error responses. Never throws.
@@ -68,6 +76,9 @@ class Router {
   [[nodiscard]] const std::vector<Route>& routes() const { return routes_; }
   /// True if some route matches the path (for any method).
   [[nodiscard]] bool matches_path(const std::string& path) const;
+  /// The lane of the route that `dispatch` would run for this method and path (Lane::work when
+  /// none matches: dispatch then answers 404 or 405 at once).
+  [[nodiscard]] Lane lane_of(boost::beast::http::verb method, const std::string& path) const;
 
  private:
   static bool match(const std::string& pattern, const std::string& path,

@@ -1,7 +1,11 @@
 #include "web/server.hpp"
 
 #include <spdlog/spdlog.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
+#include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
@@ -112,19 +116,90 @@ class Listener : public std::enable_shared_from_this<Listener> {
 
 }  // namespace
 
+namespace {
+
+// One group of threads running an io_context until stop(). `nice` > 0 lowers their CPU priority
+// (Linux sets it per thread): the analysis pool yields the CPU to the I/O and e-stop threads.
+class ThreadGroup {
+ public:
+  ThreadGroup(const char* name, int threads, int nice)
+      : name_(name), count_(std::max(1, threads)), nice_(nice), ioc_(count_) {}
+  ~ThreadGroup() { stop(); }
+  ThreadGroup(const ThreadGroup&) = delete;
+  ThreadGroup& operator=(const ThreadGroup&) = delete;
+
+  asio::io_context& context() { return ioc_; }
+  void start() {
+    for (int i = 0; i < count_; ++i) {
+      threads_.emplace_back([this] {
+        if (nice_ > 0) {
+          const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+          if (::setpriority(PRIO_PROCESS, tid, nice_) != 0) {
+            spdlog::warn("http: cannot lower the priority of a {} thread", name_);
+          }
+        }
+        // A handler's exception must not end the thread (nor the process): log it and go on.
+        for (;;) {
+          try {
+            ioc_.run();
+            return;
+          } catch (const std::exception& e) {
+            spdlog::error("http: a {} handler failed: {}", name_, e.what());
+          } catch (...) {
+            spdlog::error("http: a {} handler failed with an unknown exception", name_);
+          }
+        }
+      });
+    }
+  }
+  void stop() {
+    guard_.reset();
+    ioc_.stop();
+    for (auto& t : threads_) {
+      if (t.joinable()) t.join();
+    }
+    threads_.clear();
+  }
+
+ private:
+  const char* name_;
+  int count_;
+  int nice_;
+  asio::io_context ioc_;
+  std::optional<asio::executor_work_guard<asio::io_context::executor_type>> guard_{
+      ioc_.get_executor()};
+  std::vector<std::thread> threads_;
+};
+
+constexpr int kAnalysisNice = 10;
+
+}  // namespace
+
 struct HttpServer::Impl {
   Impl(ServerOptions o, const Router& r, const Authenticator& a, Broadcaster& b)
       : connections(o.max_connections, o.max_connections_per_client),
         auth_throttle({o.auth_failures_allowed, o.auth_failure_window, o.auth_block_initial,
                        o.auth_block_max}),
-        ctx{std::move(o), r, a, b, connections, auth_throttle, {}},
-        ioc(ctx.options.threads) {}
+        ctx{std::move(o), r, a, b, connections, auth_throttle, {}, {}, {}, {}, &analysis_in_flight},
+        io("I/O", ctx.options.threads, 0),
+        work("work", ctx.options.work_threads, 0),
+        urgent("urgent", ctx.options.urgent_threads, 0),
+        analysis("analysis",
+                 static_cast<int>(std::max<std::size_t>(1, ctx.options.analysis_concurrency)),
+                 kAnalysisNice) {
+    ctx.work = work.context().get_executor();
+    ctx.urgent = urgent.context().get_executor();
+    ctx.analysis = analysis.context().get_executor();
+  }
+  std::atomic<std::size_t> analysis_in_flight{0};
   ConnectionLimiter connections;
   AuthThrottle auth_throttle;
   ServerContext ctx;
-  asio::io_context ioc;
+  ThreadGroup io;
+  ThreadGroup work;
+  ThreadGroup urgent;
+  ThreadGroup analysis;
   std::shared_ptr<Listener> listener;
-  std::vector<std::thread> threads;
 };
 
 HttpServer::HttpServer(ServerOptions options, const Router& router, const Authenticator& auth,
@@ -148,38 +223,26 @@ void HttpServer::start() {
   impl_->ctx.bound = address;
   try {
     impl_->listener =
-        std::make_shared<Listener>(impl_->ioc, tcp::endpoint(address, o.port), impl_->ctx);
+        std::make_shared<Listener>(impl_->io.context(), tcp::endpoint(address, o.port), impl_->ctx);
   } catch (const boost::system::system_error& e) {
     throw std::runtime_error("http.address: cannot listen on " + o.address + ":" +
                              std::to_string(o.port) + ": " + e.code().message());
   }
   bound_port_ = impl_->listener->port();
   impl_->listener->run();
-  for (int i = 0; i < std::max(1, o.threads); ++i) {
-    impl_->threads.emplace_back([this] {
-      // A handler's exception must not end the thread (nor the process): log it and go on.
-      for (;;) {
-        try {
-          impl_->ioc.run();
-          return;
-        } catch (const std::exception& e) {
-          spdlog::error("http: a handler failed: {}", e.what());
-        } catch (...) {
-          spdlog::error("http: a handler failed with an unknown exception");
-        }
-      }
-    });
-  }
+  impl_->urgent.start();
+  impl_->work.start();
+  impl_->analysis.start();
+  impl_->io.start();
 }
 
 void HttpServer::stop() {
   if (!impl_) return;
   if (impl_->listener) impl_->listener->stop();
-  impl_->ioc.stop();
-  for (auto& t : impl_->threads) {
-    if (t.joinable()) t.join();
-  }
-  impl_->threads.clear();
+  impl_->io.stop();
+  impl_->analysis.stop();
+  impl_->work.stop();
+  impl_->urgent.stop();
 }
 
 }  // namespace jointrig::web

@@ -11,6 +11,11 @@
 // Connections are capped in total and per client address; every answer carries the security
 // headers (CSP, X-Frame-Options, nosniff, Referrer-Policy). No exception of a handler ends the
 // process: it becomes a 500 with the JSON error body.
+//
+// Handlers never run on the I/O threads: each route names its lane (web/router.hpp). E-stop,
+// abort and health have a thread of their own, analysis a bounded pool that answers 503 with
+// Retry-After when full, everything else the work threads. So no request a caller can send
+// (eight parallel 5000-point analyses, a large download) delays an e-stop.
 
 #include <boost/asio/io_context.hpp>
 #include <chrono>
@@ -35,7 +40,15 @@ struct ServerOptions {
   std::filesystem::path static_dir;  ///< served at "/"; empty: no static files
   /// Further folders served under a URL prefix, e.g. {"/vendor/uplot/", node_modules/uplot/dist}.
   std::vector<std::pair<std::string, std::filesystem::path>> static_mounts;
-  int threads = 2;
+  int threads = 2;  ///< I/O threads: they read, screen and route, and run no handler
+  /// Threads that run the handlers of Lane::work (listing, experiments, samples, tokens, ...).
+  int work_threads = 2;
+  /// Threads of Lane::urgent (e-stop, abort, health): never occupied by anything else.
+  int urgent_threads = 1;
+  /// Analysis requests computed at once (the pool's threads, at a lower CPU priority); one more
+  /// is refused with 503 and Retry-After.
+  std::size_t analysis_concurrency = 2;
+  std::chrono::seconds analysis_retry_after{1};  ///< the Retry-After of that 503
   /// Host names accepted in the Host header besides IP literals of the bound address (any IP
   /// literal when bound to 0.0.0.0 or ::) and "localhost" (on a loopback or any-address bind).
   std::vector<std::string> host_names;

@@ -1,6 +1,8 @@
 #pragma once
 // What every connection needs, shared by the listener and its sessions.
 
+#include <atomic>
+#include <boost/asio/any_io_executor.hpp>
 #include <boost/asio/ip/address.hpp>
 
 #include "web/broadcaster.hpp"
@@ -18,6 +20,9 @@ struct ServerContext {
   ConnectionLimiter& connections;
   AuthThrottle& auth_throttle;
   boost::asio::ip::address bound;  ///< the address listened on (set by HttpServer::start)
+  /// Where the handlers of each lane run (set by HttpServer::start).
+  boost::asio::any_io_executor work, urgent, analysis;
+  std::atomic<std::size_t>* analysis_in_flight = nullptr;  ///< analyses taken, <= concurrency
 };
 
 }  // namespace jointrig::web

@@ -8,8 +8,11 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
 #include <boost/json.hpp>
+#include <condition_variable>
 #include <filesystem>
 #include <fstream>
+#include <future>
+#include <mutex>
 #include <thread>
 
 #include "rt_core/field_error.hpp"
@@ -619,6 +622,126 @@ int open_descriptors() {
 
 // When accept() fails for want of descriptors, the listener logs once and retries on a timer
 // (it spun a core before, silently), and serves again once descriptors are free.
+// Handlers that hold their thread until the test opens the gate.
+class Gate {
+ public:
+  void wait() {
+    std::unique_lock lock(mutex_);
+    ++waiting_;
+    changed_.notify_all();
+    changed_.wait(lock, [this] { return open_; });
+  }
+  /// Waits (at most 10 s) until `n` handlers hold their threads.
+  bool wait_for_waiting(int n) {
+    std::unique_lock lock(mutex_);
+    return changed_.wait_for(lock, std::chrono::seconds(10), [&] { return waiting_ >= n; });
+  }
+  void open() {
+    const std::lock_guard lock(mutex_);
+    open_ = true;
+    changed_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  int waiting_ = 0;
+  bool open_ = false;
+};
+
+class LaneServerTest : public ServerTest {
+ protected:
+  void configure(ServerOptions& o) override {
+    o.analysis_concurrency = 2;
+    o.analysis_retry_after = std::chrono::seconds(3);
+    router_.add(
+        http::verb::post, "/api/v1/analysis/{kind}", Role::viewer,
+        [this](const Request&) {
+          gate_.wait();
+          return Response::json(R"({"analysed":true})");
+        },
+        {}, Lane::analysis);
+    router_.add(
+        http::verb::get, "/api/v1/slow", Role::viewer,
+        [this](const Request&) {
+          gate_.wait();
+          return Response::json("{}");
+        },
+        {}, Lane::work);
+    router_.add(
+        http::verb::post, "/api/v1/estop", Role::viewer,
+        [this](const Request&) {
+          estops_.fetch_add(1);
+          return Response::json(R"({"estop":true})");
+        },
+        {}, Lane::urgent);
+  }
+  void TearDown() override {
+    gate_.open();  // whatever the test left waiting
+    for (auto& c : callers_) c.wait();
+    ServerTest::TearDown();
+  }
+  // Starts a request on its own thread.
+  void start(const std::string& method, const std::string& target) {
+    callers_.push_back(std::async(std::launch::async, [this, method, target] {
+      return test::http_request(server_->port(), method, target, {},
+                                {{"Authorization", "Bearer v"}});
+    }));
+  }
+  test::HttpResult estop() {
+    return test::http_request(server_->port(), "POST", "/api/v1/estop", {},
+                              {{"Authorization", "Bearer v"}});
+  }
+
+  Gate gate_;
+  std::atomic<int> estops_{0};
+  std::vector<std::future<test::HttpResult>> callers_;
+};
+
+TEST_F(LaneServerTest, AFullAnalysisPoolAnswers503WithRetryAfter) {
+  start("POST", "/api/v1/analysis/drivability");
+  start("POST", "/api/v1/analysis/drivability");
+  ASSERT_TRUE(gate_.wait_for_waiting(2));
+  auto third = std::async(std::launch::async, [this] {
+    return test::http_request(server_->port(), "POST", "/api/v1/analysis/drivability", {},
+                              {{"Authorization", "Bearer v"}});
+  });
+  if (third.wait_for(std::chrono::seconds(5)) != std::future_status::ready) {
+    gate_.open();
+    FAIL() << "the third analysis waited instead of being refused";
+  }
+  const auto r = third.get();
+  EXPECT_EQ(r.status, 503u) << r.body;
+  EXPECT_EQ(r.headers.at("Retry-After"), "3");
+  EXPECT_EQ(error_of(r).at("code").as_string(), "unavailable");
+  EXPECT_NE(std::string(error_of(r).at("message").as_string()).find("http.analysis_concurrency"),
+            std::string::npos);
+  gate_.open();
+  for (auto& c : callers_) EXPECT_EQ(c.get().status, 200u);
+  callers_.clear();
+  // The slots are free again.
+  EXPECT_EQ(test::http_request(server_->port(), "POST", "/api/v1/analysis/bode", {},
+                               {{"Authorization", "Bearer v"}})
+                .status,
+            200u);
+}
+
+// Eight parallel analyses and eight slow requests hold every analysis and work thread (before
+// the lanes, they held both I/O threads and the e-stop waited for them). The bound is generous:
+// this is a functional test, the latency is measured by scripts/bench-estop.
+TEST_F(LaneServerTest, EstopIsAnsweredWhileAnalysisAndWorkThreadsAreSaturated) {
+  for (int i = 0; i < 8; ++i) start("POST", "/api/v1/analysis/drivability");
+  for (int i = 0; i < 8; ++i) start("GET", "/api/v1/slow");
+  ASSERT_TRUE(gate_.wait_for_waiting(2));  // (2 analysis + 2 work threads, once they all run)
+  auto answer = std::async(std::launch::async, [this] { return estop(); });
+  const bool answered = answer.wait_for(std::chrono::seconds(5)) == std::future_status::ready;
+  gate_.open();
+  ASSERT_TRUE(answered) << "the e-stop waited for the analysis flood";
+  EXPECT_EQ(answer.get().status, 200u);
+  EXPECT_EQ(estops_.load(), 1);
+  EXPECT_EQ(get("/api/v1/health").status, 200u);
+}
+
 TEST(ServerAccept, RunningOutOfDescriptorsIsLoggedOnceAndRecovers) {
 #if defined(__SANITIZE_ADDRESS__)
   // The sanitizer runtime needs descriptors of its own: UBSan's vptr check probes memory through
