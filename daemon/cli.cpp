@@ -62,6 +62,7 @@ int run(int argc, char** argv) {
   add(add_design);
   add(add_analyze);
   add(add_run);
+  add(add_estop);
 
   try {
     app.parse(argc, argv);

@@ -40,6 +40,7 @@ using Verb = std::function<int()>;
 Verb add_design(CLI::App& app, const Common& common);
 Verb add_analyze(CLI::App& app, const Common& common);
 Verb add_run(CLI::App& app, const Common& common);
+Verb add_estop(CLI::App& app, const Common& common);
 
 /// Prints a JSON value, pretty-printed, to stdout.
 void print_json(const boost::json::value& v);

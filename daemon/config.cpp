@@ -141,7 +141,10 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
     c.http_max_connections_per_client = static_cast<std::size_t>(
         r.integer_or("http.max_connections_per_client",
                      static_cast<long long>(c.http_max_connections_per_client), 1, 1000000));
+    c.http_analysis_concurrency = static_cast<std::size_t>(r.integer_or(
+        "http.analysis_concurrency", static_cast<long long>(c.http_analysis_concurrency), 1, 64));
     check_auth_address(c, source + ": http.auth");
+    c.control_socket = r.string_or("control.socket", c.control_socket);
     c.rt_priority = static_cast<int>(r.integer_or("realtime.priority", c.rt_priority, 1, 99));
     c.rt_cpu = static_cast<int>(r.integer_or("realtime.cpu", c.rt_cpu, -1, 1023));
     c.pace = parse_pace(r.string_or("realtime.pace", "realtime"), source + ": realtime.pace");
@@ -179,6 +182,8 @@ void add_daemon_options(CLI::App& app, DaemonOptions& o) {
   app.add_option("--rt-setup", o.rt_setup,
                  "enforce (refuse to run without SCHED_FIFO, mlockall and pinning; the default "
                  "for hardware rigs) or warn (log and go on; the default for sim)");
+  app.add_option("--control-socket", o.control_socket,
+                 "Unix socket of the local e-stop (default: <db>.control.sock)");
 }
 
 DaemonConfig resolve_config(const DaemonOptions& o) {
@@ -208,6 +213,10 @@ DaemonConfig resolve_config(const DaemonOptions& o) {
   }
   if (o.pace) c.pace = parse_pace(*o.pace, "--pace");
   if (o.rt_setup) c.rt_setup = parse_rt_setup(*o.rt_setup, "--rt-setup");
+  if (o.control_socket) {
+    if (o.control_socket->empty()) throw ConfigError("--control-socket: must not be empty");
+    c.control_socket = *o.control_socket;
+  }
   return c;
 }
 

@@ -18,6 +18,10 @@
 //                                # may send mutating requests and open the stream
 //   max_connections = 256        # open connections in total (WebSockets included)
 //   max_connections_per_client = 32   # open connections per client IP address
+//   analysis_concurrency = 2     # analysis requests computed at once; one more is answered 503
+//                                # with Retry-After (the e-stop never waits for them)
+//   [control]
+//   socket = ""                  # the local e-stop's Unix socket; "" = "<database>.control.sock"
 //   [realtime]
 //   priority = 80                # SCHED_FIFO priority 1..99
 //   cpu = -1                     # CPU to pin the loop to; -1 = do not pin
@@ -65,6 +69,8 @@ struct DaemonConfig {
   std::vector<std::string> http_allowed_origins;
   std::size_t http_max_connections = 256;
   std::size_t http_max_connections_per_client = 32;
+  std::size_t http_analysis_concurrency = 2;
+  std::string control_socket;  ///< empty: beside the database (control_socket_path())
   int rt_priority = 80;
   int rt_cpu = -1;
   Pace pace = Pace::realtime;
@@ -73,6 +79,10 @@ struct DaemonConfig {
   /// The effective real-time setup rule.
   [[nodiscard]] RtSetup effective_rt_setup() const {
     return rt_setup.value_or(rig == "sim" ? RtSetup::warn : RtSetup::enforce);
+  }
+  /// The control socket's path: the configured one, or "<database>.control.sock".
+  [[nodiscard]] std::string control_socket_path() const {
+    return control_socket.empty() ? database_path + ".control.sock" : control_socket;
   }
   /// "host:port" ("[host]:port" when the host is IPv6).
   [[nodiscard]] std::string http_address() const;
@@ -90,12 +100,13 @@ void parse_http_address(const std::string& text, const std::string& field, std::
 /// The command-line options of jointrigd; each one, when given, overrides the file.
 struct DaemonOptions {
   std::string config_path;
-  std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace, rt_setup;
+  std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace, rt_setup,
+      control_socket;
   std::optional<int> rt_priority, rt_cpu;
 };
 
 /// Registers --config, --rig, --profile, --db, --http, --auth, --rt-priority, --rt-cpu, --pace,
-/// --rt-setup.
+/// --rt-setup, --control-socket.
 void add_daemon_options(CLI::App& app, DaemonOptions& options);
 /// The file (if --config was given) with the options applied. Throws ConfigError, also for
 /// http.auth = "none" on an address that is not loopback.

@@ -261,9 +261,22 @@ json::object DaemonRunner::rig_json() const {
   return o;
 }
 
-void DaemonRunner::estop() {
+std::optional<TripRecord> DaemonRunner::estop(std::chrono::microseconds observe_bound) {
   signals_.estop.store(true, std::memory_order_release);
+  // The tick latches it within one period (125 us on the simulated rig): poll finely.
+  const auto deadline = std::chrono::steady_clock::now() + observe_bound;
+  std::optional<TripRecord> trip;
+  for (;;) {
+    const TripRecord t = signals_.trip();
+    if (t.reason != TripReason::none) {
+      trip = t;
+      break;
+    }
+    if (std::chrono::steady_clock::now() >= deadline) break;
+    std::this_thread::sleep_for(std::chrono::microseconds(20));
+  }
   publish(json::object{{"type", "supervisor"}, {"state", "tripped"}, {"reason", "estop"}});
+  return trip;
 }
 
 void DaemonRunner::reset() {

@@ -17,6 +17,7 @@
 
 #include <atomic>
 #include <boost/json.hpp>
+#include <chrono>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -76,12 +77,19 @@ class DaemonRunner : public ExperimentRunner {
   /// Profile, live state, supervisor and timing (API.md "GET /rig").
   [[nodiscard]] boost::json::object rig_json() const;
   [[nodiscard]] bool tripped() const;
-  /// Latches an e-stop: the loop trips at its next tick, running or idle.
-  void estop();
+  /// Latches an e-stop: the loop trips at its next tick, running or idle. The lock-free latch is
+  /// set first, before anything that can block; then this waits (at most `observe_bound`) until
+  /// the loop's tick has latched the trip, and returns the trip as the tick recorded it (an
+  /// earlier trip, if the loop was tripped already), or nullopt when the loop did not observe
+  /// it in time (the latch stays set: the next tick that runs trips).
+  std::optional<TripRecord> estop(
+      std::chrono::microseconds observe_bound = std::chrono::milliseconds(100));
   /// Clears the e-stop and the latch, re-activating the rig. Throws db::Conflict when nothing is
   /// tripped or while an experiment runs.
   void reset();
   [[nodiscard]] const RigProfile& profile() const { return options_.profile; }
+  /// The supervisor's atomics (for status lines).
+  [[nodiscard]] const SafetySignals& safety() const { return signals_; }
   /// The loop, for tests and the benchmark (its counters and state).
   [[nodiscard]] const RtLoop& loop() const { return *loop_; }
   [[nodiscard]] const TimingStats& timing() const { return thread_->stats(); }

@@ -1,8 +1,9 @@
 // jointrigd: reads the configuration, loads the rig profile, opens (and migrates) the store, and
 // wires the lab together: the supervisor's signals, the experiment runner on the real-time
-// thread, the recorder, the scheduler, the REST/WebSocket server and the dashboard. Runs until
-// SIGINT or SIGTERM. `--check` prints the effective configuration as JSON and exits.
-// Exit status: 0 success, 2 bad configuration, 1 any other failure.
+// thread, the recorder, the scheduler, the REST/WebSocket server, the dashboard and the local
+// control socket (an e-stop without HTTP). Runs until SIGINT or SIGTERM; SIGUSR1 is an e-stop.
+// `--check` prints the effective configuration as JSON and exits. Exit status: 0 success, 2 bad
+// configuration, 1 any other failure.
 
 #include <malloc.h>
 #include <signal.h>
@@ -15,6 +16,7 @@
 #include "daemon/cli.hpp"
 #include "daemon/cli_token.hpp"
 #include "daemon/config.hpp"
+#include "daemon/control_socket.hpp"
 #include "daemon/daemon_runner.hpp"
 #include "daemon/lab_service.hpp"
 #include "daemon/recorder.hpp"
@@ -45,7 +47,9 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
             {"host_names", boost::json::value_from(c.http_host_names)},
             {"allowed_origins", boost::json::value_from(c.http_allowed_origins)},
             {"max_connections", c.http_max_connections},
-            {"max_connections_per_client", c.http_max_connections_per_client}}},
+            {"max_connections_per_client", c.http_max_connections_per_client},
+            {"analysis_concurrency", c.http_analysis_concurrency}}},
+          {"control", {{"socket", c.control_socket_path()}}},
           {"realtime",
            {{"priority", c.rt_priority},
             {"cpu", c.rt_cpu},
@@ -121,6 +125,7 @@ int run_daemon(int argc, char** argv) {
     sigemptyset(&signals);
     sigaddset(&signals, SIGINT);
     sigaddset(&signals, SIGTERM);
+    sigaddset(&signals, SIGUSR1);  // an e-stop: taken by sigwait below, no handler runs
     pthread_sigmask(SIG_BLOCK, &signals, nullptr);
 
     web::Broadcaster broadcaster;
@@ -168,17 +173,50 @@ int run_daemon(int argc, char** argv) {
     http.allowed_origins = config.http_allowed_origins;
     http.max_connections = config.http_max_connections;
     http.max_connections_per_client = config.http_max_connections_per_client;
+    http.analysis_concurrency = config.http_analysis_concurrency;
     http.static_dir = std::filesystem::path(web_dir) / "static";
     http.static_mounts = {
         {"/vendor/uplot/", std::filesystem::path(web_dir) / "node_modules" / "uplot" / "dist"}};
+    // The local e-stop: latch first (lock-free), answer once the tick has latched it, then
+    // pause the queue (a store write that may fail without changing the answer).
+    ControlSocket control(
+        config.control_socket_path(),
+        {[&runner] {
+           const auto trip = runner.estop();
+           if (!trip) {
+             return std::string(
+                 "error the e-stop is latched, but the loop has not confirmed it within 100 ms");
+           }
+           return "ok tick=" + std::to_string(trip->tick);
+         },
+         [&lab] { lab.after_estop("control socket"); },
+         [&runner, &scheduler] {
+           const TripRecord t = runner.safety().trip();
+           const bool tripped = runner.tripped();
+           return std::string("ok state=") + (tripped ? "tripped" : "ok") + " reason=" +
+                  (t.reason != TripReason::none ? to_string(t.reason)
+                   : tripped                    ? "estop"
+                                                : "none") +
+                  " tick=" + (t.reason != TripReason::none ? std::to_string(t.tick) : "none") +
+                  " paused=" + (scheduler.paused() ? "true" : "false");
+         }});
     web::HttpServer server(http, router, auth, broadcaster);
     server.start();
     scheduler.start();
     spdlog::info("jointrigd: listening on http://{}:{}/ (dashboard at /)", config.http_host,
                  server.port());
+    spdlog::info("jointrigd: local e-stop on {} (`jointrig estop`, or SIGUSR1)", control.path());
 
     int received = 0;
-    sigwait(&signals, &received);
+    for (;;) {
+      sigwait(&signals, &received);
+      if (received != SIGUSR1) break;
+      const auto trip = runner.estop();
+      spdlog::warn("jointrigd: SIGUSR1: e-stop {}",
+                   trip ? "latched at tick " + std::to_string(trip->tick)
+                        : std::string("latched; the loop has not confirmed it within 100 ms"));
+      lab.after_estop("SIGUSR1");
+    }
     spdlog::info("jointrigd: signal {}, stopping", received);
     server.stop();
     scheduler.stop();

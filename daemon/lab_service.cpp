@@ -329,8 +329,75 @@ double LabService::period_of(const db::RunRecord& run) const {
   return run.info.period_s > 0.0 ? run.info.period_s : runner_.profile().period_s;
 }
 
-web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
-  return api([&] {
+namespace {
+
+// Reads rows of `names` from sample `next` on (next - first is a multiple of the decimation),
+// whole stored windows until at least `min_rows` rows are out; a gap before a stored window
+// reads as NaN. Appends to `columns` (one per name) and returns the next sample index.
+std::size_t read_rows(db::Store& store, std::int64_t run_id, const std::vector<std::string>& names,
+                      std::size_t next, std::size_t last, std::size_t decimate,
+                      std::size_t min_rows, std::vector<std::vector<double>>& columns) {
+  const auto to_index = [](std::size_t i) {
+    return static_cast<std::int64_t>(
+        std::min<std::size_t>(i, std::numeric_limits<std::int64_t>::max()));
+  };
+  std::size_t rows = 0;
+  store.visit_samples(
+      run_id, names,
+      [&](const db::SampleWindow& w) {
+        const auto start = static_cast<std::size_t>(w.first_sample);
+        const std::size_t end = start + w.count;
+        for (; next < start && next <= last; next += decimate, ++rows) {
+          for (auto& col : columns) col.push_back(std::nan(""));
+        }
+        for (; next >= start && next < end && next <= last; next += decimate, ++rows) {
+          for (std::size_t c = 0; c < names.size(); ++c) {
+            columns[c].push_back(w.columns[c][next - start]);
+          }
+        }
+        return next <= last && rows < min_rows;
+      },
+      to_index(next), to_index(last));
+  return next;
+}
+
+// A download's view of one run's samples: a few stored windows per read, each read on a
+// connection leased for it alone (db::Store::visit_samples), so that a download of any length
+// holds at most a window's rows in memory.
+class StoreSampleSource : public web::SampleSource {
+ public:
+  StoreSampleSource(db::Store& store, std::int64_t run_id, web::SampleSet header, std::size_t last)
+      : store_(store), run_id_(run_id), header_(std::move(header)), last_(last) {}
+  [[nodiscard]] const web::SampleSet& header() const override { return header_; }
+  std::size_t read(std::optional<std::size_t> channel, std::size_t row,
+                   web::SampleSet& block) override {
+    block.period_s = header_.period_s;
+    block.decimate = header_.decimate;
+    block.channels =
+        channel ? std::vector<std::string>{header_.channels.at(*channel)} : header_.channels;
+    block.columns.assign(block.channels.size(), {});
+    const std::size_t next = header_.first_index + row * header_.decimate;
+    block.first_index = next;
+    if (next > last_ || block.channels.empty()) return 0;
+    for (auto& col : block.columns) col.reserve(kRowsPerRead);
+    const std::size_t after = read_rows(store_, run_id_, block.channels, next, last_,
+                                        header_.decimate, kRowsPerRead, block.columns);
+    return (after - next) / header_.decimate;
+  }
+
+ private:
+  static constexpr std::size_t kRowsPerRead = 16384;
+  db::Store& store_;
+  std::int64_t run_id_;
+  web::SampleSet header_;
+  std::size_t last_;
+};
+
+}  // namespace
+
+std::unique_ptr<web::SampleSource> LabService::open_samples(std::int64_t id,
+                                                            const web::SampleQuery& q) {
+  return api([&]() -> std::unique_ptr<web::SampleSource> {
     (void)store_.experiment(id);
     const auto run = last_run(id);
     if (!run) throw ApiError::conflict("experiment " + std::to_string(id) + " has not run yet");
@@ -341,38 +408,32 @@ web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
         throw ApiError::bad_request("no channel '" + n + "' in this run", "channels");
       }
     }
-    web::SampleSet s;
-    s.period_s = period_of(*run);
-    s.decimate = q.decimate;
-    s.channels = names;
+    web::SampleSet header;
+    header.period_s = period_of(*run);
+    header.decimate = q.decimate;
+    header.channels = names;
     std::size_t first = 0;
     std::size_t last = SIZE_MAX;
-    if (q.t0_s) first = static_cast<std::size_t>(std::ceil(*q.t0_s / s.period_s - 1e-9));
-    if (q.t1_s) last = static_cast<std::size_t>(std::floor(*q.t1_s / s.period_s + 1e-9));
-    s.first_index = first;
-    s.columns.resize(names.size());
-    // Sample `next` is the next one out; a gap before a stored window reads as NaN.
-    std::size_t next = first;
-    const auto to_index = [](std::size_t i) {
-      return static_cast<std::int64_t>(
-          std::min<std::size_t>(i, std::numeric_limits<std::int64_t>::max()));
-    };
-    store_.visit_samples(
-        run->id, names,
-        [&](const db::SampleWindow& w) {
-          const auto start = static_cast<std::size_t>(w.first_sample);
-          const std::size_t end = start + w.count;
-          for (; next < start && next <= last; next += q.decimate) {
-            for (auto& col : s.columns) col.push_back(std::nan(""));
-          }
-          for (; next >= start && next < end && next <= last; next += q.decimate) {
-            for (std::size_t c = 0; c < names.size(); ++c) {
-              s.columns[c].push_back(w.columns[c][next - start]);
-            }
-          }
-          return next <= last;
-        },
-        to_index(first), to_index(last));
+    if (q.t0_s) first = static_cast<std::size_t>(std::ceil(*q.t0_s / header.period_s - 1e-9));
+    if (q.t1_s) last = static_cast<std::size_t>(std::floor(*q.t1_s / header.period_s + 1e-9));
+    header.first_index = first;
+    return std::make_unique<StoreSampleSource>(store_, run->id, std::move(header), last);
+  });
+}
+
+web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
+  const auto source = open_samples(id, q);
+  return api([&] {
+    web::SampleSet s = source->header();
+    s.columns.assign(s.channels.size(), {});
+    web::SampleSet block;
+    std::size_t row = 0;
+    while (const std::size_t n = source->read(std::nullopt, row, block)) {
+      for (std::size_t c = 0; c < s.columns.size(); ++c) {
+        s.columns[c].insert(s.columns[c].end(), block.columns[c].begin(), block.columns[c].end());
+      }
+      row += n;
+    }
     return s;
   });
 }
@@ -509,14 +570,20 @@ json::value LabService::plan_schema() {
 // The trip and the pause happen in memory before anything is written: a store that refuses
 // writes (a full disk) is logged by the scheduler and changes neither the answer nor the state.
 json::value LabService::estop(const std::string& who) {
-  runner_.estop();
+  if (!runner_.estop()) {
+    spdlog::error("e-stop by {}: latched, but the loop has not observed it within 100 ms", who);
+  }
+  after_estop(who);
+  return health();
+}
+
+void LabService::after_estop(const std::string& who) {
   scheduler_.pause("e-stop by " + who);
   try {
     event("paused", std::nullopt);
   } catch (const std::exception& e) {
     spdlog::error("e-stop: cannot publish the paused queue: {}", e.what());
   }
-  return health();
 }
 
 json::value LabService::reset(const std::string& /*who*/) {

@@ -39,11 +39,19 @@ class LabService : public web::LabApi {
   boost::json::value resume(const std::string& who) override;
   boost::json::value move(std::int64_t id, std::size_t position, const std::string& who) override;
   web::SampleSet samples(std::int64_t id, const web::SampleQuery& query) override;
+  /// A window at a time from the store's read connections (a streamed download).
+  std::unique_ptr<web::SampleSource> open_samples(std::int64_t id,
+                                                  const web::SampleQuery& query) override;
   boost::json::value metrics(std::int64_t id) override;
   boost::json::value frf(std::int64_t id) override;
   boost::json::value analysis(const std::string& kind, const boost::json::object& params) override;
   boost::json::value plan_schema() override;
+  /// Latches the e-stop (DaemonRunner::estop), then after_estop(), and answers health().
   boost::json::value estop(const std::string& who) override;
+  /// What follows a latched e-stop: the queue paused (in memory first; a store that refuses the
+  /// write is logged and changes nothing) and the clients told. For the local control socket,
+  /// which answers once the latch is confirmed and then calls this.
+  void after_estop(const std::string& who);
   boost::json::value reset(const std::string& who) override;
   boost::json::value tokens() override;
   boost::json::value create_token(const std::string& name, const std::string& role) override;

@@ -9,6 +9,7 @@
 #include "web/api_error.hpp"
 #include "web/json_text.hpp"
 #include "web/openapi_embedded.hpp"  // generated: kOpenApiJson
+#include "web/sample_stream.hpp"
 
 namespace jointrig::web {
 
@@ -181,9 +182,15 @@ void add_api_routes(Router& router, LabApi& lab) {
     if (format != "json" && format != "csv") {
       throw ApiError::bad_request("format must be json or csv", "format");
     }
-    const SampleSet s = lab.samples(id, q);
-    if (format == "csv") return Response{200, "text/csv; charset=utf-8", samples_csv(s), {}};
-    return ok(samples_json(s));
+    // Streamed: a 60 s run's JSON is 155 MB.
+    Response res{200, "application/json", {}, {}};
+    if (format == "csv") {
+      res.content_type = "text/csv; charset=utf-8";
+      res.stream = std::make_shared<CsvSampleStream>(lab.open_samples(id, q));
+    } else {
+      res.stream = std::make_shared<JsonSampleStream>(lab.open_samples(id, q));
+    }
+    return res;
   });
   router.add(verb::get, "/api/v1/experiments/{id}/metrics", Role::viewer,
              [&](const Request& r) { return ok(lab.metrics(id_of(r))); });

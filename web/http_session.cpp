@@ -2,9 +2,12 @@
 
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <boost/asio/dispatch.hpp>
 #include <boost/asio/post.hpp>
+#include <boost/asio/write.hpp>
 #include <boost/beast/websocket.hpp>
+#include <charconv>
 
 #include "web/api_error.hpp"
 #include "web/request_guard.hpp"
@@ -284,6 +287,7 @@ void HttpSession::handle() {
 void HttpSession::dispatch(unsigned version, bool keep_alive, bool head) {
   // No timer runs while the handler does (the read is over, the write not begun).
   stream_.expires_never();
+  path_ = request_.path;  // request_ goes to the handler
   const Lane lane = ctx_.router.lane_of(request_.method, request_.path);
   boost::asio::any_io_executor where = ctx_.work;
   if (lane == Lane::urgent) where = ctx_.urgent;
@@ -333,6 +337,7 @@ std::optional<StaticFile> HttpSession::find_static(const std::string& path) cons
 }
 
 void HttpSession::send(Response out, unsigned version, bool keep_alive, bool head) {
+  if (out.stream) return send_stream(std::move(out), version, keep_alive, head);
   auto res = std::make_shared<http::response<http::string_body>>(
       static_cast<http::status>(out.status), version);
   res->set(http::field::server, "jointrigd");
@@ -347,18 +352,116 @@ void HttpSession::send(Response out, unsigned version, bool keep_alive, bool hea
   res->prepare_payload();
   if (head) res->body().clear();
   pending_ = res;
+  stream_.expires_after(ctx_.options.write_timeout);
   http::async_write(
       stream_, *res,
       beast::bind_front_handler(&HttpSession::on_write, shared_from_this(), res->need_eof()));
 }
 
 void HttpSession::on_write(bool close, beast::error_code ec, std::size_t /*bytes*/) {
-  if (ec) return;
+  if (ec) {
+    if (ec == beast::error::timeout) {
+      spdlog::warn("http: dropped {}: the answer to {} made no progress in {} s", peer_.to_string(),
+                   path_, ctx_.options.write_timeout.count());
+    }
+    return;
+  }
+  finish_response(close);
+}
+
+void HttpSession::finish_response(bool close) {
   pending_.reset();
   if (close) return do_close();
   request_ = {};
   api_ = false;
   do_read();
+}
+
+namespace {
+constexpr std::size_t kWriteSlice = 64 * 1024;
+}  // namespace
+
+void HttpSession::send_stream(Response out, unsigned version, bool keep_alive, bool head) {
+  auto res = std::make_shared<http::response<http::empty_body>>(
+      static_cast<http::status>(out.status), version);
+  res->set(http::field::server, "jointrigd");
+  res->set(http::field::content_type, out.content_type);
+  res->set(http::field::cache_control, "no-store");
+  for (const auto& [k, v] : security_headers()) res->set(k, v);
+  for (const auto& [k, v] : out.headers) res->set(k, v);
+  res->keep_alive(keep_alive);
+  res->chunked(true);
+  auto serializer = std::make_shared<http::response_serializer<http::empty_body>>(*res);
+  pending_ = serializer;
+  const bool close = !keep_alive;
+  stream_.expires_after(ctx_.options.write_timeout);
+  http::async_write_header(
+      stream_, *serializer,
+      [self = shared_from_this(), res, serializer, body = std::move(out.stream), close, head](
+          beast::error_code ec, std::size_t) mutable {
+        if (ec) return self->on_write(close, ec, 0);
+        if (head) return self->finish_response(close);
+        self->next_chunk(std::move(body), close);
+      });
+}
+
+void HttpSession::next_chunk(std::shared_ptr<BodyStream> body, bool close) {
+  boost::asio::post(ctx_.work, [self = shared_from_this(), body = std::move(body),
+                                close]() mutable {
+    auto part = std::make_shared<std::string>();
+    bool more = false;
+    std::string failure;
+    try {
+      more = body->next(*part);
+    } catch (const std::exception& e) {
+      failure = e.what();
+    } catch (...) {
+      failure = "unknown exception";
+    }
+    boost::asio::post(self->stream_.get_executor(), [self, body = std::move(body), part, more,
+                                                     close,
+                                                     failure = std::move(failure)]() mutable {
+      if (!failure.empty()) {
+        // The status is sent: cut the connection, so the client sees an incomplete body.
+        spdlog::error("http: {} to {} cut off: {}", self->path_, self->peer_.to_string(), failure);
+        beast::error_code ec;
+        self->stream_.socket().close(ec);
+        return;
+      }
+      // The chunk's framing (RFC 9112 7.1) around the part; the last chunk after the last part.
+      auto framed = std::make_shared<std::string>();
+      if (!part->empty()) {
+        std::array<char, 20> size{};
+        const auto [end, ec] =
+            std::to_chars(size.data(), size.data() + size.size(), part->size(), 16);
+        (void)ec;
+        framed->reserve(part->size() + 32);
+        framed->append(size.data(), end);
+        framed->append("\r\n");
+        framed->append(*part);
+        framed->append("\r\n");
+      }
+      if (!more) framed->append("0\r\n\r\n");
+      self->write_slices(std::move(framed), 0, more, std::move(body), close);
+    });
+  });
+}
+
+void HttpSession::write_slices(std::shared_ptr<std::string> data, std::size_t offset, bool more,
+                               std::shared_ptr<BodyStream> body, bool close) {
+  if (offset >= data->size()) {
+    if (more) return next_chunk(std::move(body), close);
+    return finish_response(close);
+  }
+  const std::size_t n = std::min(kWriteSlice, data->size() - offset);
+  stream_.expires_after(ctx_.options.write_timeout);
+  boost::asio::async_write(stream_, boost::asio::buffer(data->data() + offset, n),
+                           [self = shared_from_this(), data, offset, more, body = std::move(body),
+                            close](beast::error_code ec, std::size_t written) mutable {
+                             if (ec) return self->on_write(close, ec, 0);
+                             self->write_slices(std::move(data), offset + written, more,
+                                                std::move(body), close);
+                           });
 }
 
 void HttpSession::do_close() {

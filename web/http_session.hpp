@@ -44,6 +44,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   bool answer_read_error(boost::beast::error_code ec);
   void send(Response out, unsigned version, bool keep_alive, bool head);
   void on_write(bool close, boost::beast::error_code ec, std::size_t bytes);
+  /// Sends a streamed body (Response::stream) with chunked transfer encoding.
+  void send_stream(Response out, unsigned version, bool keep_alive, bool head);
+  /// Produces the next chunk on a work thread and writes it from the strand.
+  void next_chunk(std::shared_ptr<BodyStream> body, bool close);
+  /// Writes `data` from `offset` in slices, each under the write timeout; then the next chunk
+  /// (`more`) or the end of the response.
+  void write_slices(std::shared_ptr<std::string> data, std::size_t offset, bool more,
+                    std::shared_ptr<BodyStream> body, bool close);
+  void finish_response(bool close);
   void do_close();
   [[nodiscard]] std::optional<StaticFile> find_static(const std::string& path) const;
 
@@ -55,6 +64,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::optional<boost::beast::http::request_parser<boost::beast::http::string_body>> parser_;
   Request request_;                // built from the header; the body is added once read
   bool api_ = false;               // request_ is under /api/
+  std::string path_;               // of the request being answered (for log lines)
   std::shared_ptr<void> pending_;  // the response being written
 };
 

@@ -3,8 +3,10 @@
 // scheduler, store, rig and analysis. Every method may throw ApiError (400 naming the field,
 // 404, 409); values cross as JSON so that the web side knows nothing of the daemon's types.
 
+#include <algorithm>
 #include <boost/json/value.hpp>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -36,6 +38,55 @@ struct SampleSet {
   std::vector<std::vector<double>> columns;  ///< columns[c][row]
 };
 
+/// A run's samples, read a block of rows at a time: a download streams them.
+class SampleSource {
+ public:
+  virtual ~SampleSource() = default;
+  /// Period, decimation, first sample index and channel names; no columns.
+  [[nodiscard]] virtual const SampleSet& header() const = 0;
+  /// The rows from row `row` on (row 0 is the header's first_index) of one channel (an index
+  /// into header().channels) or, with nullopt, of all: fills `block` (channels, first_index,
+  /// one column per channel) and returns its number of rows, 0 when none remain. Throws like
+  /// LabApi's methods.
+  virtual std::size_t read(std::optional<std::size_t> channel, std::size_t row,
+                           SampleSet& block) = 0;
+};
+
+/// A SampleSource over samples already in memory, `rows_per_read` rows a read.
+class MemorySampleSource : public SampleSource {
+ public:
+  explicit MemorySampleSource(SampleSet samples, std::size_t rows_per_read = 4096)
+      : all_(std::move(samples)), rows_per_read_(std::max<std::size_t>(1, rows_per_read)) {
+    header_ = all_;
+    header_.columns.clear();
+  }
+  [[nodiscard]] const SampleSet& header() const override { return header_; }
+  std::size_t read(std::optional<std::size_t> channel, std::size_t row, SampleSet& block) override {
+    block = header_;
+    block.first_index = all_.first_index + row * all_.decimate;
+    const std::size_t rows = all_.columns.empty() ? 0 : all_.columns.front().size();
+    const std::size_t end = std::min(rows, row + rows_per_read_);
+    const auto slice = [&](std::size_t c) {
+      const auto& col = all_.columns.at(c);
+      return row >= end ? std::vector<double>{}
+                        : std::vector<double>(col.begin() + static_cast<std::ptrdiff_t>(row),
+                                              col.begin() + static_cast<std::ptrdiff_t>(end));
+    };
+    if (channel) {
+      block.channels = {all_.channels.at(*channel)};
+      block.columns = {slice(*channel)};
+    } else {
+      for (std::size_t c = 0; c < all_.columns.size(); ++c) block.columns.push_back(slice(c));
+    }
+    return row >= end ? 0 : end - row;
+  }
+
+ private:
+  SampleSet all_;
+  SampleSet header_;
+  std::size_t rows_per_read_;
+};
+
 class LabApi {
  public:
   virtual ~LabApi() = default;
@@ -59,6 +110,11 @@ class LabApi {
                                   const std::string& who) = 0;
 
   virtual SampleSet samples(std::int64_t id, const SampleQuery& query) = 0;
+  /// The same samples as a source that a download reads a block at a time; checks the query
+  /// as samples() does. The default reads samples() whole.
+  virtual std::unique_ptr<SampleSource> open_samples(std::int64_t id, const SampleQuery& query) {
+    return std::make_unique<MemorySampleSource>(samples(id, query));
+  }
   virtual boost::json::value metrics(std::int64_t id) = 0;
   virtual boost::json::value frf(std::int64_t id) = 0;
 

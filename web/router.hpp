@@ -6,6 +6,7 @@
 #include <boost/beast/http/verb.hpp>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,11 +31,23 @@ struct Request {
   std::string caller;      ///< token name of the caller, for "submitted_by"
 };
 
+/// A response body produced a part at a time and sent with chunked transfer encoding as the
+/// client reads it (a large download never sits whole in memory).
+class BodyStream {
+ public:
+  virtual ~BodyStream() = default;
+  /// Appends the next part of the body to `out`; false once the body is complete (`out` may
+  /// hold a last part). Runs on a work thread, one call at a time. An exception cuts the
+  /// connection, so that a client never takes a partial body for a complete one.
+  virtual bool next(std::string& out) = 0;
+};
+
 struct Response {
   unsigned status = 200;
   std::string content_type = "application/json";
   std::string body;
   std::vector<std::pair<std::string, std::string>> headers;
+  std::shared_ptr<BodyStream> stream = nullptr;  ///< if set, the body (`body` is ignored)
 
   static Response json(std::string body, unsigned status = 200) {
     return {status, "application/json", std::move(body), {}};

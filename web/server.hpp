@@ -37,6 +37,10 @@ struct ServerOptions {
   std::uint16_t port = 8080;  ///< 0 picks a free port (see HttpServer::port())
   std::size_t body_limit_bytes = 1 << 20;
   std::chrono::seconds read_timeout{15};
+  /// A write that makes no progress for this long drops the client: each slice of a response
+  /// (64 kB) must be taken within it, so a slow reader that keeps reading is served to the end
+  /// and one that stopped is cut off.
+  std::chrono::seconds write_timeout{15};
   std::filesystem::path static_dir;  ///< served at "/"; empty: no static files
   /// Further folders served under a URL prefix, e.g. {"/vendor/uplot/", node_modules/uplot/dist}.
   std::vector<std::pair<std::string, std::filesystem::path>> static_mounts;

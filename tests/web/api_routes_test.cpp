@@ -6,10 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <boost/json.hpp>
+#include <cmath>
 #include <set>
 
 #include "tests/support/http_client.hpp"
 #include "web/api_error.hpp"
+#include "web/json_text.hpp"
+#include "web/sample_stream.hpp"
 #include "web/server.hpp"
 
 namespace jointrig::web {
@@ -96,6 +99,16 @@ class FakeLab : public LabApi {
     }
     return s;
   }
+  // One row a read: every block boundary of a streamed download is crossed.
+  std::unique_ptr<SampleSource> open_samples(std::int64_t id, const SampleQuery& q) override {
+    SampleSet s = samples(id, q);
+    if (odd_shape) {
+      s.columns[0][1] = std::nan("");
+      s.first_index = 7;
+    }
+    return std::make_unique<MemorySampleSource>(std::move(s), 1);
+  }
+  bool odd_shape = false;  // a NaN and a first index that is not 0
   json::value metrics(std::int64_t id) override { return {{"id", id}, {"rise_time_s", 0.01}}; }
   json::value frf(std::int64_t id) override {
     if (find(id).plan.as_object().at("type").as_string() != "frf") {
@@ -214,6 +227,48 @@ TEST_F(ApiTest, ExperimentLifecycleAndErrors) {
   expect_error(call("POST", "/api/v1/experiments/2/abort", "op"), 409);
   expect_error(call("POST", "/api/v1/experiments/7/abort", "op"), 404);
   expect_error(call("POST", "/api/v1/experiments/2/cancel", "view"), 403);
+}
+
+// The streamed download is byte for byte what the whole-run formatting gives: block boundaries,
+// a NaN (null in JSON), a repeated channel and a query without channels included.
+TEST_F(ApiTest, StreamedSamplesAreByteIdenticalToTheWholeRunText) {
+  call("POST", "/api/v1/experiments", "op", R"({"type":"step"})");
+  lab_.odd_shape = true;
+  for (const std::string channels :
+       {"", "&channels=tau_s_Nm", "&channels=omega_l_rad_s,tau_s_Nm,omega_l_rad_s"}) {
+    const SampleQuery q;
+    const auto whole = [&] {
+      SampleSet s = lab_.samples(1, q);
+      s.columns[0][1] = std::nan("");
+      s.first_index = 7;
+      return s;
+    }();
+    SampleSet picked = whole;  // the fake ignores the channel selection
+    auto r = call("GET", "/api/v1/experiments/1/samples?format=csv" + channels, "view");
+    ASSERT_EQ(r.status, 200u) << r.body;
+    EXPECT_EQ(r.headers.at("Transfer-Encoding"), "chunked");
+    EXPECT_EQ(r.body, samples_csv(picked)) << channels;
+    r = call("GET", "/api/v1/experiments/1/samples?format=json" + channels, "view");
+    ASSERT_EQ(r.status, 200u) << r.body;
+    EXPECT_EQ(r.body, json_text(samples_json(picked))) << channels;
+    EXPECT_NE(r.body.find("null"), std::string::npos);
+  }
+  // No rows at all: the empty arrays.
+  SampleSet none;
+  none.period_s = 0.5;
+  none.channels = {"a", "b"};
+  none.columns = {{}, {}};
+  auto source = std::make_unique<MemorySampleSource>(none, 1);
+  JsonSampleStream json_stream(std::move(source));
+  std::string text;
+  while (json_stream.next(text)) {
+  }
+  EXPECT_EQ(text, json_text(samples_json(none)));
+  CsvSampleStream csv_stream(std::make_unique<MemorySampleSource>(none, 1));
+  text.clear();
+  while (csv_stream.next(text)) {
+  }
+  EXPECT_EQ(text, samples_csv(none));
 }
 
 TEST_F(ApiTest, SamplesAsJsonAndCsvWithValidation) {

@@ -71,6 +71,15 @@ class RawConnection {
     }
   }
   [[nodiscard]] int fd() const { return fd_; }
+  /// One recv() of at most `max` bytes (5 s timeout); empty once the server closed.
+  [[nodiscard]] std::string receive_some(std::size_t max) const {
+    timeval tv{5, 0};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    std::string out(max, '\0');
+    const ssize_t n = ::recv(fd_, out.data(), max, 0);
+    out.resize(n > 0 ? static_cast<std::size_t>(n) : 0);
+    return out;
+  }
 
  private:
   int fd_;

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <atomic>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
@@ -739,6 +740,75 @@ TEST_F(LaneServerTest, EstopIsAnsweredWhileAnalysisAndWorkThreadsAreSaturated) {
   ASSERT_TRUE(answered) << "the e-stop waited for the analysis flood";
   EXPECT_EQ(answer.get().status, 200u);
   EXPECT_EQ(estops_.load(), 1);
+  EXPECT_EQ(get("/api/v1/health").status, 200u);
+}
+
+// A body of `parts` parts of 256 kB each, streamed.
+class BigBody : public BodyStream {
+ public:
+  explicit BigBody(int parts) : left_(parts) {}
+  bool next(std::string& out) override {
+    out.append(256 * 1024, 'x');
+    return --left_ > 0;
+  }
+
+ private:
+  int left_;
+};
+
+class StreamingServerTest : public ServerTest {
+ protected:
+  void configure(ServerOptions& o) override {
+    o.write_timeout = std::chrono::seconds(1);
+    router_.add(http::verb::get, "/api/v1/big", Role::none, [](const Request&) {
+      Response r{200, "text/plain", {}, {}};
+      r.stream = std::make_shared<BigBody>(kParts);  // far more than the socket buffers hold
+      return r;
+    });
+  }
+  static constexpr int kParts = 128;  // 32 MB
+  static constexpr std::size_t kBodyBytes = std::size_t{kParts} * 256 * 1024;
+};
+
+// Reads slowly (at most 800 kB each 100 ms: the whole takes about 4 s, four write timeouts)
+// and still gets every byte: the timer measures progress, not the whole write.
+TEST_F(StreamingServerTest, ASlowButSteadyReaderGetsTheWholeBody) {
+  RawConnection c(server_->port());
+  c.send("GET /api/v1/big HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
+  std::string got;
+  std::size_t since_pause = 0;
+  for (;;) {
+    const std::string part = c.receive_some(64 * 1024);
+    if (part.empty()) break;
+    got += part;
+    since_pause += part.size();
+    if (since_pause >= 800 * 1024) {
+      since_pause = 0;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  ASSERT_EQ(raw_status(got), 200u);
+  EXPECT_NE(got.find("Transfer-Encoding: chunked"), std::string::npos);
+  // The chunked body ends with the last chunk, and every 'x' arrived.
+  EXPECT_EQ(got.substr(got.size() - 5), "0\r\n\r\n");
+  const auto body = got.begin() + static_cast<std::ptrdiff_t>(got.find("\r\n\r\n"));
+  EXPECT_EQ(static_cast<std::size_t>(std::count(body, got.end(), 'x')), kBodyBytes);
+}
+
+// A client that stops reading is dropped after the write timeout (1 s here), and logged.
+TEST_F(StreamingServerTest, AReaderThatStopsIsDroppedAfterTheWriteTimeout) {
+  test::LogCapture log;
+  RawConnection c(server_->port());
+  c.send("GET /api/v1/big HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  bool dropped = false;
+  for (int i = 0; i < 100 && !dropped; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    dropped = log.count("made no progress in 1 s") > 0;
+  }
+  EXPECT_TRUE(dropped) << log.text();
+  // What it then reads ends short of the whole body.
+  const std::string got = c.receive(std::chrono::seconds(2));
+  EXPECT_LT(static_cast<std::size_t>(std::count(got.begin(), got.end(), 'x')), kBodyBytes);
   EXPECT_EQ(get("/api/v1/health").status, 200u);
 }
 
