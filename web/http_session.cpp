@@ -378,7 +378,7 @@ void HttpSession::finish_response(bool close) {
 }
 
 namespace {
-constexpr std::size_t kWriteSlice = 64 * 1024;
+constexpr std::size_t kWriteSlice = std::size_t{64} * 1024;
 }  // namespace
 
 void HttpSession::send_stream(Response out, unsigned version, bool keep_alive, bool head) {

@@ -38,7 +38,6 @@ class JsonSampleStream : public BodyStream {
   std::vector<std::size_t> channels_;  // header channel indices, each name once (object keys)
   std::size_t pass_ = 0;               // 0: before "t_s"; 1: "t_s"; 2 + k: channels_[k]
   std::size_t row_ = 0;
-  bool passes_done_ = false;
   SampleSet block_;
 };
 
