@@ -71,6 +71,7 @@ int run(int argc, char** argv, const std::string& software_version) {
   add(add_abort);
   add(add_fetch);
   add(add_emulate);
+  add(add_estop);
 
   try {
     app.parse(argc, argv);

@@ -18,6 +18,10 @@
 //                                # may send mutating requests and open the stream
 //   max_connections = 256        # open connections in total (WebSockets included)
 //   max_connections_per_client = 32   # open connections per client IP address
+//   analysis_concurrency = 2     # analysis requests computed at once; one more is answered 503
+//                                # with Retry-After (the e-stop never waits for them)
+//   [control]
+//   socket = ""                  # the local e-stop's Unix socket; "" = "<database>.control.sock"
 //   [queue]
 //   max_queued = 1000            # experiments queued at most; a submit beyond is refused 409
 //                                # (queue_full). Running and finished ones do not count.
@@ -69,6 +73,8 @@ struct DaemonConfig {
   std::size_t http_max_connections = 256;
   std::size_t http_max_connections_per_client = 32;
   std::size_t max_queued = 1000;  ///< [queue] max_queued (Scheduler::kDefaultMaxQueued)
+  std::size_t http_analysis_concurrency = 2;
+  std::string control_socket;  ///< empty: beside the database (control_socket_path())
   int rt_priority = 80;
   int rt_cpu = -1;
   Pace pace = Pace::realtime;
@@ -77,6 +83,10 @@ struct DaemonConfig {
   /// The effective real-time setup rule.
   [[nodiscard]] RtSetup effective_rt_setup() const {
     return rt_setup.value_or(rig == "sim" ? RtSetup::warn : RtSetup::enforce);
+  }
+  /// The control socket's path: the configured one, or "<database>.control.sock".
+  [[nodiscard]] std::string control_socket_path() const {
+    return control_socket.empty() ? database_path + ".control.sock" : control_socket;
   }
   /// "host:port" ("[host]:port" when the host is IPv6).
   [[nodiscard]] std::string http_address() const;
@@ -94,7 +104,8 @@ void parse_http_address(const std::string& text, const std::string& field, std::
 /// The command-line options of jointrigd; each one, when given, overrides the file.
 struct DaemonOptions {
   std::string config_path;
-  std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace, rt_setup;
+  std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace, rt_setup,
+      control_socket;
   std::optional<int> rt_priority, rt_cpu;
   /// --emulate: with --rig can, the device emulators in this process over a socket pair
   /// (rig kind "can-emulated", rigs/can_emulator.hpp).
@@ -102,7 +113,7 @@ struct DaemonOptions {
 };
 
 /// Registers --config, --rig, --profile, --db, --http, --auth, --rt-priority, --rt-cpu, --pace,
-/// --rt-setup, --emulate.
+/// --rt-setup, --emulate, --control-socket.
 void add_daemon_options(CLI::App& app, DaemonOptions& options);
 /// The file (if --config was given) with the options applied. Throws ConfigError, also for
 /// http.auth = "none" on an address that is not loopback.

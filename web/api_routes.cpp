@@ -10,6 +10,7 @@
 #include "web/example_plans_embedded.hpp"  // generated: kExamplePlansJson
 #include "web/json_text.hpp"
 #include "web/openapi_embedded.hpp"  // generated: kOpenApiJson
+#include "web/sample_stream.hpp"
 
 namespace jointrig::web {
 
@@ -151,7 +152,7 @@ void add_api_routes(Router& router, LabApi& lab) {
   using http::verb;
   router.add(
       verb::get, "/api/v1/health", Role::none, [&](const Request&) { return ok(lab.health()); },
-      "Liveness, version and supervisor state");
+      "Liveness, version and supervisor state", Lane::urgent);
   router.add(
       verb::get, "/api/v1/openapi.json", Role::none,
       [](const Request&) { return Response::json(openapi_document()); }, "This document");
@@ -183,8 +184,9 @@ void add_api_routes(Router& router, LabApi& lab) {
              [&](const Request& r) { return ok(lab.get(id_of(r))); });
   router.add(verb::post, "/api/v1/experiments/{id}/cancel", Role::operator_,
              [&](const Request& r) { return ok(lab.cancel(id_of(r), r.caller)); });
-  router.add(verb::post, "/api/v1/experiments/{id}/abort", Role::operator_,
-             [&](const Request& r) { return ok(lab.abort(id_of(r), r.caller)); });
+  router.add(
+      verb::post, "/api/v1/experiments/{id}/abort", Role::operator_,
+      [&](const Request& r) { return ok(lab.abort(id_of(r), r.caller)); }, {}, Lane::urgent);
   router.add(verb::post, "/api/v1/experiments/{id}/rerun", Role::operator_, [&](const Request& r) {
     const std::int64_t id = id_of(r);
     const json::value original = lab.get(id);
@@ -214,9 +216,15 @@ void add_api_routes(Router& router, LabApi& lab) {
                       {{"Content-Disposition",
                         "attachment; filename=\"experiment-" + std::to_string(id) + ".h5\""}}};
     }
-    const SampleSet s = lab.samples(id, q);
-    if (format == "csv") return Response{200, "text/csv; charset=utf-8", samples_csv(s), {}};
-    return ok(samples_json(s));
+    // Streamed: a 60 s run's JSON is 155 MB.
+    Response res{200, "application/json", {}, {}};
+    if (format == "csv") {
+      res.content_type = "text/csv; charset=utf-8";
+      res.stream = std::make_shared<CsvSampleStream>(lab.open_samples(id, q));
+    } else {
+      res.stream = std::make_shared<JsonSampleStream>(lab.open_samples(id, q));
+    }
+    return res;
   });
   router.add(verb::get, "/api/v1/experiments/{id}/metrics", Role::viewer,
              [&](const Request& r) { return ok(lab.metrics(id_of(r))); });
@@ -242,12 +250,17 @@ void add_api_routes(Router& router, LabApi& lab) {
     return ok(lab.move(id->as_int64(), static_cast<std::size_t>(pos->as_int64()), r.caller));
   });
 
-  router.add(verb::post, "/api/v1/analysis/{kind}", Role::viewer, [&](const Request& r) {
-    return ok(lab.analysis(r.params.at("kind"), r.body.empty() ? json::object{} : body_object(r)));
-  });
+  router.add(
+      verb::post, "/api/v1/analysis/{kind}", Role::viewer,
+      [&](const Request& r) {
+        return ok(
+            lab.analysis(r.params.at("kind"), r.body.empty() ? json::object{} : body_object(r)));
+      },
+      {}, Lane::analysis);
 
-  router.add(verb::post, "/api/v1/estop", Role::viewer,
-             [&](const Request& r) { return ok(lab.estop(r.caller)); });
+  router.add(
+      verb::post, "/api/v1/estop", Role::viewer,
+      [&](const Request& r) { return ok(lab.estop(r.caller)); }, {}, Lane::urgent);
   router.add(verb::post, "/api/v1/reset", Role::admin,
              [&](const Request& r) { return ok(lab.reset(r.caller)); });
 
