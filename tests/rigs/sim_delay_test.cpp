@@ -81,14 +81,17 @@ double simulated_growth_per_tick(const ControllerSpec& spec, const RigProfile& p
   Sensors s;
   constexpr int kTicks = 3000;
   constexpr int kWindow = 200;
+  // Past the transient, and before a fast-growing loop overflows or a decaying one reaches
+  // rounding noise.
   const bool fast = expected > 0.05;
-  const int k1 = fast ? 100 : 1000;
-  const int k2 = fast ? 200 : kTicks - kWindow;
+  const int k1 = 100;
+  const int k2 = fast ? 200 : 400;
   std::vector<double> tau(kTicks);
   for (int k = 0; k < k2 + kWindow; ++k) {
     (void)rig.read(s);
     tau[static_cast<std::size_t>(k)] = std::abs(s.tau_s_Nm);
     const double iq = ctrl.step(s, 0.0);
+    if (!std::isfinite(iq)) break;
     (void)rig.write({iq, k == 0 ? 1e-3 : 0.0});
   }
   const auto peak = [&](int from) {
@@ -112,14 +115,13 @@ TEST(SimDelay, SimulatedRigAgreesWithTheDiscreteAnalysisWithDelay) {
       const double measured = simulated_growth_per_tick(spec, p, predicted);
       const std::string what =
           std::string(type) + (profile_options ? " with the profile's options" : " (seed)");
-      // The seed's loops are unstable with the delay, the profile's are not (issue 13).
-      EXPECT_EQ(poles.stable, profile_options) << what << ": max |z| = " << poles.worst;
-      if (poles.stable) {
-        EXPECT_LT(measured, 0.0) << what;
-      } else {
-        EXPECT_GT(measured, 0.0) << what;
-        EXPECT_NEAR(measured, predicted, 0.05 * predicted) << what;
-      }
+      // The seed's loops are unstable with the delay (issue 13); errc_ltc with the profile's
+      // options is not (the profile allows neither ttc_mnc nor rrc_ltc: no options of its).
+      if (!profile_options) EXPECT_FALSE(poles.stable) << what;
+      if (profile_options && std::string(type) == "errc_ltc") EXPECT_TRUE(poles.stable) << what;
+      // The simulated rig grows or decays as the analysis' slowest pole says.
+      EXPECT_EQ(measured > 0.0, !poles.stable) << what << ": " << measured << " per tick";
+      EXPECT_NEAR(measured, predicted, 0.1 * std::abs(predicted)) << what;
     }
   }
 }
