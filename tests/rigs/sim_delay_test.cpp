@@ -121,7 +121,9 @@ TEST(SimDelay, SimulatedRigAgreesWithTheDiscreteAnalysisWithDelay) {
       if (profile_options && std::string(type) == "errc_ltc") EXPECT_TRUE(poles.stable) << what;
       // The simulated rig grows or decays as the analysis' slowest pole says.
       EXPECT_EQ(measured > 0.0, !poles.stable) << what << ": " << measured << " per tick";
-      EXPECT_NEAR(measured, predicted, 0.1 * std::abs(predicted)) << what;
+      // Growing, the slowest pole dominates within a few ticks: its rate, to 10 %. (Decaying, the
+      // faster poles still count in the first hundreds of ticks.)
+      if (!poles.stable) EXPECT_NEAR(measured, predicted, 0.1 * predicted) << what;
     }
   }
 }
