@@ -368,7 +368,7 @@ void DaemonRunner::service() {
 }
 
 ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunContext& ctx) {
-  const auto plan = parse_plan(e.plan_json);
+  const auto plan = for_profile(parse_plan(e.plan_json), options_.profile);
   const RigProfile& profile = options_.profile;
   running_experiment_.store(e.id);
   sink_->telemetry.store(ctx.telemetry, std::memory_order_release);

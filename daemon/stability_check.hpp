@@ -31,6 +31,10 @@ struct StabilityReport {
   double Ken_Nm_rad = 0.0;  ///< the K_en the controller was designed for (of the worst case)
   double ke_ratio = 0.0;    ///< K_e / K_en of the worst case (0: free load)
   std::string cut;          ///< where the loop was opened for the margins
+  double open_loop_max_abs_z = 0.0;  ///< the largest |z| of the open loop at the cut
+  /// The open loop at the cut has a pole outside the unit circle (an inner loop is unstable):
+  /// its margins alone do not tell the closed loop's stability.
+  bool open_loop_unstable = false;
   std::optional<double> gain_margin_dB, gain_margin_omega_rad_s;  ///< headline (lowest crossover)
   std::optional<double> phase_margin_deg, phase_margin_omega_rad_s;  ///< headline
   std::optional<double> smallest_gain_margin_dB, smallest_phase_margin_deg;

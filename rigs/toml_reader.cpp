@@ -10,7 +10,7 @@
 namespace jointrig {
 
 void TomlReader::fail(const std::string& key, const std::string& why) const {
-  throw ProfileError(source_ + ": " + key + ": " + why);
+  throw ProfileError(source_ + ": " + key + ": " + why, key);
 }
 
 const toml::node* TomlReader::node(const std::string& key) const {

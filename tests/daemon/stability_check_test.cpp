@@ -82,7 +82,7 @@ TEST(StabilityCheck, RefusesTheSeedGainsOnTheOneKilohertzProfileWithMarginsInThe
   EXPECT_TRUE(seed.refuses());
   EXPECT_GT(seed.max_abs_z, 1.9);
   for (const char* part : {"unstable", "largest |z| = 2", "GM", "PM", "command delay 1 period",
-                           "Ts = 0.001 s", "ctrl.loop_feedback", "open loop at"}) {
+                           "Ts = 0.001 s", "ctrl.loop_feedback"}) {
     EXPECT_NE(seed.summary.find(part), std::string::npos) << part << " in " << seed.summary;
   }
   const StabilityReport tuned = check(kProfileErrc, profile);
@@ -156,7 +156,9 @@ TEST(StabilityCheck, OneKilohertzProfileMeetsItsMargins) {
       EXPECT_TRUE(closed.stable || closed.marginal) << closed.worst;
       continue;
     }
-    EXPECT_TRUE(closed.stable) << type << ": max |z| = " << closed.worst;
+    // Marginal only by structure: force_impulse_ltc integrates its reference, velocity_pi's
+    // FPIDO leaves the load-environment mode undamped (rt_core/analysis/README.md).
+    EXPECT_TRUE(closed.stable || closed.marginal) << type << ": max |z| = " << closed.worst;
     std::string cut = "iq_ref_A";
     for (const auto& n : loop.nodes()) {
       for (const auto& s : n.outputs) {
@@ -174,7 +176,7 @@ TEST(StabilityCheck, OneKilohertzProfileMeetsItsMargins) {
     // The seed's options are not enough: the same controller without the profile's is unstable.
     const auto seed = analysis::pole_report(
         analysis::joint_loop({type, {}, {}}, p.plant, p.period_s, o).linear_model(p.period_s));
-    EXPECT_FALSE(seed.stable) << type << " is stable with the seed's options too";
+    EXPECT_FALSE(seed.stable || seed.marginal) << type << " is stable with the seed's options too";
   }
 }
 

@@ -117,13 +117,18 @@ TEST(SimDelay, SimulatedRigAgreesWithTheDiscreteAnalysisWithDelay) {
           std::string(type) + (profile_options ? " with the profile's options" : " (seed)");
       // The seed's loops are unstable with the delay (issue 13); errc_ltc with the profile's
       // options is not (the profile allows neither ttc_mnc nor rrc_ltc: no options of its).
-      if (!profile_options) EXPECT_FALSE(poles.stable) << what;
-      if (profile_options && std::string(type) == "errc_ltc") EXPECT_TRUE(poles.stable) << what;
+      if (!profile_options) {
+        EXPECT_FALSE(poles.stable) << what;
+      } else if (std::string(type) == "errc_ltc") {
+        EXPECT_TRUE(poles.stable) << what;
+      }
       // The simulated rig grows or decays as the analysis' slowest pole says.
       EXPECT_EQ(measured > 0.0, !poles.stable) << what << ": " << measured << " per tick";
       // Growing, the slowest pole dominates within a few ticks: its rate, to 10 %. (Decaying, the
       // faster poles still count in the first hundreds of ticks.)
-      if (!poles.stable) EXPECT_NEAR(measured, predicted, 0.1 * predicted) << what;
+      if (!poles.stable) {
+        EXPECT_NEAR(measured, predicted, 0.1 * predicted) << what;
+      }
     }
   }
 }
