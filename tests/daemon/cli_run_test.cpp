@@ -112,7 +112,10 @@ TEST(CliRun, AnExperimentStoppedByALimitExitsOne) {
   // supervisor stops it (the discrete linear model of the loop is unstable there too).
   std::string text = read_file(source("rigs/plans/step.json"));
   text.replace(text.find(R"({"mode": "none"})"), 16, R"({"mode": "bilateral"})");
-  const Result r = run_cli("run " + write_plan("unstable", text).string() + " --json");
+  // The pre-run check refuses it (exit 2); run anyway, it is the supervisor that stops it.
+  const std::string plan = write_plan("unstable", text).string();
+  EXPECT_EQ(run_cli("run " + plan + " --json").status, 2);
+  const Result r = run_cli("run " + plan + " --override-stability --json");
   EXPECT_EQ(r.status, 1) << r.out;
   const auto doc = boost::json::parse(r.out).as_object();
   EXPECT_TRUE(doc.at("failed").as_bool());
