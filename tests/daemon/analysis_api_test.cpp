@@ -534,6 +534,8 @@ TEST_F(AnalysisApi, FrfOnAUnilateralWallHasNoAnalyticCurve) {
   json::value plan =
       json::parse(read_file(std::string(JOINTRIG_SOURCE_DIR_PATH) + "/rigs/plans/backdrive.json"));
   plan.as_object().erase("rig");
+  // ttc_mnc is unstable in contact with the wall (the pre-run check refuses it); rrc_ltc is not.
+  plan.as_object()["controller"] = {{"type", "rrc_ltc"}};
   const json::value f = completed_frf(json::serialize(plan));
   EXPECT_TRUE(f.at("analytic").is_null()) << f.at("analytic_model");
   EXPECT_NE(std::string(f.at("analytic_model").as_string()).find("unilateral"), std::string::npos);
