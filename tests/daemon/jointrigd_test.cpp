@@ -368,7 +368,10 @@ TEST_F(JointrigdPacedTest, EstopZeroesCommandsAndLatchesUntilReset) {
 // supervisor trips on the growing oscillation before the torsion torque reaches its limit.
 TEST_F(JointrigdTest, UnstableRrcTripsOnInstabilityBeforeTheLimit) {
   start({"--pace", "fast"});
+  // Unstable at 5.5 K_en, as the pre-run check says: run anyway (--auth none: the caller is
+  // admin), for the supervisor to stop it.
   const std::string plan = R"({"type":"step","controller":{"type":"rrc_ltc"},
+    "override_stability":true,
     "rig":{"ideal":true,"plant":{"Ds_Nms_rad":0},
            "environment":{"mode":"bilateral","Ke_Nm_rad":14256.0,"De_Nms_rad":0}},
     "duration_s":4.0,"reference":{"type":"step","amplitude":4.0,"start_s":0.1}})";
