@@ -406,7 +406,7 @@ json::value DaemonRunner::progress_json(std::int64_t experiment) const {
 }
 
 ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunContext& ctx) {
-  const auto plan = parse_plan(e.plan_json);
+  const auto plan = for_profile(parse_plan(e.plan_json), options_.profile);
   const RigProfile& profile = options_.profile;
   run_ticks_per_point_.store(
       static_cast<std::uint64_t>(std::llround(plan->duration_s / rig_->period_s())));
