@@ -182,12 +182,13 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
   TomlReader r(root, source);
   // A misspelt table ([limitz]) is reported as what it is, before the keys it hides from their
   // table are reported missing.
-  static constexpr std::array<std::string_view, 7> kTables = {"rig", "plant", "limits", "sim",
+  static constexpr std::array<std::string_view, 7> kTables = {"rig",    "plant",  "limits", "sim",
                                                               "timing", "design", "can"};
   for (const auto& [key, node] : root) {
     if (std::find(kTables.begin(), kTables.end(), key.str()) != kTables.end()) continue;
-    r.fail(std::string(key.str()), std::string(node.is_table() ? "unknown table" : "unknown key") +
-                                       " (known tables: rig, plant, limits, sim, timing, design, can)");
+    r.fail(std::string(key.str()),
+           std::string(node.is_table() ? "unknown table" : "unknown key") +
+               " (known tables: rig, plant, limits, sim, timing, design, can)");
   }
   RigProfile p;
   p.source = source;
