@@ -55,7 +55,7 @@ TEST(Verdict, ATrippingKeSweepFailsAndRecordsTheTripOnItsPoint) {
   const auto& points = doc.at("metrics").at("points").as_array();
   ASSERT_EQ(points.size(), 3u);
   EXPECT_TRUE(points[0].at("stable").as_bool()) << points[0];
-  EXPECT_TRUE(points[0].at("trip").is_null() || !points[0].as_object().contains("trip"));
+  EXPECT_FALSE(points[0].as_object().contains("trip")) << points[0];
   // The 5.5 K_en point trips on the growing oscillation, with its reason, tick and value.
   const auto& trip = points[1].at("trip").as_object();
   EXPECT_EQ(trip.at("reason").as_string(), "instability");
@@ -106,7 +106,7 @@ TEST(Verdict, ExpectationsGivePassAndFailWithTheLimit) {
   json::object p = plan_file("rigs/plans/step.json");
   p["expect"] = json::parse(R"({"overshoot_pct": {"max": 50},
                                 "settling_time_s": {"max": 1e-4},
-                                "rise_time_s": {"min": 0, "max": 1, "marginal": 0.5}})");
+                                "rise_time_s": {"min": 0, "max": 2, "marginal": 0.5}})");
   const auto r = run_cli("run --json " + write_plan("expect", p).string());
   ASSERT_EQ(r.status, 1) << r.out;
   const auto doc = json::parse(r.out).as_object();
