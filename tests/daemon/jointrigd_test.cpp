@@ -404,7 +404,7 @@ TEST_F(JointrigdTest, ATrippingKeSweepIsTrippedWithItsTripOnThePoint) {
   ASSERT_EQ(points.size(), 2u);
   EXPECT_TRUE(points[0].at("stable").as_bool());
   EXPECT_EQ(points[1].at("trip").at("reason").as_string(), "instability");
-  EXPECT_GT(points[1].at("trip").at("tick").as_uint64(), 0u);
+  EXPECT_GT(points[1].at("trip").at("tick").to_number<std::int64_t>(), 0);
   // The queue paused on the trip and says why.
   const auto q = call("GET", "/api/v1/queue");
   EXPECT_TRUE(q.at("paused").as_bool());

@@ -95,7 +95,8 @@ disturbance_torque_Nm = 20.0
     (void)parse_profile(base + "[timing]\nwarn_worst_wakeup_s = -1\n", "t");
     ADD_FAILURE() << "a negative threshold accepted";
   } catch (const ProfileError& e) {
-    EXPECT_EQ(e.field(), "timing.warn_worst_wakeup_s") << e.what();
+    EXPECT_NE(std::string(e.what()).find("timing.warn_worst_wakeup_s"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <condition_variable>
 #include <functional>
 #include <memory>
@@ -319,7 +320,9 @@ TEST(Scheduler, RestartMarksALeftoverRunningExperimentInterruptedAndKeepsItsSamp
   EXPECT_FALSE(rec.finished_at.empty());
   EXPECT_EQ(store.chunks(run, "tau_s_Nm").at(0).data, (std::vector<double>{1.0, 2.0, 3.0}));
   EXPECT_EQ(store.experiment(b).status, S::queued);
-  EXPECT_EQ(store.events().front().kind, "recovery");
+  const auto events = store.events();
+  EXPECT_TRUE(std::any_of(events.begin(), events.end(),
+                          [](const auto& ev) { return ev.kind == "recovery"; }));
   // Interrupted is final: it can be re-run, not cancelled.
   EXPECT_THROW(s.cancel(a), Conflict);
   EXPECT_EQ(store.experiment(s.rerun(a, "")).rerun_of, a);

@@ -59,7 +59,7 @@ TEST(Verdict, ATrippingKeSweepFailsAndRecordsTheTripOnItsPoint) {
   // The 5.5 K_en point trips on the growing oscillation, with its reason, tick and value.
   const auto& trip = points[1].at("trip").as_object();
   EXPECT_EQ(trip.at("reason").as_string(), "instability");
-  EXPECT_GT(trip.at("tick").as_uint64(), 0u);
+  EXPECT_GT(trip.at("tick").to_number<std::int64_t>(), 0);
   EXPECT_GT(trip.at("value").as_double(), 0.0);
   EXPECT_FALSE(points[1].at("stable").as_bool());
   EXPECT_EQ(points[1].at("end").as_string(), "tripped: instability");
