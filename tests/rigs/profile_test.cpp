@@ -87,7 +87,7 @@ TEST(Profile, UnknownKeyIsNamed) {
 // A misspelt table is named as unknown (with the file), not reported as the first key it hides.
 TEST(Profile, MisspeltTableIsNamedAsUnknown) {
   expect_error(std::regex_replace(default_text(), std::regex("\\[limits\\]"), "[limitz]"),
-               "test.toml: limitz: unknown table (known tables: rig, plant, limits, sim)");
+               "test.toml: limitz: unknown table (known tables: rig, plant, limits, sim, timing)");
   expect_error("stray = 1\n" + default_text(), "test.toml: stray: unknown key");
 }
 
