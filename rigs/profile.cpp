@@ -53,6 +53,7 @@ void read_sim(TomlReader& r, RigProfile& p) {
 
 std::vector<std::string> builtin_profiles() {
   std::vector<std::string> names;
+  names.reserve(std::size(kBuiltinProfiles));
   for (const auto& p : kBuiltinProfiles) names.emplace_back(p.name);
   return names;
 }
