@@ -166,6 +166,7 @@ void require_allowed(const RigProfile& profile, const std::string& type, const s
 
 std::vector<std::string> builtin_profiles() {
   std::vector<std::string> names;
+  names.reserve(std::size(kBuiltinProfiles));
   for (const auto& p : kBuiltinProfiles) names.emplace_back(p.name);
   return names;
 }
