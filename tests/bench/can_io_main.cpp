@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
   std::printf(
       "profile %s, %ld ticks at %.0f Hz: CAN I/O per tick p50 %.1f us, p99 %.1f us, "
       "max %.1f us; %ld periods with missing feedback, %ld with a fault\n",
-      profile_name.c_str(), ticks, 1.0 / profile.period_s, q(0.5), q(0.99), io_us.back(), stale);
+      profile_name.c_str(), ticks, 1.0 / profile.period_s, q(0.5), q(0.99), io_us.back(), stale,
+      fault);
   return 0;
 }
