@@ -45,6 +45,9 @@ Outcome run(const json::value& plan_json, const std::string& profile = "default"
 // ---------------------------------------------------------------------------------------------
 // Every example plan runs, completes and yields its metrics.
 
+// Every example plan runs to completion and passes, but ke_sweep_rrc, which reproduces Fig. 2.20
+// on the ideal rig and so fails by design: its 5.0 K_en point is stable, its 5.5 K_en point trips
+// on the instability (and the experiment's verdict says so).
 TEST(ExamplePlans, EachRunsToCompletion) {
   int n = 0;
   for (const auto& entry : fs::directory_iterator(source("rigs/plans"))) {
@@ -52,8 +55,16 @@ TEST(ExamplePlans, EachRunsToCompletion) {
     ++n;
     SCOPED_TRACE(entry.path().string());
     const Outcome r = run(json::parse(test::read_file(entry.path())));
-    EXPECT_FALSE(r.result.failed) << json::serialize(r.metrics());
     EXPECT_FALSE(r.metrics().contains("metrics_error"));
+    if (entry.path().stem() == "ke_sweep_rrc") {
+      EXPECT_TRUE(r.result.failed);
+      const json::array& points = r.metrics().at("points").as_array();
+      ASSERT_EQ(points.size(), 2u);
+      EXPECT_TRUE(points[0].at("stable").as_bool()) << json::serialize(points[0]);
+      EXPECT_EQ(points[1].at("trip").at("reason").as_string(), "instability");
+      continue;
+    }
+    EXPECT_FALSE(r.result.failed) << json::serialize(r.metrics());
     for (const auto& rr : r.result.runs) {
       EXPECT_EQ(
           rr.recording.rows(),

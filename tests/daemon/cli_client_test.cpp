@@ -100,9 +100,12 @@ fs::path source(const std::string& rel) {
 
 // The TTC designed for the free joint, pushed against a stiff wall: it oscillates until the
 // supervisor trips (as tests/daemon/cli_run_test.cpp's AnExperimentStoppedByALimitExitsOne).
+// step.json's ttc_mnc against the bilateral wall: unstable (the pre-run check refuses it, so the
+// plan overrides the check, as an admin may, to see the supervisor stop it).
 std::string tripping_plan() {
   std::string text = read_file(source("rigs/plans/step.json"));
   text.replace(text.find(R"({"mode": "none"})"), 16, R"({"mode": "bilateral"})");
+  text.insert(text.find('{') + 1, R"("override_stability": true, )");
   return text;
 }
 

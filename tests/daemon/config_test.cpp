@@ -83,7 +83,7 @@ TEST(Config, BadValuesNameTheKey) {
       {"[http]\naddress = \"localhost\"\n", "http.address"},
       {"[http]\naddress = \"127.0.0.1:70000\"\n", "http.address"},
       {"[http]\naddress = \"::1:8080\"\n", "http.address"},
-      {"[rig]\nkind = \"can\"\n", "rig.kind"},
+      {"[rig]\nkind = \"ethercat\"\n", "rig.kind"},
       {"[rig]\nprofile = 3\n", "rig.profile"},
       {"[database]\npath = \"\"\n", "database.path"},
   };

@@ -50,8 +50,11 @@ TEST(Profile, BuiltinProfilesLoadAndValidate) {
     const RigProfile p = load_profile(name);
     EXPECT_EQ(p.name, name);
     EXPECT_NO_THROW(p.plant.validate());
-    // The seed's 8 kHz, except on the CAN profiles, whose bus carries 1 kHz.
-    EXPECT_DOUBLE_EQ(p.period_s, p.has_can ? 1e-3 : 125e-6) << name;
+    // The seed's 8 kHz without delay, except on the rigs of a CAN rig's timing (the CAN profiles,
+    // whose bus carries 1 kHz, and their simulated twin sim_1khz): 1 kHz with one period of delay.
+    const bool can_timing = p.has_can || name == "sim_1khz";
+    EXPECT_DOUBLE_EQ(p.period_s, can_timing ? 1e-3 : 125e-6) << name;
+    EXPECT_EQ(p.delay_periods, can_timing ? 1 : 0) << name;
   }
   EXPECT_DOUBLE_EQ(load_profile("default").period_s, 125e-6);
   EXPECT_DOUBLE_EQ(load_profile("printed").period_s, 125e-6);

@@ -19,12 +19,19 @@ namespace {
 
 constexpr double kTs = 125e-6;
 
-// The default profile's rig, ideal and linear, free load (no environment) unless asked, and no
+// The default profile's rig, linear (the ideal rig's actuators and sensors: SimConfig::effective)
+// but with the profile's torsion damping D_s, and whatever environment damping a test sets (the
+// ideal rig has neither, as the analysis): the conventions hold with damping too, and a test
+// against a wall needs it to come to rest. Free load (no environment) unless asked, and no
 // disturbance rotor (J_L = J_l), so that the nominal parameters are the true ones.
 SimConfig ideal_rig(EnvironmentMode mode = EnvironmentMode::none) {
-  SimConfig c = load_profile("default").sim;
+  const SimConfig profile = load_profile("default").sim;
+  SimConfig c = profile;
   c.ideal = true;
   c.environment.mode = mode;
+  c = c.effective();
+  c.ideal = false;
+  c.Ds_Nms_rad = profile.Ds_Nms_rad;
   c.environment.theta_c_rad = 0.0;
   c.disturbance.rotor_inertia_kgm2 = 0.0;
   return c;
