@@ -170,8 +170,6 @@ async function resultPages(page, pageErrors) {
     const b = JSON.stringify(examples.map((x) => [x.file, x.plan]));
     if (a !== b) throw new Error(`served: ${served.map((x) => x.file).join(', ')}; in rigs/plans: ${examples.map((x) => x.file).join(', ')}`);
   });
-  const ids = {};
-  for (const x of examples) ids[x.file] = (await api('POST', '/experiments', x.plan)).id;
   const final = async (id) => {
     for (let i = 0; i < 600; i++) {
       const e = await api('GET', `/experiments/${id}`);
@@ -180,6 +178,17 @@ async function resultPages(page, pageErrors) {
     }
     throw new Error(`experiment ${id} did not finish (queue: ${JSON.stringify(await api('GET', '/queue'))})`);
   };
+  // One at a time: a tripped example (ke_sweep_rrc trips at its 5.5 K_en point on purpose,
+  // Fig. 2.20) latches the trip and pauses the queue, so it is reset and the queue resumed, as an
+  // admin would, before the next.
+  const ids = {};
+  for (const x of examples) {
+    ids[x.file] = (await api('POST', '/experiments', x.plan)).id;
+    if ((await final(ids[x.file])).status === 'tripped') {
+      await api('POST', '/reset');
+      await api('POST', '/queue/resume');
+    }
+  }
   // Signed in on the examples daemon's origin (its own localStorage).
   await page.goto(`${base}/#/signin`);
   if (tok) {
