@@ -104,7 +104,9 @@ void read_design(TomlReader& r, const toml::table& root, RigProfile& p) {
     spec.type = name;
     for (const auto& [ok, ov] : *t) {
       const std::string option(ok.str());
-      const std::string okey = key + "." + option;
+      std::string okey = key;
+      okey += '.';
+      okey += option;
       if (option == "poles_rad_s") {
         spec.poles_rad_s = numbers(ov, okey);
         continue;

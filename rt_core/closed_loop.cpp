@@ -18,6 +18,7 @@ Diagram close_loop(const Diagram& controller, const StateSpace& plant,
   d.input("ref");
   d.input("tau_ext_in_Nm");
   std::vector<std::string> plant_outputs;
+  plant_outputs.reserve(kPlantOutputs.size());
   for (const auto name : kPlantOutputs) plant_outputs.push_back("plant." + std::string(name));
   d.block("plant", plant, {"iq_ref_A", "tau_ext_in_Nm"}, plant_outputs);
   std::map<std::string, std::string> bind{{"ref", "ref"}};

@@ -50,7 +50,7 @@ class CanDaemonPacedTest : public ::testing::Test {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
     while (std::chrono::steady_clock::now() < end) {
       const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-      const std::string s(e.at("status").as_string());
+      std::string s(e.at("status").as_string());
       if (s != "queued" && s != "running") return s;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }

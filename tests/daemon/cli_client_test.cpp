@@ -78,7 +78,7 @@ class CliClientTest : public ::testing::Test {
                                                       : "";
   }
   fs::path plan_file(const std::string& name, const std::string& text) {
-    const fs::path p = dir_ / (name + ".json");
+    fs::path p = dir_ / (name + ".json");
     std::ofstream(p) << text;
     return p;
   }

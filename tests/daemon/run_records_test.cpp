@@ -13,7 +13,7 @@ TEST(RunRecords, TimingAndTripOfARunAreStoredAsMeasured) {
   TimingStats stats;
   stats.record(90'000, 5'000);
   stats.begin_run();
-  for (int i = 1; i <= 100; ++i) stats.record(i * 1'000, 300);
+  for (int i = 1; i <= 100; ++i) stats.record(std::int64_t{i} * 1'000, 300);
   stats.record_overrun();
   const db::TimingRecord t = timing_record(stats.report().run);
   EXPECT_EQ(t.ticks, 100u);

@@ -253,7 +253,7 @@ class StabilityApi : public ::testing::Test {
   static std::string wait_final(std::int64_t id) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (std::chrono::steady_clock::now() < end) {
-      const std::string s(experiment(id).at("status").as_string());
+      std::string s(experiment(id).at("status").as_string());
       if (s != "queued" && s != "running") return s;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }

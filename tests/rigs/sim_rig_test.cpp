@@ -436,7 +436,7 @@ TEST(Rng, GaussianFollowsTheNormalDistributionIntoTheTail) {
     beyond_r_low += g < -r ? 1 : 0;
     beyond_4_5 += std::abs(g) > 4.5 ? 1 : 0;
   }
-  auto expect_frequency = [n](int count, double p, const char* what) {
+  auto expect_frequency = [](int count, double p, const char* what) {
     const double sigma = std::sqrt(p * (1.0 - p) / n);
     EXPECT_NEAR(static_cast<double>(count) / n, p, 5.0 * sigma) << what;
   };

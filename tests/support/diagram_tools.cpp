@@ -11,6 +11,7 @@ Diagram plant_diagram(const StateSpace& plant, const std::vector<std::string>& i
   Diagram d;
   for (const auto& name : inputs) d.input(name);
   std::vector<std::string> outs;
+  outs.reserve(kPlantOutputs.size());
   for (const auto n : kPlantOutputs) outs.emplace_back(n);
   d.block("plant", plant, {"iq_ref_A", "tau_ext_in_Nm"}, outs);
   return d;

@@ -243,7 +243,7 @@ TEST_F(ApiTest, StreamedSamplesAreByteIdenticalToTheWholeRunText) {
       s.first_index = 7;
       return s;
     }();
-    SampleSet picked = whole;  // the fake ignores the channel selection
+    const SampleSet& picked = whole;  // the fake ignores the channel selection
     auto r = call("GET", "/api/v1/experiments/1/samples?format=csv" + channels, "view");
     ASSERT_EQ(r.status, 200u) << r.body;
     EXPECT_EQ(r.headers.at("Transfer-Encoding"), "chunked");

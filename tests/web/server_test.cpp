@@ -748,7 +748,7 @@ class BigBody : public BodyStream {
  public:
   explicit BigBody(int parts) : left_(parts) {}
   bool next(std::string& out) override {
-    out.append(256 * 1024, 'x');
+    out.append(std::size_t{256} * 1024, 'x');
     return --left_ > 0;
   }
 
@@ -778,11 +778,11 @@ TEST_F(StreamingServerTest, ASlowButSteadyReaderGetsTheWholeBody) {
   std::string got;
   std::size_t since_pause = 0;
   for (;;) {
-    const std::string part = c.receive_some(64 * 1024);
+    const std::string part = c.receive_some(std::size_t{64} * 1024);
     if (part.empty()) break;
     got += part;
     since_pause += part.size();
-    if (since_pause >= 800 * 1024) {
+    if (since_pause >= std::size_t{800} * 1024) {
       since_pause = 0;
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
