@@ -3,9 +3,9 @@
 #include <map>
 #include <stdexcept>
 
-#include "rigs/can_rig.hpp"
-#include "rigs/sim_bench.hpp"
-#include "rt_core/rt_loop.hpp"
+#include "rigs/can/can_rig.hpp"
+#include "rigs/sim/sim_bench.hpp"
+#include "rt_core/loop/rt_loop.hpp"
 
 namespace jointrig {
 

@@ -1,11 +1,11 @@
 #pragma once
 // The one place that turns a rig kind into a Rig: the daemon and `jointrig run` name only this
-// and rt_core/rig.hpp, never a concrete rig, so that a new rig (SocketCAN) plugs in here.
+// and rt_core/core/rig.hpp, never a concrete rig, so that a new rig (SocketCAN) plugs in here.
 //
-//   kind "sim"   the simulated rig of the profile's [sim] table (rigs/sim_bench.hpp)
-//   kind "can"   the CAN rig of the profile's [can] section on its bus (rigs/can_rig.hpp)
+//   kind "sim"   the simulated rig of the profile's [sim] table (rigs/sim/sim_bench.hpp)
+//   kind "can"   the CAN rig of the profile's [can] section on its bus (rigs/can/can_rig.hpp)
 //   kind "can-emulated"  the same rig over a socket pair to in-process device emulators
-//                (rigs/can_emulator.hpp) with the profile's [sim] plant behind them
+//                (rigs/can/can_emulator.hpp) with the profile's [sim] plant behind them
 //   others       registered with register_rig_kind() (tests register fakes)
 //
 // The rig comes back built, not configured: the loop's owner calls configure() and activate().
@@ -15,8 +15,8 @@
 #include <string>
 #include <vector>
 
-#include "rigs/profile.hpp"
-#include "rt_core/rig.hpp"
+#include "rigs/profile/profile.hpp"
+#include "rt_core/core/rig.hpp"
 
 namespace jointrig {
 

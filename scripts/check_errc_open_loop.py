@@ -2,7 +2,7 @@
 """Exact check of the open loop (4.25)-(4.46) of errc_ltc (Fig. 4.12) against a 10-state model.
 
 Builds the loop (plant theta_m, omega_m, theta_l, omega_l; FPIDO with ideal torque sensor; PI
-velocity control; I-P integrator cut at its feedback; the LVOB of rt_core/lvob.hpp) with random
+velocity control; I-P integrator cut at its feedback; the LVOB of rt_core/blocks/lvob.hpp) with random
 rational values of all sixteen symbols, computes tau_s / tau_l^cmd exactly, and compares every
 coefficient with the printed d_i, n_i: once with (4.29) as printed, once corrected.
 See rt_core/LVOB.md. Needs sympy (not part of the build or CI).

@@ -7,14 +7,15 @@ target_link_libraries(test_support PUBLIC jointrig::rt_core Boost::headers
                       PRIVATE jointrig::warnings)
 add_library(jointrig::test_support ALIAS test_support)
 
-# One test executable per project folder; tests/<folder>/*_test.cpp. Every test is labelled with
+# One test executable per project folder; tests/<folder>/**/*_test.cpp (the sub-folders mirror the
+# project's). Every test is labelled with
 # its folder (ctest -L daemon; the tsan preset runs the rt_core and daemon labels). Tests that run
 # paced in real time (a paced RtThread, a jointrigd with --pace realtime) carry "Paced" in their
 # name (suite or test) and are labelled slow as well: ctest -LE slow leaves them out. (The labels
 # are set by a script that ctest reads after the discovered tests: gtest_discover_tests cannot
 # give a test two labels in CMake 3.25.)
 function(jointrig_test_suite name folder)
-  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*_test.cpp)
   add_executable(${name} ${sources})
   target_link_libraries(${name} PRIVATE ${ARGN} jointrig::test_support GTest::gtest_main
                                         GTest::gmock jointrig::warnings)
@@ -37,8 +38,9 @@ endfunction()
 # that ThreadSanitizer runs where races can be, not over the whole numerical core again.
 if(JOINTRIG_TEST_SET STREQUAL "threads")
   set(sources)
-  foreach(f rt_core/rt_loop rt_core/rt_thread rt_core/spsc rt_core/timing_stats
-            rt_core/supervisor daemon/engine daemon/scheduler daemon/recorder daemon/jointrigd)
+  foreach(f rt_core/loop/rt_loop rt_core/loop/rt_thread rt_core/loop/spsc
+            rt_core/loop/timing_stats rt_core/loop/supervisor daemon/engine/engine
+            daemon/scheduler/scheduler daemon/engine/recorder daemon/service/jointrigd)
     list(APPEND sources ${CMAKE_CURRENT_SOURCE_DIR}/${f}_test.cpp)
   endforeach()
   add_executable(threads_tests ${sources})
@@ -78,3 +80,10 @@ if(JOINTRIG_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)
   add_subdirectory(bench)
 endif()
+
+# The folder boundaries of README.md's layout table (what the tick may include; the CLI without
+# the web server).
+add_test(NAME layout_boundaries
+         COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P
+                 ${CMAKE_CURRENT_SOURCE_DIR}/layout_boundaries.cmake)
+set_tests_properties(layout_boundaries PROPERTIES LABELS rt_core)

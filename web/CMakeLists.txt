@@ -1,11 +1,20 @@
 # web: HTTP, WebSocket and the dashboard. Reaches the scheduler and the store only through
 # interfaces that the daemon implements.
+# web_base: what the rest of the project uses without the server (JSON text, roles and the
+# authentication interface); no Beast.
+add_library(web_base json_text.cpp auth.cpp)
+add_library(jointrig::web_base ALIAS web_base)
+target_include_directories(web_base PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(web_base PUBLIC Boost::json PRIVATE jointrig::warnings)
+
 file(GLOB WEB_SOURCES CONFIGURE_DEPENDS *.cpp)
+list(REMOVE_ITEM WEB_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/json_text.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/auth.cpp)
 add_library(web ${WEB_SOURCES})
 add_library(jointrig::web ALIAS web)
 target_include_directories(web PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(web PUBLIC Boost::headers Boost::json Boost::url Threads::Threads
-                      spdlog::spdlog PRIVATE jointrig::warnings)
+target_link_libraries(web PUBLIC jointrig::web_base Boost::headers Boost::json Boost::url
+                                 Threads::Threads spdlog::spdlog PRIVATE jointrig::warnings)
 jointrig_embed_text(web ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json web/openapi_embedded.hpp kOpenApiJson)
 
 # The example plans (rigs/plans/*.json), served by GET /api/v1/plans/examples for the dashboard's

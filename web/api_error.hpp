@@ -2,9 +2,9 @@
 // The error every handler throws for a client-visible failure. The server turns it into
 //   {"error": {"code": ..., "message": ..., "field": ...}}
 // with `status` as the HTTP status (DESIGN.md, "Interfaces"). A FieldError
-// (rt_core/field_error.hpp) that reaches the router becomes a 400 with its field(); ApiError is for
-// what has another status or code. (It keeps `field` as a member while web/http_session.cpp reads
-// it so.)
+// (rt_core/core/field_error.hpp) that reaches the router becomes a 400 with its field(); ApiError
+// is for what has another status or code. (It keeps `field` as a member while web/http_session.cpp
+// reads it so.)
 
 #include <stdexcept>
 #include <string>

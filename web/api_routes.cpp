@@ -209,7 +209,7 @@ void add_api_routes(Router& router, LabApi& lab) {
     if (format != "json" && format != "csv" && format != "hdf5") {
       throw ApiError::bad_request("format must be json, csv or hdf5", "format");
     }
-    if (format == "hdf5") {  // a file written by the daemon (daemon/hdf5_export.hpp)
+    if (format == "hdf5") {  // a file written by the daemon (daemon/results/hdf5_export.hpp)
       return Response{200,
                       "application/x-hdf5",
                       lab.samples_hdf5(id, q),

@@ -39,10 +39,6 @@ Response internal_error(const std::string& what) {
 
 }  // namespace
 
-const char* auth_mode_name(AuthMode mode) {
-  return mode == AuthMode::tokens ? "tokens" : "none";
-}
-
 Request to_request(const http::request<http::string_body>& req) {
   Request r;
   r.method = req.method();

@@ -111,8 +111,8 @@ class LabApi {
                                   const std::string& who) = 0;
 
   virtual SampleSet samples(std::int64_t id, const SampleQuery& query) = 0;
-  /// The same samples as an HDF5 file's bytes (daemon/hdf5_export.hpp: one dataset per channel,
-  /// the plan, gains, units, profile, software version and timing as attributes).
+  /// The same samples as an HDF5 file's bytes (daemon/results/hdf5_export.hpp: one dataset per
+  /// channel, the plan, gains, units, profile, software version and timing as attributes).
   virtual std::string samples_hdf5(std::int64_t id, const SampleQuery& query) {
     (void)id;
     (void)query;

@@ -7,7 +7,7 @@
 #include <boost/url/pct_string_view.hpp>
 #include <string_view>
 
-#include "rt_core/field_error.hpp"
+#include "rt_core/core/field_error.hpp"
 #include "web/api_error.hpp"
 #include "web/json_text.hpp"
 
@@ -15,27 +15,6 @@ namespace jointrig::web {
 
 namespace http = boost::beast::http;
 namespace urls = boost::urls;
-
-const char* role_name(Role r) {
-  switch (r) {
-    case Role::none:
-      return "none";
-    case Role::viewer:
-      return "viewer";
-    case Role::operator_:
-      return "operator";
-    case Role::admin:
-      return "admin";
-  }
-  return "none";
-}
-
-std::optional<Role> parse_role(const std::string& s) {
-  if (s == "viewer") return Role::viewer;
-  if (s == "operator") return Role::operator_;
-  if (s == "admin") return Role::admin;
-  return std::nullopt;
-}
 
 namespace {
 

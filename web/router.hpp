@@ -11,12 +11,9 @@
 #include <string>
 #include <vector>
 
-namespace jointrig::web {
+#include "web/auth.hpp"
 
-/// Access roles, ordered: each includes the rights of the ones before it.
-enum class Role { none, viewer, operator_, admin };
-const char* role_name(Role r);
-std::optional<Role> parse_role(const std::string& s);
+namespace jointrig::web {
 
 struct Request {
   boost::beast::http::verb method = boost::beast::http::verb::get;

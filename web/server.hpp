@@ -27,6 +27,7 @@
 #include <thread>
 #include <vector>
 
+#include "web/auth.hpp"
 #include "web/broadcaster.hpp"
 #include "web/router.hpp"
 
@@ -68,27 +69,6 @@ struct ServerOptions {
   std::chrono::seconds auth_block_initial{1};  ///< the first block; doubles with each further one
   std::chrono::seconds auth_block_max{300};
   std::chrono::milliseconds accept_retry{100};  ///< wait after accept() fails (EMFILE, ENFILE)
-};
-
-/// How callers are identified; fixed at start.
-enum class AuthMode {
-  tokens,  ///< bearer tokens; without one a caller has Role::none (even with zero tokens)
-  none,    ///< every caller is an admin; loopback addresses only
-};
-const char* auth_mode_name(AuthMode mode);
-
-/// Who the caller is.
-class Authenticator {
- public:
-  virtual ~Authenticator() = default;
-  struct Identity {
-    Role role;
-    std::string name;
-  };
-  /// The mode chosen at start; it does not change while the server runs.
-  [[nodiscard]] virtual AuthMode mode() const = 0;
-  /// The identity of a bearer token, or nullopt if unknown.
-  [[nodiscard]] virtual std::optional<Identity> verify(const std::string& token) const = 0;
 };
 
 class HttpServer {

@@ -12,12 +12,12 @@
 // held at zero.
 //
 // The ideal (2.8) is |G_bf| = 1/J_ln, |G_b| = R_g/J_ln, |G_f| = 1/(J_mn R_g), |G_fb| = 1/J_mn.
-// With the sign convention of rt_core/types.hpp (tau_l^ext opposes positive load motion) the
+// With the sign convention of rt_core/core/types.hpp (tau_l^ext opposes positive load motion) the
 // ideal G_bf and G_b are negative: -1/J_ln and -R_g/J_ln.
 
-#include "rt_core/diagram.hpp"
-#include "rt_core/plant_params.hpp"
-#include "rt_core/state_space.hpp"
+#include "rt_core/core/plant_params.hpp"
+#include "rt_core/linear/diagram.hpp"
+#include "rt_core/linear/state_space.hpp"
 
 namespace jointrig::analysis {
 

@@ -4,8 +4,8 @@
 #include <stdexcept>
 
 #include "rt_core/analysis/loop_cut.hpp"
-#include "rt_core/check.hpp"
-#include "rt_core/closed_loop.hpp"
+#include "rt_core/core/check.hpp"
+#include "rt_core/linear/closed_loop.hpp"
 
 namespace jointrig::analysis {
 

@@ -1,13 +1,14 @@
 #pragma once
 // The closed loop that every analysis starts from: a controller, designed for the nominal
-// parameters of a profile, closed around the linear two-inertia plant (rt_core/plant_model.hpp)
-// whose environment stiffness is K_e = ke_ratio * K_en. The controller's diagram is the one its
-// tick runs (close_loop()), so the analysis sees exactly the implemented structure.
+// parameters of a profile, closed around the linear two-inertia plant
+// (rt_core/linear/plant_model.hpp) whose environment stiffness is K_e = ke_ratio * K_en. The
+// controller's diagram is the one its tick runs (close_loop()), so the analysis sees exactly the
+// implemented structure.
 //
 // External inputs, in this order:
 //   "ref"            the controller's reference (its meaning: Design::reference);
 //   "tau_ext_in_Nm"  external torque on the load besides the environment; with K_e = 0 this is
-//                    the tau_l^ext of the drivability matrix (2.7) (sign: rt_core/types.hpp);
+//                    the tau_l^ext of the drivability matrix (2.7) (sign: rt_core/core/types.hpp);
 //   "tau_m_Nm"       a motor torque tau_m acting on the rotor in addition to the controller's:
 //                    injected at the plant's current input as tau_m / K_t, after the controller,
 //                    so the controller does not see it (controllers feed back their own i_q^ref,
@@ -16,8 +17,8 @@
 
 #include <string>
 
-#include "rt_core/controller.hpp"
-#include "rt_core/plant_model.hpp"
+#include "rt_core/controllers/controller.hpp"
+#include "rt_core/linear/plant_model.hpp"
 
 namespace jointrig::analysis {
 

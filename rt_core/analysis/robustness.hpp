@@ -14,7 +14,7 @@
 #include <span>
 #include <vector>
 
-#include "rt_core/state_space.hpp"
+#include "rt_core/linear/state_space.hpp"
 
 namespace jointrig::analysis {
 

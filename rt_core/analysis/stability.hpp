@@ -6,7 +6,7 @@
 #include <optional>
 #include <vector>
 
-#include "rt_core/state_space.hpp"
+#include "rt_core/linear/state_space.hpp"
 
 namespace jointrig::analysis {
 

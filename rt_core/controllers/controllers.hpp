@@ -7,7 +7,7 @@
 // "loop_feedback" (a gain(1.0) copy, used by that error sum only). Cutting "loop_feedback" leaves
 // the dissertation's open loop G_op (e.g. (2.52)-(2.57)), with G_cl = G_op / (1 + G_op).
 
-#include "rt_core/controller.hpp"
+#include "rt_core/controllers/controller.hpp"
 
 namespace jointrig {
 

@@ -1,4 +1,4 @@
-#include "rt_core/dob.hpp"
+#include "rt_core/blocks/dob.hpp"
 
 #include "rt_core/controllers/controllers.hpp"
 

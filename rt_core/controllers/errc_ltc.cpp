@@ -1,7 +1,7 @@
+#include "rt_core/blocks/errc.hpp"
 #include "rt_core/controllers/controllers.hpp"
 #include "rt_core/controllers/velocity_loop.hpp"
-#include "rt_core/design_errc.hpp"
-#include "rt_core/errc.hpp"
+#include "rt_core/design/design_errc.hpp"
 
 namespace jointrig {
 

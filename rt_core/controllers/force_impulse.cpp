@@ -1,6 +1,6 @@
+#include "rt_core/blocks/integrator.hpp"
 #include "rt_core/controllers/controllers.hpp"
 #include "rt_core/controllers/velocity_loop.hpp"
-#include "rt_core/integrator.hpp"
 
 namespace jointrig {
 

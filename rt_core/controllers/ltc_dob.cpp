@@ -1,5 +1,5 @@
+#include "rt_core/blocks/ltob.hpp"
 #include "rt_core/controllers/controllers.hpp"
-#include "rt_core/ltob.hpp"
 
 namespace jointrig {
 

@@ -4,9 +4,9 @@
 
 #include <string>
 
-#include "rt_core/diagram.hpp"
-#include "rt_core/mnc.hpp"
-#include "rt_core/plant_params.hpp"
+#include "rt_core/blocks/mnc.hpp"
+#include "rt_core/core/plant_params.hpp"
+#include "rt_core/linear/diagram.hpp"
 
 namespace jointrig {
 

@@ -1,8 +1,8 @@
+#include "rt_core/blocks/integrator.hpp"
+#include "rt_core/blocks/rrc.hpp"
 #include "rt_core/controllers/controllers.hpp"
 #include "rt_core/controllers/mnc_stage.hpp"
-#include "rt_core/design_rrc.hpp"
-#include "rt_core/integrator.hpp"
-#include "rt_core/rrc.hpp"
+#include "rt_core/design/design_rrc.hpp"
 
 namespace jointrig {
 

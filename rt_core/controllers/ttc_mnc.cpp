@@ -1,10 +1,10 @@
 #include <cmath>
 
+#include "rt_core/blocks/ttc_ip.hpp"
+#include "rt_core/blocks/vdo.hpp"
 #include "rt_core/controllers/controllers.hpp"
 #include "rt_core/controllers/mnc_stage.hpp"
-#include "rt_core/design_ttc.hpp"
-#include "rt_core/ttc_ip.hpp"
-#include "rt_core/vdo.hpp"
+#include "rt_core/design/design_ttc.hpp"
 
 namespace jointrig {
 

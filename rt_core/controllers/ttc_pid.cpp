@@ -1,10 +1,10 @@
-#include "rt_core/ttc_pid.hpp"
+#include "rt_core/blocks/ttc_pid.hpp"
 
 #include <cmath>
 
 #include "rt_core/controllers/controllers.hpp"
 #include "rt_core/controllers/mnc_stage.hpp"
-#include "rt_core/design_ttc.hpp"
+#include "rt_core/design/design_ttc.hpp"
 
 namespace jointrig {
 

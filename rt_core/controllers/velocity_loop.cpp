@@ -1,6 +1,6 @@
 #include "rt_core/controllers/velocity_loop.hpp"
 
-#include "rt_core/design_errc.hpp"
+#include "rt_core/design/design_errc.hpp"
 
 namespace jointrig {
 

@@ -5,11 +5,11 @@
 
 #include <string>
 
-#include "rt_core/controller.hpp"
-#include "rt_core/force_impulse.hpp"
-#include "rt_core/fpido.hpp"
-#include "rt_core/lvob.hpp"
-#include "rt_core/velocity_pi.hpp"
+#include "rt_core/blocks/force_impulse.hpp"
+#include "rt_core/blocks/fpido.hpp"
+#include "rt_core/blocks/lvob.hpp"
+#include "rt_core/blocks/velocity_pi.hpp"
+#include "rt_core/controllers/controller.hpp"
 
 namespace jointrig {
 

@@ -7,7 +7,7 @@
 #include <algorithm>
 #include <optional>
 
-#include "rigs/profile.hpp"
+#include "rigs/profile/profile.hpp"
 #include "rt_core/analysis/frequency_response.hpp"
 #include "rt_core/analysis/joint_loop.hpp"
 #include "rt_core/analysis/loop_cut.hpp"

@@ -1,11 +1,11 @@
 // What one POST /api/v1/analysis/{kind} costs the HTTP thread that serves it: the shared
-// analysis (daemon/analysis_document.hpp: design, joint loop, response, JSON document) and the
+// analysis (daemon/plan/analysis_document.hpp: design, joint loop, response, JSON document) and the
 // serialisation of its answer. The typical request and the heaviest ones the API's limits allow
 // (5000 points, 8 K_e ratios; ke-boundary over the widest finite search).
 
 #include <benchmark/benchmark.h>
 
-#include "daemon/analysis_document.hpp"
+#include "daemon/plan/analysis_document.hpp"
 #include "web/json_text.hpp"
 
 namespace {

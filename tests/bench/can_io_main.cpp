@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "rigs/can_emulator.hpp"
-#include "rigs/can_rig.hpp"
-#include "rigs/profile.hpp"
+#include "rigs/can/can_emulator.hpp"
+#include "rigs/can/can_rig.hpp"
+#include "rigs/profile/profile.hpp"
 
 int main(int argc, char** argv) {
   std::string profile_name = "can_cia402";

@@ -1,7 +1,7 @@
 #include <benchmark/benchmark.h>
 
-#include "rigs/profile.hpp"
-#include "rt_core/controller.hpp"
+#include "rigs/profile/profile.hpp"
+#include "rt_core/controllers/controller.hpp"
 
 namespace {
 

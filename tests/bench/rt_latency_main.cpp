@@ -8,8 +8,8 @@
 #include <cstdio>
 #include <iostream>
 
-#include "rt_core/rt_thread.hpp"
-#include "rt_core/supervisor.hpp"
+#include "rt_core/loop/rt_thread.hpp"
+#include "rt_core/loop/supervisor.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"jointrig_rt_latency: wake-up latency of the jointrig real-time loop"};

@@ -1,13 +1,13 @@
-// The one tick (rt_core/rt_loop.hpp) in the offline loop on the simulated rig: 10 s at 8 kHz
+// The one tick (rt_core/loop/rt_loop.hpp) in the offline loop on the simulated rig: 10 s at 8 kHz
 // (80 000 ticks) of read -> supervisor -> controller -> supervisor -> write -> record, the
 // profile's integrator (exponential) and substeps, realistic sensors and noise, a bilateral
 // environment. Real-time factor = 10 s / (time per iteration); the goal is >= 500 (under 20 ms).
 
 #include <benchmark/benchmark.h>
 
-#include "rigs/profile.hpp"
-#include "rigs/sim_rig.hpp"
-#include "rt_core/rt_loop.hpp"
+#include "rigs/profile/profile.hpp"
+#include "rigs/sim/sim_rig.hpp"
+#include "rt_core/loop/rt_loop.hpp"
 
 namespace {
 

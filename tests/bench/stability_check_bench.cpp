@@ -1,4 +1,4 @@
-// What the pre-run stability check (daemon/stability_check.hpp) costs the submit that runs it:
+// What the pre-run stability check (daemon/plan/stability_check.hpp) costs the submit that runs it:
 // each example plan (rigs/plans/) on the default 8 kHz profile, and errc_ltc on the 1 kHz
 // profile with one period of delay. It runs on the HTTP thread that takes the submit (or in
 // `jointrig run`), never on the tick.
@@ -9,8 +9,8 @@
 #include <iterator>
 #include <string>
 
-#include "daemon/plan.hpp"
-#include "daemon/stability_check.hpp"
+#include "daemon/plan/plan.hpp"
+#include "daemon/plan/stability_check.hpp"
 
 namespace {
 

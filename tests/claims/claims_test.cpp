@@ -6,10 +6,10 @@
 #include <cmath>
 #include <filesystem>
 
-#include "daemon/experiment_run.hpp"
-#include "daemon/plan.hpp"
-#include "rt_core/closed_loop.hpp"
-#include "rt_core/plant_model.hpp"
+#include "daemon/engine/experiment_run.hpp"
+#include "daemon/plan/plan.hpp"
+#include "rt_core/linear/closed_loop.hpp"
+#include "rt_core/linear/plant_model.hpp"
 #include "tests/support/closed_loop_sim.hpp"
 #include "tests/support/files.hpp"
 

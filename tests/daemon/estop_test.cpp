@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <thread>
 
-#include "daemon/control_socket.hpp"
-#include "tests/daemon/run_cli.hpp"
+#include "daemon/access/control_socket.hpp"
+#include "tests/daemon/cli/run_cli.hpp"
 #include "tests/support/daemon_process.hpp"
 #include "tests/support/http_client.hpp"
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "tests/daemon/run_cli.hpp"
+#include "tests/daemon/cli/run_cli.hpp"
 #include "tests/support/daemon_process.hpp"
 #include "tests/support/files.hpp"
 

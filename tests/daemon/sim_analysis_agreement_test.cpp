@@ -12,7 +12,7 @@
 #include <fstream>
 #include <string>
 
-#include "tests/daemon/run_cli.hpp"
+#include "tests/daemon/cli/run_cli.hpp"
 
 namespace jointrig {
 namespace {

@@ -10,9 +10,9 @@
 #include <fstream>
 #include <string>
 
-#include "daemon/expectations.hpp"
-#include "rt_core/field_error.hpp"
-#include "tests/daemon/run_cli.hpp"
+#include "daemon/plan/expectations.hpp"
+#include "rt_core/core/field_error.hpp"
+#include "tests/daemon/cli/run_cli.hpp"
 #include "tests/support/files.hpp"
 
 namespace jointrig {

@@ -1,4 +1,4 @@
-// libFuzzer target: experiment plan parsing and validation (daemon/plan.hpp).
+// libFuzzer target: experiment plan parsing and validation (daemon/plan/plan.hpp).
 //
 // The bytes are a plan's JSON text. parse_plan() and, for plans that parse, check_plan() against
 // the default profile and sim_config_for() may reject them only by throwing std::invalid_argument
@@ -10,8 +10,8 @@
 #include <stdexcept>
 #include <string_view>
 
-#include "daemon/plan.hpp"
-#include "rigs/profile.hpp"
+#include "daemon/plan/plan.hpp"
+#include "rigs/profile/profile.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   static const jointrig::RigProfile profile = jointrig::load_profile("default");

@@ -3,9 +3,9 @@
 
 #include <vector>
 
-#include "rigs/can_sensor.hpp"
-#include "rigs/cia402.hpp"
-#include "rigs/odrive_can.hpp"
+#include "rigs/can/can_sensor.hpp"
+#include "rigs/can/cia402.hpp"
+#include "rigs/can/odrive_can.hpp"
 
 namespace jointrig {
 namespace {

@@ -8,11 +8,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "rigs/profile.hpp"
-#include "rigs/sim_rig.hpp"
+#include "rigs/profile/profile.hpp"
+#include "rigs/sim/sim_rig.hpp"
 #include "rt_core/analysis/joint_loop.hpp"
 #include "rt_core/analysis/stability.hpp"
-#include "rt_core/controller.hpp"
+#include "rt_core/controllers/controller.hpp"
 #include "tests/support/alloc_counter.hpp"
 
 namespace jointrig {

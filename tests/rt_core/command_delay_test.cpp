@@ -8,13 +8,13 @@
 #include <complex>
 #include <numbers>
 
-#include "rigs/profile.hpp"
+#include "rigs/profile/profile.hpp"
 #include "rt_core/analysis/frequency_response.hpp"
 #include "rt_core/analysis/joint_loop.hpp"
 #include "rt_core/analysis/loop_cut.hpp"
 #include "rt_core/analysis/stability.hpp"
-#include "rt_core/controller.hpp"
-#include "rt_core/plant_model.hpp"
+#include "rt_core/controllers/controller.hpp"
+#include "rt_core/linear/plant_model.hpp"
 
 namespace jointrig {
 namespace {

@@ -14,7 +14,7 @@
 //    memory it did not allocate), the count comes from ASan's own allocation hook
 //    (__sanitizer_install_malloc_and_free_hooks), called for every allocation it serves.
 // In both cases operator new allocates through std::malloc and is counted there, once.
-// AllocationGuard's self-tests (tests/rt_core/alloc_counter_test.cpp) prove each path counts.
+// AllocationGuard's self-tests (tests/rt_core/loop/alloc_counter_test.cpp) prove each path counts.
 
 // ThreadSanitizer owns malloc as AddressSanitizer does, and offers the same allocation hook.
 #if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)

@@ -1,12 +1,12 @@
 #pragma once
 // Steps a real Controller (its tick code, Controller::step) against the ZOH-discretised linear
-// plant of rt_core/plant_model.hpp: the "ideal linear plant" of the closed-loop tests.
+// plant of rt_core/linear/plant_model.hpp: the "ideal linear plant" of the closed-loop tests.
 
 #include <functional>
 #include <vector>
 
-#include "rt_core/controller.hpp"
-#include "rt_core/plant_model.hpp"
+#include "rt_core/controllers/controller.hpp"
+#include "rt_core/linear/plant_model.hpp"
 
 namespace jointrig::test {
 

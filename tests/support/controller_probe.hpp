@@ -4,7 +4,7 @@
 
 #include <cstddef>
 
-#include "rt_core/controller.hpp"
+#include "rt_core/controllers/controller.hpp"
 
 namespace jointrig::test {
 

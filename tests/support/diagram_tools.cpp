@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <stdexcept>
 
-#include "rt_core/plant_model.hpp"
+#include "rt_core/linear/plant_model.hpp"
 
 namespace jointrig::test {
 

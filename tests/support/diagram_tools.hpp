@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "rt_core/diagram.hpp"
-#include "rt_core/state_space.hpp"
+#include "rt_core/linear/diagram.hpp"
+#include "rt_core/linear/state_space.hpp"
 
 namespace jointrig::test {
 

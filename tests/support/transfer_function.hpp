@@ -7,7 +7,7 @@
 #include <complex>
 #include <vector>
 
-#include "rt_core/state_space.hpp"
+#include "rt_core/linear/state_space.hpp"
 
 namespace jointrig::test {
 

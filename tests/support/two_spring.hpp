@@ -3,8 +3,8 @@
 // design model of Figs. 4.1, 4.14 and 5.2): input omega_m [rad/s] (= omega_m^ref), states
 // [theta_m, theta_l, omega_l], outputs [tau_s [N m], omega_l [rad/s], tau_l^ext = K_e theta_l].
 
-#include "rt_core/plant_params.hpp"
-#include "rt_core/state_space.hpp"
+#include "rt_core/core/plant_params.hpp"
+#include "rt_core/linear/state_space.hpp"
 
 namespace jointrig::test {
 

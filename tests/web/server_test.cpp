@@ -16,7 +16,7 @@
 #include <mutex>
 #include <thread>
 
-#include "rt_core/field_error.hpp"
+#include "rt_core/core/field_error.hpp"
 #include "tests/support/http_client.hpp"
 #include "tests/web/raw_client.hpp"
 #include "web/api_error.hpp"

@@ -128,7 +128,7 @@ test('defaults and validation read through $ref, also recursive definitions', ()
 
 test("the daemon's plan schema: its backdrive example validates, form defaults need only the unset numbers", async () => {
   const { readFileSync } = await import('node:fs');
-  const daemon = JSON.parse(readFileSync(new URL('../../daemon/plan_schema.json', import.meta.url)));
+  const daemon = JSON.parse(readFileSync(new URL('../../daemon/plan/plan_schema.json', import.meta.url)));
   const example = JSON.parse(readFileSync(new URL('../../rigs/plans/backdrive.json', import.meta.url)));
   assert.deepEqual(validate(daemon, example), []);
   const alts = alternatives(daemon);

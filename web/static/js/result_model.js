@@ -119,7 +119,7 @@ export function splitPoints(t) {
 }
 
 /**
- * Contact instants by the contact metric's rule (rt_core/metrics.hpp): a contact begins when
+ * Contact instants by the contact metric's rule (rt_core/experiment/metrics.hpp): a contact begins when
  * theta_l exceeds theta_c and ends only below theta_c - hysteresis.
  * -> [{start_s, end_s | null}]
  */
@@ -136,8 +136,8 @@ export function contactInstants(t, theta, thetaC, hysteresis = 2e-5) {
 }
 
 /**
- * The fitted two-inertia response of an frf run's identification (rt_core/frf.hpp's model,
- * identify() in rt_core/metrics.hpp): for the current input a_m / tau_m =
+ * The fitted two-inertia response of an frf run's identification (rt_core/experiment/frf.hpp's model,
+ * identify() in rt_core/experiment/metrics.hpp): for the current input a_m / tau_m =
  * (1/J_m) (s^2 + 2 zeta_z omega_a s + omega_a^2) / (s^2 + 2 zeta_p omega_r s + omega_r^2).
  * Returns {mag_db, phase_deg} at w_rad_s, or null when the identification lacks a value.
  */

@@ -292,7 +292,7 @@ export default {
       const markers = [id0.omega_a_rad_s ? { x: id0.omega_a_rad_s, label: 'ωa' } : null, id0.omega_r_rad_s ? { x: id0.omega_r_rad_s, label: 'ωr' } : null].filter(Boolean);
       box.append(h('p', { class: 'muted', 'data-testid': 'bode-caption' },
         `The response the experiment excites: ${current ? 'motor acceleration over motor torque, a_m / τ_m = a_m / (K_t i_q), from the current excitation' : 'a_l / τ_d, from the disturbance excitation'}, in dB re 1 1/(kg·m²), over the fit band ${fmt(f[0])}–${fmt(f[f.length - 1])} Hz; mean coherence ${fmt(m.mean_coherence, 6)}. `,
-        fit ? 'Dashed: the fitted two-inertia model (rt_core/frf.hpp).' : m.identified ? '' : `Not identified: ${m.identification_error || 'no reason given'}.`));
+        fit ? 'Dashed: the fitted two-inertia model (rt_core/experiment/frf.hpp).' : m.identified ? '' : `Not identified: ${m.identification_error || 'no reason given'}.`));
       resultPlots.push(bodePlot(box, { curves, coherence, markers, magLabel: current ? '|a_m/τ_m| [dB]' : '|a_l/τ_d| [dB]', testid: 'bode-plot' }));
       if (m.identified) {
         const rows = [['omega_a_rad_s', 'Antiresonance ωa'], ['omega_r_rad_s', 'Resonance ωr'], ['Jm_kgm2', 'Motor inertia Jm'], ['Jl_kgm2', 'Load inertia Jl (load side, the actuator\u2019s rotor included)'], ['Ks_Nm_rad', 'Torsional stiffness Ks'], ['zeta_zero', 'Damping ratio of the zeros ζz'], ['zeta_pole', 'Damping ratio of the poles ζp']];

@@ -1,5 +1,0 @@
-#include "daemon/cli.hpp"
-
-int main(int argc, char** argv) {
-  return jointrig::cli::run(argc, argv, JOINTRIG_VERSION);
-}

@@ -1,0 +1,248 @@
+// jointrigd: reads the configuration, loads the rig profile, opens (and migrates) the store, and
+// wires the lab together: the supervisor's signals, the experiment runner on the real-time
+// thread, the recorder, the scheduler, the REST/WebSocket server, the dashboard and the local
+// control socket (an e-stop without HTTP). Runs until SIGINT or SIGTERM; SIGUSR1 is an e-stop.
+// `--check` prints the effective configuration as JSON and exits. Exit status: 0 success, 2 bad
+// configuration, 1 any other failure.
+
+#include <malloc.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <boost/json.hpp>
+#include <iostream>
+
+#include "daemon/access/control_socket.hpp"
+#include "daemon/access/token_store.hpp"
+#include "daemon/cli/cli.hpp"
+#include "daemon/cli/cli_token.hpp"
+#include "daemon/config/config.hpp"
+#include "daemon/engine/daemon_runner.hpp"
+#include "daemon/engine/recorder.hpp"
+#include "daemon/scheduler/scheduler.hpp"
+#include "daemon/service/lab_service.hpp"
+#include "db/database_lock.hpp"
+#include "db/store.hpp"
+#include "rigs/profile/profile.hpp"
+#include "web/api_routes.hpp"
+#include "web/server.hpp"
+
+#ifndef JOINTRIG_WEB_DIR
+#define JOINTRIG_WEB_DIR "web"
+#endif
+#ifndef JOINTRIG_VERSION
+#define JOINTRIG_VERSION "unknown"
+#endif
+
+namespace {
+
+boost::json::object to_json(const jointrig::DaemonConfig& c) {
+  return {{"source", c.source},
+          {"rig", {{"kind", c.rig}, {"profile", c.profile}}},
+          {"database", {{"path", c.database_path}}},
+          {"http",
+           {{"address", c.http_address()},
+            {"auth", jointrig::web::auth_mode_name(c.http_auth)},
+            {"host_names", boost::json::value_from(c.http_host_names)},
+            {"allowed_origins", boost::json::value_from(c.http_allowed_origins)},
+            {"max_connections", c.http_max_connections},
+            {"max_connections_per_client", c.http_max_connections_per_client},
+            {"analysis_concurrency", c.http_analysis_concurrency}}},
+          {"queue", {{"max_queued", c.max_queued}}},
+          {"control", {{"socket", c.control_socket_path()}}},
+          {"realtime",
+           {{"priority", c.rt_priority},
+            {"cpu", c.rt_cpu},
+            {"pace", c.pace == jointrig::Pace::realtime ? "realtime" : "fast"},
+            {"setup", c.effective_rt_setup() == jointrig::RtSetup::enforce ? "enforce" : "warn"}}}};
+}
+
+// Keeps freed memory in the heap instead of handing it back to the kernel (glibc trims the top
+// of the heap above 128 kB and serves blocks above 128 kB by fresh mappings): the HTTP threads'
+// large answers (analysis curves, samples) would otherwise map, fault in and release their pages
+// on every request, under the real-time thread's mlockall(MCL_FUTURE) faulting and locking each
+// new page. Measured on POST /api/v1/analysis/bode of 1000 points, per request: 29 page faults
+// and 1.7 to 2.3 ms of the daemon's CPU with glibc's defaults, 0.1 faults and 1.0 ms with these.
+// The bounds keep what is kept small (it is locked memory): blocks above 4 MB (a long run's CSV)
+// are still mapped and returned, and each heap keeps at most 8 MB free at its top.
+void keep_heap() {
+  mallopt(M_MMAP_THRESHOLD, 4 << 20);
+  mallopt(M_TRIM_THRESHOLD, 8 << 20);
+}
+
+}  // namespace
+
+namespace {
+
+int run_daemon(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "token") return jointrig::token_main(argc - 1, argv + 1);
+  keep_heap();
+  CLI::App app{"jointrigd: the jointrig test-rig daemon"};
+  jointrig::DaemonOptions options;
+  jointrig::add_daemon_options(app, options);
+  bool check = false;
+  app.add_flag("--check", check, "Print the effective configuration as JSON and exit");
+  std::string web_dir = JOINTRIG_WEB_DIR;
+  app.add_option("--web-dir", web_dir, "Folder with static/ and node_modules/ of the dashboard")
+      ->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : jointrig::cli::kExitBadInput;
+  }
+
+  jointrig::DaemonConfig config;
+  jointrig::RigProfile profile;
+  try {
+    config = jointrig::resolve_config(options);
+    profile = jointrig::load_profile(config.profile);
+    (void)jointrig::loop_config(config, profile.period_s);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "jointrigd: " << e.what() << "\n";
+    return jointrig::cli::kExitBadInput;
+  }
+  if (check) {
+    jointrig::cli::print_json(to_json(config));
+    return jointrig::cli::kExitOk;
+  }
+
+  try {
+    using namespace jointrig;
+    // Before any thread exists: every thread but the loop's stays off the loop's CPU.
+    if (const auto warning = keep_off_cpu(config.rt_cpu)) spdlog::warn("{}", *warning);
+    if (const auto warning = set_thread_stack_size(kDaemonThreadStackBytes)) {
+      spdlog::warn("{}", *warning);
+    }
+    const db::DatabaseLock lock(config.database_path);  // one daemon per database
+    db::Store store(config.database_path);
+    spdlog::info("jointrigd: rig {} with profile {} (Ts = {} s), database {} (schema {}, {})",
+                 config.rig, profile.source, profile.period_s, config.database_path,
+                 store.schema_version(), store.journal_mode());
+
+    // Block the stop signals in every thread; the main thread waits for them below.
+    sigset_t signals;
+    sigemptyset(&signals);
+    sigaddset(&signals, SIGINT);
+    sigaddset(&signals, SIGTERM);
+    sigaddset(&signals, SIGUSR1);  // an e-stop: taken by sigwait below, no handler runs
+    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+    web::Broadcaster broadcaster;
+    const auto publish = [&broadcaster](const std::string& text) { broadcaster.publish(text); };
+    SafetySignals safety;
+    DaemonRunner::Options engine;
+    engine.profile = profile;
+    engine.loop = loop_config(config, profile.period_s);
+    engine.software_version = JOINTRIG_VERSION;
+    engine.publish = publish;
+    engine.rig.kind = config.rig;
+    engine.rt_setup = config.effective_rt_setup();
+    DaemonRunner runner(std::move(engine), safety);
+    auto telemetry = std::make_unique<TelemetryQueue>();
+    Recorder recorder(store, *telemetry);
+    recorder.start();
+    Scheduler scheduler(store, runner, &recorder, &safety.heartbeat, config.max_queued);
+    for (const auto id : scheduler.recovered()) {
+      spdlog::warn("jointrigd: experiment {} was running at the last stop: now interrupted", id);
+    }
+    TokenStore auth(store, config.http_auth);
+    if (config.http_auth == web::AuthMode::none) {
+      spdlog::warn("jointrigd: http.auth = \"none\": every caller is admin (loopback only)");
+    } else if (!auth.tokens_configured()) {
+      spdlog::warn(
+          "jointrigd: http.auth = \"tokens\" and no token exists: create one with "
+          "`jointrigd token create --role admin --name NAME --db {}`",
+          config.database_path);
+    }
+    LabService lab(store, scheduler, runner, auth, JOINTRIG_VERSION, publish);
+    lab.set_token_ops({[&auth] { return boost::json::value(tokens_json(auth.list())); },
+                       [&auth](const std::string& name, const std::string& role) {
+                         return boost::json::value(to_json(auth.create(name, role)));
+                       },
+                       [&auth](const std::string& name) {
+                         auth.revoke(name);
+                         return boost::json::value(revoked_json(name));
+                       }});
+    web::Router router;
+    web::add_api_routes(router, lab);
+    web::ServerOptions http;
+    http.address = config.http_host;
+    http.port = config.http_port;
+    http.host_names = config.http_host_names;
+    http.allowed_origins = config.http_allowed_origins;
+    http.max_connections = config.http_max_connections;
+    http.max_connections_per_client = config.http_max_connections_per_client;
+    http.analysis_concurrency = config.http_analysis_concurrency;
+    http.static_dir = std::filesystem::path(web_dir) / "static";
+    http.static_mounts = {
+        {"/vendor/uplot/", std::filesystem::path(web_dir) / "node_modules" / "uplot" / "dist"}};
+    // The local e-stop: latch first (lock-free), answer once the tick has latched it, then
+    // pause the queue (a store write that may fail without changing the answer).
+    ControlSocket control(
+        config.control_socket_path(),
+        {[&runner] {
+           const auto trip = runner.estop();
+           if (!trip) {
+             return std::string(
+                 "error the e-stop is latched, but the loop has not confirmed it within 100 ms");
+           }
+           return "ok tick=" + std::to_string(trip->tick);
+         },
+         [&lab] { lab.after_estop("control socket"); },
+         [&runner, &scheduler] {
+           const TripRecord t = runner.safety().trip();
+           const bool tripped = runner.tripped();
+           return std::string("ok state=") + (tripped ? "tripped" : "ok") + " reason=" +
+                  (t.reason != TripReason::none ? to_string(t.reason)
+                   : tripped                    ? "estop"
+                                                : "none") +
+                  " tick=" + (t.reason != TripReason::none ? std::to_string(t.tick) : "none") +
+                  " paused=" + (scheduler.paused() ? "true" : "false");
+         }});
+    web::HttpServer server(http, router, auth, broadcaster);
+    server.start();
+    scheduler.start();
+    spdlog::info("jointrigd: listening on http://{}:{}/ (dashboard at /)", config.http_host,
+                 server.port());
+    spdlog::info("jointrigd: local e-stop on {} (`jointrig estop`, or SIGUSR1)", control.path());
+
+    int received = 0;
+    for (;;) {
+      sigwait(&signals, &received);
+      if (received != SIGUSR1) break;
+      const auto trip = runner.estop();
+      spdlog::warn("jointrigd: SIGUSR1: e-stop {}",
+                   trip ? "latched at tick " + std::to_string(trip->tick)
+                        : std::string("latched; the loop has not confirmed it within 100 ms"));
+      lab.after_estop("SIGUSR1");
+    }
+    spdlog::info("jointrigd: signal {}, stopping", received);
+    server.stop();
+    scheduler.stop();
+    recorder.stop();
+  } catch (const std::invalid_argument& e) {
+    spdlog::error("jointrigd: {}", e.what());
+    return jointrig::cli::kExitBadInput;
+  } catch (const std::exception& e) {
+    spdlog::error("jointrigd: {}", e.what());
+    return jointrig::cli::kExitFailed;
+  }
+  return jointrig::cli::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Whatever escapes (a failed allocation while wiring, an error in a log call) ends the process
+  // with a message and status 1, never through std::terminate.
+  try {
+    return run_daemon(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "jointrigd: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "jointrigd: unknown error\n";
+  }
+  return jointrig::cli::kExitFailed;
+}
