@@ -1,13 +1,14 @@
 # daemon: everything above rt_core and rigs, in four libraries whose folders show the boundaries.
 #   daemon_core  plan/ (plans, their schema, design and analysis documents), engine/ (the loop's
 #                owner, runs, the recorder), scheduler/, results/ (run records), config/ and
-#                access/ (tokens): what both executables share. No web server.
+#                access/ (tokens), acceptance/ (the joint acceptance battery): what both
+#                executables share. No web server.
 #   cli          cli/: the commands of `jointrig` (and jointrigd's token subcommands). It links
 #                daemon_core only, so the command line carries no HTTP server.
 #   service      service/: the LabApi over the scheduler and the store, and jointrigd's wiring of
 #                the loop, the store and the web server (web/).
 file(GLOB DAEMON_CORE_SOURCES CONFIGURE_DEPENDS plan/*.cpp engine/*.cpp scheduler/*.cpp
-     results/*.cpp config/*.cpp access/*.cpp)
+     results/*.cpp config/*.cpp access/*.cpp acceptance/*.cpp acceptance/tests/*.cpp)
 add_library(daemon_core ${DAEMON_CORE_SOURCES})
 add_library(jointrig::daemon_core ALIAS daemon_core)
 target_include_directories(daemon_core PUBLIC ${PROJECT_SOURCE_DIR})

@@ -25,7 +25,7 @@ set(tick rt_core/core rt_core/loop rt_core/blocks rt_core/controllers)
 forbid("${tick}" "rt_core/(experiment|analysis)/" "the tick never includes offline code")
 forbid("rt_core" "(rigs|db|web|daemon)/" "rt_core depends on nothing above it")
 set(no_server daemon/cli daemon/plan daemon/engine daemon/scheduler daemon/results daemon/config
-              daemon/access)
+              daemon/access daemon/acceptance)
 forbid("${no_server}" "web/(server|router|http_session|websocket_session|api_routes|broadcaster|request_guard|static_files|sample_stream|lab_api)"
        "only web_base outside daemon/service")
 forbid("${no_server}" "daemon/service/" "daemon/service is the top")
