@@ -14,7 +14,7 @@
 #include <regex>
 #include <thread>
 
-#include "tests/support/daemon_process.hpp"
+#include "tests/support/daemon_fixture.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 
@@ -28,36 +28,9 @@ fs::path source_dir() {
   return fs::path(JOINTRIG_SOURCE_DIR_PATH);
 }
 
-class CanDaemonPacedTest : public ::testing::Test {
+class CanDaemonPacedTest : public test::DaemonTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("jointrig-can-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    daemon_.reset();
-    fs::remove_all(dir_);
-  }
-  json::value call(const std::string& method, const std::string& target,
-                   const std::string& body = {}) {
-    const auto r = test::http_request(daemon_->port(), method, target, body);
-    return r.body.empty() || r.body[0] != '{' ? json::value(r.body) : json::parse(r.body);
-  }
-  std::string wait_final(std::int64_t id, double timeout_s) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < end) {
-      const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-      std::string s(e.at("status").as_string());
-      if (s != "queued" && s != "running") return s;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return "timeout";
-  }
-  fs::path dir_;
-  std::unique_ptr<test::DaemonProcess> daemon_;
+  CanDaemonPacedTest() : DaemonTest("jointrig-can") {}
 };
 
 // The contact plan (force impulse control, 1 kHz) runs to completion on the emulated CAN rig:

@@ -13,7 +13,7 @@
 #include <thread>
 
 #include "tests/daemon/cli/run_cli.hpp"
-#include "tests/support/daemon_process.hpp"
+#include "tests/support/daemon_fixture.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 
@@ -31,22 +31,10 @@ struct Cli {
   std::string err;  ///< stderr
 };
 
-class CliClientTest : public ::testing::Test {
+class CliClientTest : public test::DaemonTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("jointrig-client-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    daemon_.reset();
-    fs::remove_all(dir_);
-  }
-  void start(const std::vector<std::string>& args = {"--pace", "fast"}) {
-    daemon_ = std::make_unique<DaemonProcess>(JOINTRIGD_PATH, dir_ / "lab.db", args);
-  }
+  CliClientTest() : DaemonTest("jointrig-client") {}
+  void start(const std::vector<std::string>& args = {"--pace", "fast"}) { DaemonTest::start(args); }
   [[nodiscard]] std::string url() const {
     return "http://127.0.0.1:" + std::to_string(daemon_->port());
   }
@@ -89,9 +77,6 @@ class CliClientTest : public ::testing::Test {
     EXPECT_EQ(r.status, 0) << r.out;
     return std::string(json::parse(r.out).at("token").as_string());
   }
-
-  fs::path dir_;
-  std::unique_ptr<DaemonProcess> daemon_;
 };
 
 fs::path source(const std::string& rel) {

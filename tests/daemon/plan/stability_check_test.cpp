@@ -24,7 +24,7 @@
 #include "rt_core/analysis/margins.hpp"
 #include "rt_core/analysis/stability.hpp"
 #include "tests/daemon/cli/run_cli.hpp"
-#include "tests/support/daemon_process.hpp"
+#include "tests/support/daemon_fixture.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -223,27 +223,15 @@ TEST(StabilityCheck, ProfileDesignKeysAreChecked) {
 class StabilityApi : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new test::TempDir();
-    const std::string db = dir_->file("lab.db");
-    {
-      db::Store store(db);
-      TokenStore tokens(store);
-      operator_ = new std::string(tokens.create("olga", "operator").token);
-      admin_ = new std::string(tokens.create("ada", "admin").token);
-    }
-    daemon_ = new test::DaemonProcess(
-        JOINTRIGD_PATH, db, {"--auth", "tokens", "--pace", "fast", "--profile", "sim_1khz"});
+    daemon_ = new test::DaemonWithTokens({"operator", "admin"},
+                                         {"--pace", "fast", "--profile", "sim_1khz"});
+    operator_ = &daemon_->token("operator");
+    admin_ = &daemon_->token("admin");
   }
-  static void TearDownTestSuite() {
-    delete daemon_;
-    delete operator_;
-    delete admin_;
-    delete dir_;
-  }
+  static void TearDownTestSuite() { delete daemon_; }
   static test::HttpResult call(const std::string& method, const std::string& target,
                                const std::string& body, const std::string& token) {
-    return test::http_request(daemon_->port(), method, target, body,
-                              {{"Authorization", "Bearer " + token}});
+    return daemon_->call(method, target, body, token);
   }
   static json::object experiment(std::int64_t id) {
     return json::parse(
@@ -265,16 +253,14 @@ class StabilityApi : public ::testing::Test {
     return json::serialize(o);
   }
 
-  static test::TempDir* dir_;
-  static std::string* operator_;
-  static std::string* admin_;
-  static test::DaemonProcess* daemon_;
+  static const std::string* operator_;
+  static const std::string* admin_;
+  static test::DaemonWithTokens* daemon_;
 };
 
-test::TempDir* StabilityApi::dir_ = nullptr;
-std::string* StabilityApi::operator_ = nullptr;
-std::string* StabilityApi::admin_ = nullptr;
-test::DaemonProcess* StabilityApi::daemon_ = nullptr;
+const std::string* StabilityApi::operator_ = nullptr;
+const std::string* StabilityApi::admin_ = nullptr;
+test::DaemonWithTokens* StabilityApi::daemon_ = nullptr;
 
 TEST_F(StabilityApi, UnstablePlanIsRefusedWithItsMargins) {
   const auto before = json::parse(call("GET", "/api/v1/experiments", "", *operator_).body);
@@ -297,7 +283,7 @@ TEST_F(StabilityApi, SameControllerWithTheProfilesOptionsPassesAndRuns) {
   const auto r = call("POST", "/api/v1/experiments", kProfileErrc, *operator_);
   ASSERT_EQ(r.status, 201u) << r.body;
   const std::int64_t id = json::parse(r.body).at("id").as_int64();
-  EXPECT_EQ(wait_final(id), "completed") << daemon_->log();
+  EXPECT_EQ(wait_final(id), "completed") << daemon_->process().log();
   const json::object e = experiment(id);
   // The run was designed with the profile's options (its gains as stored).
   EXPECT_EQ(e.at("run").at("period_s").as_double(), 1e-3);
@@ -317,11 +303,12 @@ TEST_F(StabilityApi, AdminOverrideRunsAndIsRecordedWithTheRun) {
   ASSERT_EQ(r.status, 201u) << r.body;
   const std::int64_t id = json::parse(r.body).at("id").as_int64();
   // The loop is unstable on the rig too: the supervisor ends it.
-  EXPECT_EQ(wait_final(id), "tripped") << daemon_->log();
+  EXPECT_EQ(wait_final(id), "tripped") << daemon_->process().log();
   const json::object e = experiment(id);
   EXPECT_EQ(e.at("plan").at("override_stability").as_bool(), true);
-  EXPECT_EQ(e.at("submitted_by").as_string(), "ada");
-  EXPECT_NE(daemon_->log().find("stability check overridden by ada"), std::string::npos);
+  EXPECT_EQ(e.at("submitted_by").as_string(), "admin-user");
+  EXPECT_NE(daemon_->process().log().find("stability check overridden by admin-user"),
+            std::string::npos);
   // An operator may not rerun the overridden plan; an admin may.
   EXPECT_EQ(
       call("POST", "/api/v1/experiments/" + std::to_string(id) + "/rerun", "", *operator_).status,

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "tests/daemon/cli/run_cli.hpp"
-#include "tests/support/daemon_process.hpp"
+#include "tests/support/daemon_fixture.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 
@@ -32,19 +32,9 @@ fs::path source(const std::string& rel) {
   return fs::path(JOINTRIG_SOURCE_DIR_PATH) / rel;
 }
 
-class Hdf5ExportTest : public ::testing::Test {
+class Hdf5ExportTest : public test::DaemonTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("jointrig-hdf5-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    daemon_.reset();
-    fs::remove_all(dir_);
-  }
+  Hdf5ExportTest() : DaemonTest("jointrig-hdf5") {}
   // h5dump's header of a file (datasets, their filters and attributes; no data).
   static std::string header(const fs::path& file) {
     const auto r = run_command("h5dump -H -p " + file.string() + " 2>&1");
@@ -89,9 +79,6 @@ class Hdf5ExportTest : public ::testing::Test {
     }
     return cols;
   }
-
-  fs::path dir_;
-  std::unique_ptr<test::DaemonProcess> daemon_;
 };
 
 TEST_F(Hdf5ExportTest, RunWritesOneCompressedDatasetPerChannelWithTheRunAsAttributes) {

@@ -17,7 +17,7 @@
 #include "daemon/plan/design_document.hpp"
 #include "db/store.hpp"
 #include "tests/daemon/cli/run_cli.hpp"
-#include "tests/support/daemon_process.hpp"
+#include "tests/support/daemon_fixture.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -36,28 +36,15 @@ using test::read_file;
 class AnalysisApi : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new test::TempDir();
-    const std::string db = dir_->file("lab.db");
-    {
-      db::Store store(db);
-      TokenStore tokens(store);
-      viewer_ = new std::string(tokens.create("ann", "viewer").token);
-      operator_ = new std::string(tokens.create("bob", "operator").token);
-    }
-    daemon_ = new test::DaemonProcess(JOINTRIGD_PATH, db, {"--auth", "tokens", "--pace", "fast"});
+    daemon_ = new test::DaemonWithTokens({"viewer", "operator"}, {"--pace", "fast"});
+    viewer_ = &daemon_->token("viewer");
+    operator_ = &daemon_->token("operator");
   }
-  static void TearDownTestSuite() {
-    delete daemon_;
-    delete viewer_;
-    delete operator_;
-    delete dir_;
-  }
+  static void TearDownTestSuite() { delete daemon_; }
 
   static HttpResult call(const std::string& method, const std::string& target,
                          const std::string& body, const std::string& token) {
-    std::map<std::string, std::string> h;
-    if (!token.empty()) h["Authorization"] = "Bearer " + token;
-    return http_request(daemon_->port(), method, target, body, h);
+    return daemon_->call(method, target, body, token);
   }
   static HttpResult analysis(const std::string& kind, const std::string& body) {
     return call("POST", "/api/v1/analysis/" + kind, body, *viewer_);
@@ -89,7 +76,7 @@ class AnalysisApi : public ::testing::Test {
       if (status != "queued" && status != "running") break;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
-    EXPECT_EQ(status, "completed") << daemon_->log();
+    EXPECT_EQ(status, "completed") << daemon_->process().log();
     return id;
   }
   static json::value completed_frf(const std::string& plan) {
@@ -99,16 +86,14 @@ class AnalysisApi : public ::testing::Test {
     return json::parse(f.body);
   }
 
-  static test::TempDir* dir_;
-  static test::DaemonProcess* daemon_;
-  static std::string* viewer_;
-  static std::string* operator_;
+  static test::DaemonWithTokens* daemon_;
+  static const std::string* viewer_;
+  static const std::string* operator_;
 };
 
-test::TempDir* AnalysisApi::dir_ = nullptr;
-test::DaemonProcess* AnalysisApi::daemon_ = nullptr;
-std::string* AnalysisApi::viewer_ = nullptr;
-std::string* AnalysisApi::operator_ = nullptr;
+test::DaemonWithTokens* AnalysisApi::daemon_ = nullptr;
+const std::string* AnalysisApi::viewer_ = nullptr;
+const std::string* AnalysisApi::operator_ = nullptr;
 
 AnalysisRequest request(const std::string& what, const std::string& controller) {
   AnalysisRequest r;

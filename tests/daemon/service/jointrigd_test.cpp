@@ -13,7 +13,7 @@
 
 #include "db/store.hpp"
 #include "tests/daemon/cli/run_cli.hpp"
-#include "tests/support/daemon_process.hpp"
+#include "tests/support/daemon_fixture.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -32,54 +32,11 @@ fs::path source_dir() {
 
 using test::read_file;
 
-class JointrigdTest : public ::testing::Test {
+class JointrigdTest : public test::DaemonTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("jointrigd-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    daemon_.reset();
-    fs::remove_all(dir_);
-  }
-  void start(const std::vector<std::string>& args) {
-    daemon_ = std::make_unique<DaemonProcess>(JOINTRIGD_PATH, dir_ / "lab.db", args);
-  }
-  json::value call(const std::string& method, const std::string& target,
-                   const std::string& body = {}, unsigned expect = 0) {
-    test::HttpResult r;
-    try {
-      r = http_request(daemon_->port(), method, target, body);
-    } catch (const std::exception& e) {
-      const std::string log = daemon_->log();
-      ADD_FAILURE() << method << " " << target << ": " << e.what() << "; jointrigd exit status "
-                    << daemon_->stop() << "\n"
-                    << log;
-      return nullptr;
-    }
-    if (expect != 0) {
-      EXPECT_EQ(r.status, expect) << method << " " << target << ": " << r.body;
-    }
-    return r.body.empty() || r.body[0] != '{' ? json::value(r.body) : json::parse(r.body);
-  }
+  JointrigdTest() : DaemonTest("jointrigd") {}
   std::int64_t submit(const std::string& plan) {
     return call("POST", "/api/v1/experiments", plan, 201).at("id").as_int64();
-  }
-  std::string status(std::int64_t id) {
-    return std::string(
-        call("GET", "/api/v1/experiments/" + std::to_string(id)).at("status").as_string());
-  }
-  std::string wait_final(std::int64_t id, double timeout_s = 60.0) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < end) {
-      std::string s = status(id);  // not const: returned by move
-      if (s != "queued" && s != "running") return s;
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    return "timeout";
   }
   void wait_status(std::int64_t id, const std::string& want, double timeout_s = 30.0) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
@@ -113,9 +70,6 @@ class JointrigdTest : public ::testing::Test {
     EXPECT_EQ(r.status, 200u) << r.body;
     return csv(r.body);
   }
-
-  fs::path dir_;
-  std::unique_ptr<DaemonProcess> daemon_;
 };
 
 // Tests that start the daemon with --pace realtime: their experiments take real time, so the

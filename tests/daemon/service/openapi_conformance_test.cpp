@@ -14,7 +14,7 @@
 #include "daemon/access/token_store.hpp"
 #include "daemon/plan/json_schema.hpp"
 #include "db/store.hpp"
-#include "tests/support/daemon_process.hpp"
+#include "tests/support/daemon_fixture.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 #include "tests/support/temp_dir.hpp"
@@ -43,24 +43,15 @@ std::string pointer_token(const std::string& s) {
 class OpenApiConformance : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = new test::TempDir();
-    const std::string db = dir_->file("lab.db");
-    {
-      db::Store store(db);
-      TokenStore tokens(store);
-      viewer_ = new std::string(tokens.create("ann", "viewer").token);
-      operator_ = new std::string(tokens.create("bob", "operator").token);
-      admin_ = new std::string(tokens.create("cat", "admin").token);
-    }
-    daemon_ = new test::DaemonProcess(JOINTRIGD_PATH, db, {"--pace", "fast"});
+    // --auth none: every caller is admin, so each answer is the route's, not a 401; the
+    // tokens exist for the routes that list or revoke them.
+    daemon_ = new test::DaemonWithTokens({"viewer", "operator", "admin"},
+                                         {"--auth", "none", "--pace", "fast"});
+    viewer_ = &daemon_->token("viewer");
+    operator_ = &daemon_->token("operator");
+    admin_ = &daemon_->token("admin");
   }
-  static void TearDownTestSuite() {
-    delete daemon_;
-    delete viewer_;
-    delete operator_;
-    delete admin_;
-    delete dir_;
-  }
+  static void TearDownTestSuite() { delete daemon_; }
 
   void SetUp() override {
     const HttpResult r = test::http_request(daemon_->port(), "GET", "/api/v1/openapi.json");
@@ -148,20 +139,18 @@ class OpenApiConformance : public ::testing::Test {
     return id;
   }
 
-  static test::TempDir* dir_;
-  static test::DaemonProcess* daemon_;
-  static std::string* viewer_;
-  static std::string* operator_;
-  static std::string* admin_;
+  static test::DaemonWithTokens* daemon_;
+  static const std::string* viewer_;
+  static const std::string* operator_;
+  static const std::string* admin_;
   json::value doc_;
   std::set<std::string> answered_;
 };
 
-test::TempDir* OpenApiConformance::dir_ = nullptr;
-test::DaemonProcess* OpenApiConformance::daemon_ = nullptr;
-std::string* OpenApiConformance::viewer_ = nullptr;
-std::string* OpenApiConformance::operator_ = nullptr;
-std::string* OpenApiConformance::admin_ = nullptr;
+test::DaemonWithTokens* OpenApiConformance::daemon_ = nullptr;
+const std::string* OpenApiConformance::viewer_ = nullptr;
+const std::string* OpenApiConformance::operator_ = nullptr;
+const std::string* OpenApiConformance::admin_ = nullptr;
 
 std::string plan_file(const std::string& name) {
   return test::read_file(std::string(JOINTRIG_SOURCE_DIR_PATH) + "/rigs/plans/" + name);
