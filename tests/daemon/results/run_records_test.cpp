@@ -4,6 +4,7 @@
 
 #include "db/store.hpp"
 #include "rigs/profile/profile.hpp"
+#include "tests/support/profile_text.hpp"
 
 namespace jointrig {
 namespace {
@@ -66,27 +67,7 @@ TEST(RunRecords, DegradedTimingGivesAWarningWithOverrunsAndWorstWakeup) {
   loose.warn_overruns = 100;
   EXPECT_TRUE(timing_warning(t, loose).has_value());
   // A profile sets them; a bad value is an error naming the key.
-  const std::string base = R"([rig]
-name = "t"
-period_s = 125e-6
-[plant]
-Kt_Nm_A = 0.49
-Jm_kgm2 = 1.44e-4
-Dm_Nms_rad = 9.8e-4
-Jl_kgm2 = 0.1552
-Ks_Nm_rad = 1.258e4
-Rg = 50.0
-Ke_Nm_rad = 2592.0
-g_trq_rad_s = 6280.0
-g_acc_rad_s = 6280.0
-[limits]
-current_A = 12.0
-torsion_torque_Nm = 30.0
-load_velocity_rad_s = 10.0
-load_angle_min_rad = -3.2
-load_angle_max_rad = 3.2
-disturbance_torque_Nm = 20.0
-)";
+  const std::string base = test::minimal_profile_toml();
   const RigProfile set =
       parse_profile(base + "[timing]\nwarn_overruns = 10\nwarn_worst_wakeup_s = 5e-4\n", "t");
   EXPECT_EQ(set.timing.warn_overruns, 10u);

@@ -17,7 +17,11 @@
 namespace jointrig {
 namespace {
 
+// A LabService over an in-memory store and a DaemonRunner on the default profile (its loop not
+// started), whose queue is capped at `max_queued`, recording what it broadcasts.
 struct Fixture {
+  explicit Fixture(std::size_t max_queued = Scheduler::kDefaultMaxQueued)
+      : scheduler{store, runner, nullptr, nullptr, max_queued} {}
   db::Store store{":memory:"};
   RigProfile profile = load_profile("default");
   SafetySignals safety;
@@ -29,9 +33,11 @@ struct Fixture {
                         return o;
                       }(),
                       safety};
-  Scheduler scheduler{store, runner};
+  Scheduler scheduler;
   TokenStore auth{store};
-  LabService lab{store, scheduler, runner, auth, "test", {}};
+  std::vector<std::string> published;
+  LabService lab{store, scheduler, runner,
+                 auth,  "test",    [this](const std::string& m) { published.push_back(m); }};
 };
 
 // An experiment run at `period_s` with channels a (= sample index) and b (= -index), stored as
@@ -105,28 +111,6 @@ TEST(LabService, EstopTripsAndPausesWhenTheStoreRefusesWrites) {
   EXPECT_TRUE(fx.lab.queue().at("paused").as_bool());
 }
 
-// A LabService whose queue is capped at `max_queued`, recording what it broadcasts.
-struct QueueFixture {
-  explicit QueueFixture(std::size_t max_queued)
-      : scheduler{store, runner, nullptr, nullptr, max_queued} {}
-  db::Store store{":memory:"};
-  RigProfile profile = load_profile("default");
-  SafetySignals safety;
-  DaemonRunner runner{[this] {
-                        DaemonRunner::Options o;
-                        o.profile = profile;
-                        o.loop = LoopConfig{profile.period_s, false, 80, -1, false};
-                        o.software_version = "test";
-                        return o;
-                      }(),
-                      safety};
-  Scheduler scheduler;
-  TokenStore auth{store};
-  std::vector<std::string> published;
-  LabService lab{store, scheduler, runner,
-                 auth,  "test",    [this](const std::string& m) { published.push_back(m); }};
-};
-
 const boost::json::value& step_plan() {
   static const boost::json::value plan = boost::json::parse(
       R"({"type": "step", "name": "cap", "controller": {"type": "ttc_mnc"},
@@ -138,7 +122,7 @@ const boost::json::value& step_plan() {
 // At the cap a submit is 409 queue_full naming the cap and its key, and nothing is half-applied:
 // no experiment, no event, no broadcast. A re-run is held to the same cap.
 TEST(LabService, SubmitAtTheCapIs409QueueFullAndChangesNothing) {
-  QueueFixture fx(2);
+  Fixture fx(2);
   const auto first = fx.lab.submit(step_plan(), "alice").at("id").as_int64();
   fx.lab.submit(step_plan(), "alice");
   const auto experiments = fx.store.experiments().size();
@@ -181,7 +165,7 @@ struct SubmitCost {
   std::size_t answer_bytes = 0;
 };
 
-SubmitCost submit_cost(QueueFixture& fx) {
+SubmitCost submit_cost(Fixture& fx) {
   const auto rows = fx.store.experiment_rows_read();
   const auto messages = fx.published.size();
   const auto answer = json_text(fx.lab.submit(step_plan(), "alice"));
@@ -198,7 +182,7 @@ SubmitCost submit_cost(QueueFixture& fx) {
 // broadcast (the queue's summary, no order) at length 0 and at length 3000. Counted, not timed.
 // Before the summary, each submit read and broadcast the whole queue (5394 queued: 41 submits/s).
 TEST(LabService, ASubmitsWorkIsIndependentOfTheQueueLength) {
-  QueueFixture fx(5000);
+  Fixture fx(5000);
   const SubmitCost empty = submit_cost(fx);
   for (int i = 0; i < 3000; ++i) fx.scheduler.submit("step", "{}", "alice");
   const SubmitCost full = submit_cost(fx);
