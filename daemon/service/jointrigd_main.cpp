@@ -66,9 +66,14 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
 // and 1.7 to 2.3 ms of the daemon's CPU with glibc's defaults, 0.1 faults and 1.0 ms with these.
 // The bounds keep what is kept small (it is locked memory): blocks above 4 MB (a long run's CSV)
 // are still mapped and returned, and each heap keeps at most 8 MB free at its top.
+// glibc gives each thread that allocates an arena of its own (up to 8 per core), and each arena
+// keeps its freed memory: with the request lanes, the analysis pool and the store's readers that
+// is a dozen arenas, and the daemon's peak resident memory under the bench-daemon load grew from
+// 82 MB to 123 MB. Two arenas serve the HTTP side (the real-time thread does not allocate).
 void keep_heap() {
   mallopt(M_MMAP_THRESHOLD, 4 << 20);
   mallopt(M_TRIM_THRESHOLD, 8 << 20);
+  mallopt(M_ARENA_MAX, 2);
 }
 
 }  // namespace

@@ -188,7 +188,13 @@ std::optional<std::string> keep_off_cpu(int rt_cpu);
 /// stack resident: glibc's default, RLIMIT_STACK (8 MiB), would cost 8 MiB of RAM per thread.
 /// Call it before any other thread is started; returns a warning when it cannot.
 std::optional<std::string> set_thread_stack_size(std::size_t bytes);
-/// What the daemon sets: room for the loop's prefaulted 256 KiB and the sanitizers' frames.
+/// What the daemon sets: room for the loop's prefaulted 256 KiB; 1 MiB, the sanitizers' larger
+/// frames 2 MiB. With the daemon's 13 threads the stacks are 13 MiB of locked memory (26 MiB at
+/// 2 MiB each, which was half of the idle daemon's anonymous memory).
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
 inline constexpr std::size_t kDaemonThreadStackBytes = std::size_t{2} * 1024 * 1024;
+#else
+inline constexpr std::size_t kDaemonThreadStackBytes = std::size_t{1} * 1024 * 1024;
+#endif
 
 }  // namespace jointrig
