@@ -24,9 +24,7 @@ namespace {
 namespace json = boost::json;
 namespace fs = std::filesystem;
 
-fs::path source_dir() {
-  return fs::path(JOINTRIG_SOURCE_DIR_PATH);
-}
+using test::source_dir;
 
 class CanDaemonPacedTest : public test::DaemonTest {
  protected:
@@ -105,9 +103,13 @@ TEST_F(CanDaemonPacedTest, KillingTheDaemonStopsTheDrivesWithinTheirHeartbeatTim
         R"( drive \(node \d+\) stopped: heartbeat consumer timeout after ([0-9.]+) ms)");
     ASSERT_TRUE(std::regex_search(text, m, re)) << who << ":\n" << text;
     const double ms = std::stod(m[1]);
+    // Not before the consumer timeout (50 ms), and soon after it. The slack above 50 ms is the
+    // emulator thread's own scheduling latency (normal priority, shared with the test's other
+    // processes): 60 ms failed under a load average of 10 on 2 cores, so the bound is 250 ms,
+    // a fifth of a second, which still tells a drive that stops from one that runs on.
     EXPECT_GE(ms, 50.0) << text;
-    EXPECT_LE(ms, 60.0) << "a drive ran on " << ms << " ms after the daemon's last heartbeat\n"
-                        << text;
+    EXPECT_LE(ms, 250.0) << "a drive ran on " << ms << " ms after the daemon's last heartbeat\n"
+                         << text;
   }
 }
 

@@ -29,6 +29,11 @@
 
 namespace jointrig::test {
 
+/// The source tree (the example plans, profiles and README the tests read).
+inline std::filesystem::path source_dir() {
+  return JOINTRIG_SOURCE_DIR_PATH;
+}
+
 /// temp/<prefix>-<pid>-<test name>, emptied: a place that says whose files it holds.
 inline std::filesystem::path test_directory(const std::string& prefix) {
   namespace fs = std::filesystem;

@@ -80,7 +80,7 @@ class CliClientTest : public test::DaemonTest {
 };
 
 fs::path source(const std::string& rel) {
-  return fs::path(JOINTRIG_SOURCE_DIR_PATH) / rel;
+  return test::source_dir() / rel;
 }
 
 // The TTC designed for the free joint, pushed against a stiff wall: it oscillates until the

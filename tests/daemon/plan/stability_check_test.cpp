@@ -35,9 +35,7 @@ namespace {
 namespace json = boost::json;
 namespace fs = std::filesystem;
 
-fs::path source_dir() {
-  return fs::path(JOINTRIG_SOURCE_DIR_PATH);
-}
+using test::source_dir;
 
 // errc_ltc with the seed's velocity loop (omega_n = 1000 rad/s, zeta = 1): unstable at 1 kHz with
 // one period of delay (max |z| = 2.0). The same controller without options takes the 1 kHz

@@ -29,7 +29,7 @@ using test::read_file;
 using test::run_command;
 
 fs::path source(const std::string& rel) {
-  return fs::path(JOINTRIG_SOURCE_DIR_PATH) / rel;
+  return test::source_dir() / rel;
 }
 
 class Hdf5ExportTest : public test::DaemonTest {

@@ -26,9 +26,7 @@ namespace fs = std::filesystem;
 using test::DaemonProcess;
 using test::http_request;
 
-fs::path source_dir() {
-  return fs::path(JOINTRIG_SOURCE_DIR_PATH);
-}
+using test::source_dir;
 
 using test::read_file;
 
