@@ -14,7 +14,7 @@
 #include <regex>
 #include <thread>
 
-#include "tests/support/daemon_process.hpp"
+#include "tests/support/daemon_fixture.hpp"
 #include "tests/support/files.hpp"
 #include "tests/support/http_client.hpp"
 
@@ -24,40 +24,11 @@ namespace {
 namespace json = boost::json;
 namespace fs = std::filesystem;
 
-fs::path source_dir() {
-  return fs::path(JOINTRIG_SOURCE_DIR_PATH);
-}
+using test::source_dir;
 
-class CanDaemonPacedTest : public ::testing::Test {
+class CanDaemonPacedTest : public test::DaemonTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("jointrig-can-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    daemon_.reset();
-    fs::remove_all(dir_);
-  }
-  json::value call(const std::string& method, const std::string& target,
-                   const std::string& body = {}) {
-    const auto r = test::http_request(daemon_->port(), method, target, body);
-    return r.body.empty() || r.body[0] != '{' ? json::value(r.body) : json::parse(r.body);
-  }
-  std::string wait_final(std::int64_t id, double timeout_s) {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-    while (std::chrono::steady_clock::now() < end) {
-      const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-      std::string s(e.at("status").as_string());
-      if (s != "queued" && s != "running") return s;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-    return "timeout";
-  }
-  fs::path dir_;
-  std::unique_ptr<test::DaemonProcess> daemon_;
+  CanDaemonPacedTest() : DaemonTest("jointrig-can") {}
 };
 
 // The contact plan (force impulse control, 1 kHz) runs to completion on the emulated CAN rig:
@@ -132,9 +103,13 @@ TEST_F(CanDaemonPacedTest, KillingTheDaemonStopsTheDrivesWithinTheirHeartbeatTim
         R"( drive \(node \d+\) stopped: heartbeat consumer timeout after ([0-9.]+) ms)");
     ASSERT_TRUE(std::regex_search(text, m, re)) << who << ":\n" << text;
     const double ms = std::stod(m[1]);
+    // Not before the consumer timeout (50 ms), and soon after it. The slack above 50 ms is the
+    // emulator thread's own scheduling latency (normal priority, shared with the test's other
+    // processes): 60 ms failed under a load average of 10 on 2 cores, so the bound is 250 ms,
+    // a fifth of a second, which still tells a drive that stops from one that runs on.
     EXPECT_GE(ms, 50.0) << text;
-    EXPECT_LE(ms, 60.0) << "a drive ran on " << ms << " ms after the daemon's last heartbeat\n"
-                        << text;
+    EXPECT_LE(ms, 250.0) << "a drive ran on " << ms << " ms after the daemon's last heartbeat\n"
+                         << text;
   }
 }
 
