@@ -55,14 +55,17 @@ void print_text(const boost::json::object& doc) {
     std::string status(x.at("status").as_string());
     for (auto& c : status) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     std::cout << "  " << status << " expect." << text(x.at("metric"));
-    if (!x.at("point").is_null()) std::cout << " (point " << text(x.at("point")) << ")";
+    if (!x.at("point").is_null()) {  // the API's index from 0; text numbers points from 1
+      std::cout << " (point " << x.at("point").to_number<std::int64_t>() + 1 << ")";
+    }
     std::cout << ": " << text(x.at("reason")) << "\n";
   }
   for (const auto& [k, v] : doc.at("metrics").as_object()) {
     if (v.is_array()) {
       if (v.as_array().size() > 8) continue;  // spectra: see metrics.json
-      for (const auto& p : v.as_array()) {    // ke_sweep points
-        std::cout << "  -";
+      std::size_t n = 0;
+      for (const auto& p : v.as_array()) {  // ke_sweep points, numbered from 1 as in the reasons
+        std::cout << "  - point " << ++n << ":";
         for (const auto& [pk, pv] : p.as_object()) std::cout << " " << pk << "=" << text(pv);
         std::cout << "\n";
       }

@@ -252,7 +252,8 @@ ExperimentResult run_experiment(const ExperimentPlan& plan, const RigProfile& pr
       next_sample += run.outcome.ticks;
       run.point = p;
       char where_buf[64];
-      std::snprintf(where_buf, sizeof where_buf, "point %zu (K_e/K_en %.4g): ", i,
+      // Text numbers points from 1, as the page and the CLI do; the API's `point` is the index i.
+      std::snprintf(where_buf, sizeof where_buf, "point %zu (K_e/K_en %.4g): ", i + 1,
                     p.Ke_Nm_rad / p.Ken_Nm_rad);
       const std::string where = where_buf;
       json::object o;

@@ -73,14 +73,14 @@ TEST(Verdict, ATrippingKeSweepFailsAndRecordsTheTripOnItsPoint) {
   const auto& reasons = doc.at("verdict").at("reasons").as_array();
   ASSERT_GE(reasons.size(), 1u);
   EXPECT_NE(
-      std::string(reasons[0].as_string()).find("point 1 (K_e/K_en 5.5): tripped: instability"),
+      std::string(reasons[0].as_string()).find("point 2 (K_e/K_en 5.5): tripped: instability"),
       std::string::npos)
       << reasons;
   // The text says FAILED, with the reason.
   const auto text = run_cli("run " + write_plan("sweep_trip", ideal_rrc_sweep()).string());
   EXPECT_EQ(text.status, 1);
   EXPECT_NE(text.out.find(": FAILED\n"), std::string::npos) << text.out;
-  EXPECT_NE(text.out.find("FAILED: point 1 (K_e/K_en 5.5): tripped: instability at tick"),
+  EXPECT_NE(text.out.find("FAILED: point 2 (K_e/K_en 5.5): tripped: instability at tick"),
             std::string::npos)
       << text.out;
 }
@@ -98,8 +98,46 @@ TEST(Verdict, AnUnstableKeSweepPointFailsWithoutATrip) {
   EXPECT_TRUE(doc.at("trip").is_null()) << doc.at("trip");
   const auto& reasons = doc.at("verdict").at("reasons").as_array();
   ASSERT_EQ(reasons.size(), 1u) << reasons;
-  EXPECT_EQ(std::string(reasons[0].as_string()).rfind("point 1 (K_e/K_en 5.5): unstable", 0), 0u)
+  EXPECT_EQ(std::string(reasons[0].as_string()).rfind("point 2 (K_e/K_en 5.5): unstable", 0), 0u)
       << reasons;
+}
+
+// One numbering for people: the reasons, the expectations' text and `jointrig run`'s point lines
+// number points from 1; the API's `point` is the index into metrics.points (from 0).
+TEST(Verdict, KeSweepPointsAreNumberedFromOneInTextAndFromZeroAsTheApiIndex) {
+  json::object p = ideal_rrc_sweep();
+  p["safety"] = json::parse(R"({"instability_trip": false})");
+  p["duration_s"] = 0.5;
+  p["points"].as_array().pop_back();  // 5.0 (stable) and 5.5 (unstable) K_en
+  p["expect"] = json::parse(R"({"peak_torsion_torque_Nm": {"max": 1e-9}})");
+  const fs::path file = write_plan("sweep_numbers", p);
+  const auto r = run_cli("run --json " + file.string());
+  ASSERT_EQ(r.status, 1) << r.out;
+  const auto doc = json::parse(r.out).as_object();
+  const auto& ex = doc.at("expectations").as_array();
+  ASSERT_EQ(ex.size(), 2u) << ex;
+  EXPECT_EQ(ex[0].at("point").to_number<int>(), 0);
+  EXPECT_EQ(ex[1].at("point").to_number<int>(), 1);
+  std::string reasons;
+  for (const auto& x : doc.at("verdict").at("reasons").as_array()) {
+    reasons += std::string(x.as_string()) + "\n";
+  }
+  EXPECT_NE(reasons.find("point 1 (K_e/K_en 5): expect.peak_torsion_torque_Nm"), std::string::npos)
+      << reasons;
+  EXPECT_NE(reasons.find("point 2 (K_e/K_en 5.5): unstable"), std::string::npos) << reasons;
+  EXPECT_NE(reasons.find("point 2 (K_e/K_en 5.5): expect.peak_torsion_torque_Nm"),
+            std::string::npos)
+      << reasons;
+  EXPECT_EQ(reasons.find("point 0"), std::string::npos) << reasons;
+  const auto text = run_cli("run " + file.string());
+  EXPECT_EQ(text.status, 1);
+  EXPECT_NE(text.out.find("FAIL expect.peak_torsion_torque_Nm (point 1): "), std::string::npos)
+      << text.out;
+  EXPECT_NE(text.out.find("FAIL expect.peak_torsion_torque_Nm (point 2): "), std::string::npos)
+      << text.out;
+  EXPECT_NE(text.out.find("  - point 1: "), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("  - point 2: "), std::string::npos) << text.out;
+  EXPECT_EQ(text.out.find("(point 0)"), std::string::npos) << text.out;
 }
 
 TEST(Verdict, ExpectationsGivePassAndFailWithTheLimit) {

@@ -218,6 +218,28 @@ async function resultPages(page, pageErrors) {
         if (rows !== x.plan.points.length) throw new Error(`${rows} rows in the points table for ${x.plan.points.length} points`);
         const series = Number(await page.getAttribute(tid('points-plot'), 'data-series'));
         if (series < x.plan.points.length) throw new Error(`the points plot overlays ${series} series for ${x.plan.points.length} points`);
+        // One numbering (from 1) for the verdict's reasons, the trips table, the points table and
+        // the overlay's legend: "point N (K_e/K_en R)" is the points table's row N, ratio R.
+        const table = await page.$$eval(`${tid('points-table')} tbody tr`, (rs) => rs.map((r) => [...r.children].map((c) => c.textContent)));
+        const ratioOf = new Map(table.map((c) => [c[0], Number(c[3])]));
+        const tripped = table.filter((c) => c[8]).map((c) => c[0]);
+        const said = await page.$$eval(`${tid('verdict-reasons')} li`, (li) => li.map((x) => x.textContent));
+        for (const r of said) {
+          for (const [, n, ratio] of r.matchAll(/point (\d+) \(K_e\/K_en ([0-9.e+-]+)\)/g)) {
+            if (!ratioOf.has(n) || Math.abs(ratioOf.get(n) - Number(ratio)) > 0.01 * Math.abs(Number(ratio))) {
+              throw new Error(`the verdict says "point ${n} (K_e/K_en ${ratio})" but the points table's row ${n} is K_e/K_en ${ratioOf.get(n)}`);
+            }
+          }
+        }
+        const tripRows = await page.$$eval(`${tid('trips-table')} tbody tr`, (rs) => rs.map((r) => r.children[0].textContent)).catch(() => []);
+        for (const n of tripRows.filter((t) => t !== 'experiment')) {
+          if (!tripped.includes(n)) throw new Error(`the trips table names point ${n}, the points table shows trips at ${tripped.join(', ') || 'none'}`);
+        }
+        const legend = await page.$$eval(`${tid('points-plot')} .u-legend .u-series`, (els) => els.map((el) => el.textContent));
+        for (const l of legend) {
+          const m = l.match(/point (\d+): K_e\/K_en ([0-9.e+-]+)/);
+          if (m && Math.abs(ratioOf.get(m[1]) - Number(m[2])) > 0.01 * Math.abs(Number(m[2]))) throw new Error(`the legend's "${l}" is not the points table's row ${m[1]}`);
+        }
       }
       if (x.plan.type === 'frf') {
         const caption = await page.textContent(tid('bode-caption'));

@@ -436,7 +436,7 @@ TEST_F(JointrigdTest, ATrippingKeSweepIsTrippedWithItsTripOnThePoint) {
   const auto& reasons = e.at("verdict").at("reasons").as_array();
   ASSERT_FALSE(reasons.empty());
   EXPECT_EQ(
-      std::string(reasons[0].as_string()).rfind("point 1 (K_e/K_en 5.5): tripped: instability", 0),
+      std::string(reasons[0].as_string()).rfind("point 2 (K_e/K_en 5.5): tripped: instability", 0),
       0u)
       << reasons;
   const auto& points = e.at("metrics").at("points").as_array();
