@@ -78,12 +78,22 @@ export default {
     offs.push(bus.on('supervisor', renderSup), bus.on('health', renderSup));
     const supTimer = setInterval(renderSup, 1000);
     offs.push(() => clearInterval(supTimer));
+    // The running experiment's record, for the progress estimate from its started_at until the
+    // first timing message (fetched once per running experiment).
+    let running = null;
+    let fetching = null;
     const renderProgress = () => {
-      const id = state.progress?.experiment ?? null;
+      const id = state.progress?.experiment ?? state.queue?.running ?? null;
       if (id === null || id === undefined) { progressBox.replaceChildren(); return; }
-      replace(progressBox, progressLine(id));
+      if (state.progress?.experiment !== id && (running?.id !== id || !running.started_at) && fetching !== id) {
+        fetching = id;
+        get(`/experiments/${id}`).then((e) => { running = e; renderProgress(); }, () => {}).finally(() => { fetching = null; });
+      }
+      replace(progressBox, progressLine(id, running?.id === id ? running : null));
     };
-    offs.push(bus.on('timing', renderProgress), bus.on('queue', renderProgress));
+    offs.push(bus.on('timing', renderProgress), bus.on('queue', renderProgress), bus.on('health', renderProgress));
+    const progressTimer = setInterval(renderProgress, 1000);
+    offs.push(() => clearInterval(progressTimer));
     renderProgress();
 
     // ---- timing ----
