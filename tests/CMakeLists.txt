@@ -87,3 +87,9 @@ add_test(NAME layout_boundaries
          COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P
                  ${CMAKE_CURRENT_SOURCE_DIR}/layout_boundaries.cmake)
 set_tests_properties(layout_boundaries PROPERTIES LABELS rt_core)
+
+# cmake --install into a temporary prefix; the installed jointrigd serves the installed dashboard
+# without --web-dir and refuses a dashboard with a missing file (needs web/node_modules: npm ci).
+add_test(NAME install_serves_dashboard
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(install_serves_dashboard PROPERTIES LABELS daemon)

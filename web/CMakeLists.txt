@@ -36,3 +36,25 @@ file(COPY_FILE ${CMAKE_CURRENT_BINARY_DIR}/example_plans.json.tmp
      ${CMAKE_CURRENT_BINARY_DIR}/example_plans.json ONLY_IF_DIFFERENT)
 jointrig_embed_text(web ${CMAKE_CURRENT_BINARY_DIR}/example_plans.json web/example_plans_embedded.hpp
                     kExamplePlansJson)
+
+# The dashboard's files (web/web_assets.hpp): every file of static/ and the vendored uPlot that
+# index.html and js/plots.js load, one path a line relative to the web folder; jointrigd refuses
+# to start when one is missing. Remade when a file is added to or removed from static/.
+file(GLOB_RECURSE JOINTRIG_WEB_STATIC CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
+     ${CMAKE_CURRENT_SOURCE_DIR}/static/*)
+list(SORT JOINTRIG_WEB_STATIC)
+set(JOINTRIG_WEB_VENDOR node_modules/uplot/dist/uPlot.esm.js node_modules/uplot/dist/uPlot.min.css)
+list(JOIN JOINTRIG_WEB_STATIC "\n" assets_text)
+list(JOIN JOINTRIG_WEB_VENDOR "\n" vendor_text)
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/web_assets.txt.tmp "${assets_text}\n${vendor_text}\n")
+file(COPY_FILE ${CMAKE_CURRENT_BINARY_DIR}/web_assets.txt.tmp
+     ${CMAKE_CURRENT_BINARY_DIR}/web_assets.txt ONLY_IF_DIFFERENT)
+jointrig_embed_text(web ${CMAKE_CURRENT_BINARY_DIR}/web_assets.txt web/web_assets_embedded.hpp
+                    kWebAssetsList)
+
+# cmake --install: the dashboard under share/jointrig/web, where an installed jointrigd finds it
+# (<exe>/../share/jointrig/web). The vendored files must be there (cd web && npm ci).
+install(DIRECTORY static/ DESTINATION share/jointrig/web/static)
+install(FILES ${JOINTRIG_WEB_VENDOR} DESTINATION share/jointrig/web/node_modules/uplot/dist)
+install(FILES node_modules/uplot/LICENSE DESTINATION share/jointrig/web/node_modules/uplot
+        OPTIONAL)

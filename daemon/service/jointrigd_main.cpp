@@ -11,7 +11,9 @@
 
 #include <CLI/CLI.hpp>
 #include <boost/json.hpp>
+#include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "daemon/access/control_socket.hpp"
 #include "daemon/access/token_store.hpp"
@@ -27,6 +29,7 @@
 #include "rigs/profile/profile.hpp"
 #include "web/api_routes.hpp"
 #include "web/server.hpp"
+#include "web/web_assets.hpp"
 
 #ifndef JOINTRIG_WEB_DIR
 #define JOINTRIG_WEB_DIR "web"
@@ -83,9 +86,15 @@ int run_daemon(int argc, char** argv) {
   jointrig::add_daemon_options(app, options);
   bool check = false;
   app.add_flag("--check", check, "Print the effective configuration as JSON and exit");
-  std::string web_dir = JOINTRIG_WEB_DIR;
-  app.add_option("--web-dir", web_dir, "Folder with static/ and node_modules/ of the dashboard")
-      ->capture_default_str();
+  std::string web_dir_option;
+  auto* web_dir_opt = app.add_option(
+      "--web-dir", web_dir_option,
+      "Folder with static/ and node_modules/ of the dashboard (default: <exe>/../share/jointrig/"
+      "web when installed, else " JOINTRIG_WEB_DIR ")");
+  bool no_dashboard = false;
+  app.add_flag("--no-dashboard", no_dashboard,
+               "Serve the API and the stream only, without the dashboard's files");
+  web_dir_opt->excludes("--no-dashboard");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -106,6 +115,23 @@ int run_daemon(int argc, char** argv) {
   if (check) {
     jointrig::cli::print_json(to_json(config));
     return jointrig::cli::kExitOk;
+  }
+  // The dashboard's folder, checked before anything starts: a missing file is refused by name.
+  std::filesystem::path web_dir;
+  if (!no_dashboard) {
+    std::error_code ec;
+    const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    web_dir = jointrig::web::resolve_web_dir(
+        web_dir_opt->count() > 0 ? std::optional<std::filesystem::path>(web_dir_option)
+                                 : std::nullopt,
+        ec ? std::filesystem::path() : exe, JOINTRIG_WEB_DIR);
+    if (const auto missing = jointrig::web::missing_web_asset(web_dir)) {
+      std::cerr << "jointrigd: the dashboard's web folder " << web_dir.string() << " lacks "
+                << *missing << " (" << (web_dir / *missing).string()
+                << "): give --web-dir the folder with static/ and node_modules/ (cd web && npm "
+                   "ci), install with cmake --install, or start with --no-dashboard\n";
+      return jointrig::cli::kExitBadInput;
+    }
   }
 
   try {
@@ -175,9 +201,13 @@ int run_daemon(int argc, char** argv) {
     http.max_connections = config.http_max_connections;
     http.max_connections_per_client = config.http_max_connections_per_client;
     http.analysis_concurrency = config.http_analysis_concurrency;
-    http.static_dir = std::filesystem::path(web_dir) / "static";
-    http.static_mounts = {
-        {"/vendor/uplot/", std::filesystem::path(web_dir) / "node_modules" / "uplot" / "dist"}};
+    if (no_dashboard) {
+      spdlog::info("jointrigd: no dashboard (--no-dashboard): the API and the stream only");
+    } else {
+      spdlog::info("jointrigd: dashboard from {}", web_dir.string());
+      http.static_dir = web_dir / "static";
+      http.static_mounts = {{"/vendor/uplot/", web_dir / "node_modules" / "uplot" / "dist"}};
+    }
     // The local e-stop: latch first (lock-free), answer once the tick has latched it, then
     // pause the queue (a store write that may fail without changing the answer).
     ControlSocket control(

@@ -145,10 +145,11 @@ TEST_F(LocalEstopTest, TheSocketIsRemovedOnExitAndALiveOneIsNotTaken) {
   start();
   ASSERT_TRUE(fs::exists(socket()));
   // Another daemon on another database, pointed at this daemon's socket, refuses to start.
-  const auto second = test::run_command("timeout -s KILL 20 " + std::string(JOINTRIGD_PATH) +
-                                        " --db " + (dir_ / "other.db").string() +
-                                        " --http 127.0.0.1:0 --auth none --control-socket " +
-                                        socket() + " 2>&1 < /dev/null");
+  const auto second =
+      test::run_command("timeout -s KILL 20 " + std::string(JOINTRIGD_PATH) + " --db " +
+                        (dir_ / "other.db").string() +
+                        " --http 127.0.0.1:0 --auth none --no-dashboard --control-socket " +
+                        socket() + " 2>&1 < /dev/null");
   EXPECT_EQ(second.status, 1) << second.out;
   EXPECT_NE(second.out.find("control socket " + socket() + ": another live daemon listens on it"),
             std::string::npos)

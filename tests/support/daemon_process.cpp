@@ -23,6 +23,12 @@ DaemonProcess::DaemonProcess(const std::string& binary, const std::filesystem::p
   if (std::find(args.begin(), args.end(), "--auth") == args.end()) {
     argv_s.insert(argv_s.end(), {"--auth", "none"});
   }
+  // Without the dashboard (the tests need no web folder, which has node_modules only after
+  // `npm ci`) unless the test gives one.
+  if (std::find(args.begin(), args.end(), "--web-dir") == args.end() &&
+      std::find(args.begin(), args.end(), "--no-dashboard") == args.end()) {
+    argv_s.emplace_back("--no-dashboard");
+  }
   argv_s.insert(argv_s.end(), args.begin(), args.end());
   std::filesystem::remove(log_);  // before the fork: the wait below must not read an old log
   pid_ = fork();

@@ -12,8 +12,8 @@ namespace jointrig::test {
 
 class DaemonProcess {
  public:
-  /// Starts `binary` with `args` plus --db, --http 127.0.0.1:0 and, unless `args` has --auth,
-  /// --auth none; waits until it listens.
+  /// Starts `binary` with `args` plus --db, --http 127.0.0.1:0, unless `args` has --auth,
+  /// --auth none, and unless it has --web-dir, --no-dashboard; waits until it listens.
   DaemonProcess(const std::string& binary, const std::filesystem::path& db,
                 const std::vector<std::string>& args);
   ~DaemonProcess();

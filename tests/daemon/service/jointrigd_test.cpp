@@ -351,9 +351,9 @@ TEST_F(JointrigdTest, ASecondDaemonOnTheSameDatabaseRefusesNamingTheHolder) {
   const std::int64_t running = submit(json::serialize(longer));
   wait_status(running, "running");
   // A second daemon that did start would run until killed: `timeout` ends it (status 124).
-  const auto second =
-      test::run_command("timeout -s KILL 20 " + std::string(JOINTRIGD_PATH) + " --db " +
-                        (dir_ / "lab.db").string() + " --http 127.0.0.1:0 2>&1 < /dev/null");
+  const auto second = test::run_command("timeout -s KILL 20 " + std::string(JOINTRIGD_PATH) +
+                                        " --db " + (dir_ / "lab.db").string() +
+                                        " --http 127.0.0.1:0 --no-dashboard 2>&1 < /dev/null");
   EXPECT_EQ(second.status, 1) << second.out;  // jointrigd's "failed" exit status
   EXPECT_NE(second.out.find("PID " + std::to_string(daemon_->pid())), std::string::npos)
       << second.out;
@@ -623,8 +623,9 @@ namespace {
 // pinned, locked or made SCHED_FIFO refuses to run; with "warn" it says so and runs.
 TEST(JointrigdRtSetup, EnforceRefusesToRunWithoutTheRealTimeSetup) {
   test::TempDir dir;
-  const std::string daemon = std::string(JOINTRIGD_PATH) + " --db " + dir.file("lab.db") +
-                             " --http 127.0.0.1:0 --rt-cpu 1000";  // no such CPU to pin to
+  const std::string daemon =
+      std::string(JOINTRIGD_PATH) + " --db " + dir.file("lab.db") +
+      " --http 127.0.0.1:0 --no-dashboard --rt-cpu 1000";  // no such CPU to pin to
   const auto refused = test::run_command("timeout 60 " + daemon + " --rt-setup enforce 2>&1");
   EXPECT_EQ(refused.status, 1) << refused.out;
   EXPECT_NE(refused.out.find("realtime.setup is \"enforce\""), std::string::npos) << refused.out;
