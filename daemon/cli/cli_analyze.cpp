@@ -4,9 +4,10 @@
 //                  SIGNAL] [--input IN --output SIGNAL]
 //                  [--sensor-lags | --torque-sensor-lag --accelerometer-lag]
 //                  [--current-bandwidth W] [--ke-min R --ke-max R] [--csv]
-//                  [--poles ..] [--ken K] [--option key=value]...
+//                  [--poles ..] [--ken K] [--option key=value]... [--plant nominal|sim]
 // Linear analysis of one controller, designed for the profile's nominal parameters, closed
-// around the linear plant with K_e = ratio * K_en (daemon/plan/analysis_document.hpp, shared with
+// around the linear plant (the nominal one, or the simulated rig's with --plant sim) with K_e =
+// ratio * K_en (daemon/plan/analysis_document.hpp, shared with
 // POST /api/v1/analysis/{kind}). Curves go out as JSON arrays, or as CSV with --csv.
 
 #include <algorithm>
@@ -57,7 +58,8 @@ std::string option_of(const std::string& field) {
       {"no_profile_design", "--no-profile-design"},
       {"input", "--input"},
       {"output", "--output"},
-      {"current_bandwidth_rad_s", "--current-bandwidth"}};
+      {"current_bandwidth_rad_s", "--current-bandwidth"},
+      {"plant", "--plant"}};
   const auto it = options.find(field);
   return it == options.end() ? field : it->second;
 }
@@ -142,6 +144,12 @@ Verb add_analyze(CLI::App& app, const Common& common) {
       "First-order current loop i_q = w / (s + w) i_q^ref [rad/s] (default: ideal, i_q = "
       "i_q^ref)");
   cmd->add_flag("--free-load", r.free_load, "No environment (K_e = 0) instead of --ke-ratio");
+  cmd->add_option("--plant", r.plant,
+                  "The plant to close the loop around: nominal (the profile's [plant]) or sim "
+                  "(the simulated rig's linear part from [sim]: K_t, J_m, D_m, J_l + J_d, K_s, "
+                  "R_g, D_s, D_e, its current loop and sensor lags); designed for nominal either "
+                  "way")
+      ->capture_default_str();
   args->cut_opt = cmd->add_option(
       "--cut", args->cut, "Signal to open the loop at (default ctrl.loop_feedback, else iq_ref_A)");
   args->input_opt = cmd->add_option(

@@ -170,6 +170,12 @@ class Analysis {
     model_.torque_sensor_lag = r.sensor_lags || r.torque_sensor_lag;
     model_.accelerometer_lag = r.sensor_lags || r.accelerometer_lag;
     model_.current_bandwidth_rad_s = r.current_bandwidth_rad_s.value_or(0.0);
+    plant_ = profile_.plant;
+    if (r.plant == "sim") {
+      take_sim_plant();
+    } else if (r.plant != "nominal") {
+      throw AnalysisError("plant", "must be \"nominal\" or \"sim\" (got \"" + r.plant + "\")");
+    }
   }
 
   AnalysisResult run() {
@@ -194,11 +200,25 @@ class Analysis {
       text_ += "command delay z^-" + std::to_string(delay_) + " (" + brief(delay_ * period_s_) +
                " s) between the controller and the plant\n";
     }
-    out["plant_model"] = {
-        {"torque_sensor_lag", model_.torque_sensor_lag},
-        {"accelerometer_lag", model_.accelerometer_lag},
-        {"current_bandwidth_rad_s",
-         r_.current_bandwidth_rad_s ? num(*r_.current_bandwidth_rad_s) : nullptr}};
+    out["plant"] = r_.plant;
+    out["plant_model"] = {{"torque_sensor_lag", model_.torque_sensor_lag},
+                          {"accelerometer_lag", model_.accelerometer_lag},
+                          {"current_bandwidth_rad_s", model_.current_bandwidth_rad_s > 0.0
+                                                          ? num(model_.current_bandwidth_rad_s)
+                                                          : boost::json::value(nullptr)},
+                          {"Ds_Nms_rad", model_.Ds_Nms_rad},
+                          {"De_Nms_rad", r_.plant == "sim" ? sim_De_Nms_rad_ : 0.0},
+                          {"Kt_Nm_A", plant_.Kt_Nm_A},
+                          {"Jm_kgm2", plant_.Jm_kgm2},
+                          {"Dm_Nms_rad", plant_.Dm_Nms_rad},
+                          {"Jl_kgm2", plant_.Jl_kgm2},
+                          {"Ks_Nm_rad", plant_.Ks_Nm_rad},
+                          {"Rg", plant_.Rg}};
+    if (r_.plant == "sim") {
+      text_ += "plant: the simulated rig's (profile [sim]): J_l + J_d = " + brief(plant_.Jl_kgm2) +
+               " kg m^2, D_s = " + brief(model_.Ds_Nms_rad) +
+               " N m s/rad, D_e = " + brief(sim_De_Nms_rad_) + " N m s/rad\n";
+    }
     if (r_.what == "bode") bode(out);
     if (r_.what == "margins") margins_of(out);
     if (r_.what == "poles") poles(out);
@@ -220,11 +240,49 @@ class Analysis {
   }
 
   Diagram loop_at(double ke_ratio) const {
+    if (r_.plant == "sim") {
+      // Designed for the nominal plant, closed around the simulated one (as the sim runs it).
+      const Controller c = make_controller(r_.controller, profile_.plant, profile_.period_s);
+      PlantModelOptions m = model_;
+      m.De_Nms_rad = ke_ratio > 0.0 ? sim_De_Nms_rad_ : 0.0;  // a free load has no environment
+      return joint_loop(c.diagram(), plant_, ke_ratio * nominal_ke(r_.controller, profile_.plant),
+                        m, delay_);
+    }
     JointLoopOptions o;
     o.ke_ratio = ke_ratio;
     o.model = model_;
     o.delay_periods = delay_;
     return joint_loop(r_.controller, profile_.plant, profile_.period_s, o);
+  }
+
+  // plant "sim": the linear part of the profile's simulated rig (AnalysisRequest::plant).
+  void take_sim_plant() {
+    const std::pair<const char*, bool> given[] = {
+        {"sensor_lags", r_.sensor_lags},
+        {"torque_sensor_lag", r_.torque_sensor_lag},
+        {"accelerometer_lag", r_.accelerometer_lag},
+        {"current_bandwidth_rad_s", r_.current_bandwidth_rad_s.has_value()}};
+    for (const auto& [field, set] : given) {
+      if (set) {
+        throw AnalysisError(field,
+                            "is the simulated rig's own with {plant} \"sim\" (the profile's "
+                            "[sim]): leave it out");
+      }
+    }
+    const SimConfig s = profile_.sim.effective();
+    plant_.Kt_Nm_A = s.plant.Kt_Nm_A;
+    plant_.Jm_kgm2 = s.plant.Jm_kgm2;
+    plant_.Dm_Nms_rad = s.plant.Dm_Nms_rad;
+    plant_.Jl_kgm2 = s.load_inertia_kgm2();
+    plant_.Ks_Nm_rad = s.plant.Ks_Nm_rad;
+    plant_.Rg = s.plant.Rg;
+    model_.Ds_Nms_rad = s.Ds_Nms_rad;
+    sim_De_Nms_rad_ = s.environment.De_Nms_rad;
+    model_.current_bandwidth_rad_s = s.current_bandwidth_rad_s;
+    model_.torque_sensor_lag = s.sensors.torque_bandwidth_rad_s > 0.0;
+    if (model_.torque_sensor_lag) plant_.g_trq_rad_s = s.sensors.torque_bandwidth_rad_s;
+    model_.accelerometer_lag = s.sensors.accelerometer_bandwidth_rad_s > 0.0;
+    if (model_.accelerometer_lag) plant_.g_acc_rad_s = s.sensors.accelerometer_bandwidth_rad_s;
   }
 
   // The cut signal: the request's, else the controller's "loop_feedback", else the plant input.
@@ -382,7 +440,7 @@ class Analysis {
 
   void drivability(boost::json::object& out) {
     csv_ = "ke_ratio,function,omega_rad_s,magnitude_dB,phase_deg\n";
-    const IdealDrivability ideal = ideal_drivability(profile_.plant);
+    const IdealDrivability ideal = ideal_drivability(plant_);
     const std::pair<const char*, double> ideals[] = {
         {"G_bf", ideal.G_bf}, {"G_b", ideal.G_b}, {"G_f", ideal.G_f}, {"G_fb", ideal.G_fb}};
     boost::json::object io;
@@ -555,6 +613,8 @@ class Analysis {
   double w_max_ = 0.0;
   std::vector<double> grid_;
   PlantModelOptions model_;
+  PlantParams plant_;            // the loop's plant: the nominal one, or the sim's (plant "sim")
+  double sim_De_Nms_rad_ = 0.0;  // plant "sim": the environment's damping D_e
   std::string text_;
   std::string csv_;
 };
@@ -633,7 +693,8 @@ AnalysisRequest analysis_request(const std::string& what, const boost::json::obj
                                                  "input",
                                                  "output",
                                                  "ke_min",
-                                                 "ke_max"};
+                                                 "ke_max",
+                                                 "plant"};
   for (const auto& [key, v] : body) {
     const std::string k(key);
     if (std::find(known.begin(), known.end(), k) == known.end()) {
@@ -678,6 +739,7 @@ AnalysisRequest analysis_request(const std::string& what, const boost::json::obj
     if (k == "cut") r.cut = text(v, k);
     if (k == "ke_min") r.ke_min = number(v, k);
     if (k == "ke_max") r.ke_max = number(v, k);
+    if (k == "plant") r.plant = text(v, k);
   }
   if (!body.contains("controller")) throw AnalysisError("controller", "is required");
   return r;

@@ -59,6 +59,15 @@ struct AnalysisRequest {
   /// empty: "plant.tau_s_true_Nm"); only for response.
   std::optional<std::string> input;
   std::optional<std::string> output;
+  /// The plant the loop is closed around (--plant): "nominal", the profile's [plant] (the
+  /// default); or "sim", the simulated rig's linear part from the profile's [sim] (with `ideal`
+  /// applied): its K_t, J_m, D_m, J_l + J_d, K_s, R_g, the torsion damping D_s, the
+  /// environment's damping D_e (with K_e > 0), its current loop and its torque sensor and
+  /// accelerometer lags. The controller is designed for the nominal plant either way. The sim's
+  /// nonlinear parts (friction, saturation, noise, quantisation, its velocity filter) are not
+  /// modelled. With "sim", the sensor lags and current_bandwidth_rad_s are the sim's: giving
+  /// them is a bad request.
+  std::string plant = "nominal";
   double ke_min = 1e-4;  ///< ke-boundary: lowest K_e / K_en searched (--ke-min)
   double ke_max = 1e4;   ///< ke-boundary: highest K_e / K_en searched (--ke-max)
 };
@@ -105,7 +114,8 @@ enum class AnalysisCsv : std::uint8_t { no, yes };
 /// number, "points": integer, "delay_periods": integer, "discrete", "no_profile_design",
 /// "sensor_lags", "torque_sensor_lag",
 /// "accelerometer_lag", "free_load": bool, "current_bandwidth_rad_s": number, "cut", "input",
-/// "output": str, "ke_min", "ke_max": number, "profile": str (read by the caller)}, what =
+/// "output": str, "ke_min", "ke_max": number, "plant": "nominal" | "sim", "profile": str (read
+/// by the caller)}, what =
 /// `what`. Throws
 /// AnalysisError naming a missing, mistyped or unknown field; the values are checked by
 /// analyze().

@@ -330,7 +330,42 @@ TEST_F(AnalysisApi, DesignIsTheDesignDocument) {
   EXPECT_EQ(doc.at("units").at("omega_re_errc_rad_s").as_string(), "rad/s");
 }
 
+// "plant": "sim" closes the loop around the simulated rig's plant (the default profile's [sim]:
+// D_s = 2, D_e = 1, J_l + J_d = 0.1552), which keeps rrc_ltc stable at 5.5 K_en (Fig. 2.20 is
+// unstable on the nominal plant); the document is the CLI's `--plant sim`.
+TEST_F(AnalysisApi, PlantSimIsTheSimulatedRigsPlant) {
+  const char* body = R"({"controller":"rrc_ltc","discrete":true,"ke_ratios":[5.5],"plant":"sim"})";
+  const HttpResult r = analysis("poles", body);
+  ASSERT_EQ(r.status, 200u) << r.body;
+  AnalysisRequest want = request("poles", "rrc_ltc");
+  want.discrete = true;
+  want.ke_ratios = {5.5};
+  want.plant = "sim";
+  EXPECT_EQ(r.body, expected(want));
+  const json::value d = json::parse(r.body);
+  EXPECT_EQ(d.at("plant").as_string(), "sim");
+  const auto& m = d.at("plant_model");
+  EXPECT_DOUBLE_EQ(m.at("Ds_Nms_rad").as_double(), 2.0);
+  EXPECT_DOUBLE_EQ(m.at("De_Nms_rad").as_double(), 1.0);
+  EXPECT_NEAR(m.at("Jl_kgm2").as_double(), 0.1552, 1e-12);
+  EXPECT_TRUE(m.at("torque_sensor_lag").as_bool());
+  EXPECT_DOUBLE_EQ(m.at("current_bandwidth_rad_s").as_double(), 12566.0);
+  EXPECT_TRUE(d.at("results").at(0).at("stable").as_bool()) << d.at("results");
+  const HttpResult nominal =
+      analysis("poles", R"({"controller":"rrc_ltc","discrete":true,"ke_ratios":[5.5]})");
+  ASSERT_EQ(nominal.status, 200u) << nominal.body;
+  const json::value n = json::parse(nominal.body);
+  EXPECT_EQ(n.at("plant").as_string(), "nominal");
+  EXPECT_DOUBLE_EQ(n.at("plant_model").at("Ds_Nms_rad").as_double(), 0.0);
+  EXPECT_FALSE(n.at("results").at(0).at("stable").as_bool()) << n.at("results");
+}
+
 TEST_F(AnalysisApi, BadRequestsAre400NamingTheField) {
+  expect_bad("poles", R"({"controller":"dob","plant":"real"})", "plant");
+  expect_bad("poles", R"({"controller":"dob","plant":3})", "plant");
+  expect_bad("poles", R"({"controller":"dob","plant":"sim","sensor_lags":true})", "sensor_lags");
+  expect_bad("poles", R"({"controller":"dob","plant":"sim","current_bandwidth_rad_s":100})",
+             "current_bandwidth_rad_s");
   expect_bad("bode", R"({"controller":"dob","points":1})", "points");
   expect_bad("bode", R"({"controller":"dob","points":5001})", "points");
   expect_bad("bode", R"({"controller":"dob","points":2.5})", "points");

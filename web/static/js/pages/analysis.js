@@ -13,7 +13,7 @@ import { loadPlanSchema, controllerTypes, DEFAULT_CONTROLLERS } from '../plan.js
 import { fmt, unitOf } from '../units.js';
 
 const DESIGN_KEYS = ['profile', 'controller', 'poles_rad_s', 'options'];
-const LOOP_KEYS = [...DESIGN_KEYS, 'ke_ratios', 'free_load', 'discrete', 'sensor_lags', 'w_min_rad_s', 'w_max_rad_s', 'points'];
+const LOOP_KEYS = [...DESIGN_KEYS, 'ke_ratios', 'free_load', 'plant', 'discrete', 'sensor_lags', 'w_min_rad_s', 'w_max_rad_s', 'points'];
 const KEYS = { design: DESIGN_KEYS, bode: [...LOOP_KEYS, 'cut'], margins: [...LOOP_KEYS, 'cut'], response: [...LOOP_KEYS, 'input', 'output'], drivability: LOOP_KEYS };
 const ALL_KINDS = ['design', 'bode', 'margins', 'response', 'drivability'];
 
@@ -29,6 +29,7 @@ function requestSchema(controllers, profile) {
       options: { type: 'object', title: 'Design options', additionalProperties: { type: 'number' }, description: 'SI values named with their unit, e.g. g_dm_rad_s = 628, Ken_Nm_rad = 2592' },
       ke_ratios: { type: 'array', title: 'Environment K_e / K_en', items: { type: 'number', exclusiveMinimum: 0 }, description: 'At most 8, comma separated; empty: 1 (drivability: a free load)' },
       free_load: { type: 'boolean', title: 'Free load (K_e = 0) instead of the ratios', default: false },
+      plant: { type: 'string', title: 'Plant', enum: ['nominal', 'sim'], default: 'nominal', description: 'nominal: the profile\u2019s [plant]; sim: the simulated rig\u2019s linear plant from [sim] (D_s, D_e, J_l + J_d, its current loop and sensor lags; leave the sensor lags off). Designed for the nominal plant either way' },
       discrete: { type: 'boolean', title: 'Discrete time (at the profile\u2019s control period)', default: false },
       sensor_lags: { type: 'boolean', title: 'Torque sensor and accelerometer lags', default: false },
       w_min_rad_s: { type: 'number', title: 'Lowest frequency [rad/s]', exclusiveMinimum: 0, default: 1 },
