@@ -210,11 +210,13 @@ void add_api_routes(Router& router, LabApi& lab) {
       throw ApiError::bad_request("format must be json, csv or hdf5", "format");
     }
     if (format == "hdf5") {  // a file written by the daemon (daemon/results/hdf5_export.hpp)
-      return Response{200,
-                      "application/x-hdf5",
-                      lab.samples_hdf5(id, q),
-                      {{"Content-Disposition",
-                        "attachment; filename=\"experiment-" + std::to_string(id) + ".h5\""}}};
+      Response res{200,
+                   "application/x-hdf5",
+                   {},
+                   {{"Content-Disposition",
+                     "attachment; filename=\"experiment-" + std::to_string(id) + ".h5\""}}};
+      res.stream = lab.samples_hdf5(id, q);  // written, then streamed from the file
+      return res;
     }
     // Streamed: a 60 s run's JSON is 155 MB.
     Response res{200, "application/json", {}, {}};

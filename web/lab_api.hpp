@@ -16,6 +16,8 @@
 
 namespace jointrig::web {
 
+class BodyStream;  // web/router.hpp
+
 struct ListQuery {
   std::optional<std::string> status;  ///< queued, running, completed, ...
   std::optional<std::string> type;    ///< step, backdrive, ...
@@ -111,9 +113,11 @@ class LabApi {
                                   const std::string& who) = 0;
 
   virtual SampleSet samples(std::int64_t id, const SampleQuery& query) = 0;
-  /// The same samples as an HDF5 file's bytes (daemon/results/hdf5_export.hpp: one dataset per
-  /// channel, the plan, gains, units, profile, software version and timing as attributes).
-  virtual std::string samples_hdf5(std::int64_t id, const SampleQuery& query) {
+  /// The same samples as an HDF5 file (daemon/results/hdf5_export.hpp: one dataset per
+  /// channel, the plan, gains, units, profile, software version and timing as attributes),
+  /// written before this returns (errors are thrown, before any byte is sent) and streamed from
+  /// the file a slice at a time.
+  virtual std::shared_ptr<BodyStream> samples_hdf5(std::int64_t id, const SampleQuery& query) {
     (void)id;
     (void)query;
     throw ApiError::bad_request("format hdf5 is not available here", "format");

@@ -1,8 +1,13 @@
 #include "web/sample_stream.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <boost/json.hpp>
+#include <cerrno>
+#include <cstring>
 #include <sstream>
+#include <stdexcept>
 
 #include "web/json_text.hpp"
 
@@ -103,6 +108,27 @@ bool JsonSampleStream::next(std::string& out) {
     out += ":[";
   }
   return true;
+}
+
+FileBodyStream::FileBodyStream(int fd) : fd_(fd) {}
+
+FileBodyStream::~FileBodyStream() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool FileBodyStream::next(std::string& out) {
+  const std::size_t at = out.size();
+  out.resize(at + kPartBytes);
+  ssize_t n = 0;
+  do {
+    n = ::read(fd_, out.data() + at, kPartBytes);
+  } while (n < 0 && errno == EINTR);
+  if (n < 0) {
+    out.resize(at);
+    throw std::runtime_error(std::string("download: read failed: ") + std::strerror(errno));
+  }
+  out.resize(at + static_cast<std::size_t>(n));
+  return n > 0;
 }
 
 }  // namespace jointrig::web

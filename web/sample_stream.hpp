@@ -41,4 +41,21 @@ class JsonSampleStream : public BodyStream {
   SampleSet block_;
 };
 
+/// An open file's bytes, 64 kB a part, from its start; closes the file when destroyed. The
+/// file may already be unlinked (a temporary export: it is gone once the download ends or
+/// breaks). Throws std::runtime_error on a read error.
+class FileBodyStream : public BodyStream {
+ public:
+  static constexpr std::size_t kPartBytes = 64 * 1024;
+  /// Takes ownership of `fd`, open for reading.
+  explicit FileBodyStream(int fd);
+  ~FileBodyStream() override;
+  FileBodyStream(const FileBodyStream&) = delete;
+  FileBodyStream& operator=(const FileBodyStream&) = delete;
+  bool next(std::string& out) override;
+
+ private:
+  int fd_;
+};
+
 }  // namespace jointrig::web

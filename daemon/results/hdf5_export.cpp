@@ -12,7 +12,6 @@
 #include "daemon/engine/daemon_runner.hpp"
 #include "daemon/engine/experiment_run.hpp"
 #include "daemon/plan/design_document.hpp"
-#include "db/store.hpp"
 #include "rigs/profile/profile.hpp"
 #include "web/json_text.hpp"
 
@@ -265,9 +264,13 @@ Hdf5SampleWriter::Hdf5SampleWriter(const std::filesystem::path& file,
     props.setDeflate(kDeflateLevel);
     const double nan = std::nan("");
     props.setFillValue(H5::PredType::NATIVE_DOUBLE, &nan);
+    // No chunk cache: every chunk is written whole, once (flush()), so caching it would only
+    // hold up to 1 MB per channel until the file closes.
+    H5::DSetAccPropList access;
+    access.setChunkCache(H5D_CHUNK_CACHE_NSLOTS_DEFAULT, 0, H5D_CHUNK_CACHE_W0_DEFAULT);
     for (const auto& name : m.channels) {
       H5::DataSet d = m.file.createDataSet(name, H5::PredType::NATIVE_DOUBLE,
-                                           H5::DataSpace(1, &zero, &unlimited), props);
+                                           H5::DataSpace(1, &zero, &unlimited), props, access);
       string_attribute(d, "units", channel_unit(name, info.reference_unit));
       m.sets.push_back(std::move(d));
     }
@@ -336,45 +339,6 @@ void Hdf5SampleWriter::finish() {
 std::uint64_t Hdf5SampleWriter::rows() const {
   const Impl& m = *impl_;
   return m.written + (m.pending.empty() ? 0 : m.pending[0].size());
-}
-
-std::uint64_t export_run_hdf5(const std::filesystem::path& file, db::Store& store,
-                              std::int64_t run_id, const std::vector<std::string>& channels,
-                              double period_s, std::uint64_t first, std::uint64_t last,
-                              std::size_t decimate, const Hdf5RunInfo& info) {
-  Hdf5SampleWriter writer(file, channels, period_s, first, decimate, info);
-  // Rows gathered per stored window (decimated, gaps as NaN), then appended.
-  std::vector<std::vector<double>> block(channels.size());
-  std::vector<std::span<const double>> spans(channels.size());
-  const auto append_block = [&] {
-    for (std::size_t c = 0; c < block.size(); ++c) spans[c] = block[c];
-    writer.append(spans);
-    for (auto& b : block) b.clear();
-  };
-  std::uint64_t next = first;  // the next sample index out
-  const auto to_index = [](std::uint64_t i) {
-    return static_cast<std::int64_t>(
-        std::min<std::uint64_t>(i, std::numeric_limits<std::int64_t>::max()));
-  };
-  store.visit_samples(
-      run_id, channels,
-      [&](const db::SampleWindow& w) {
-        const auto start = static_cast<std::uint64_t>(w.first_sample);
-        const std::uint64_t end = start + w.count;
-        for (; next < start && next <= last; next += decimate) {
-          for (auto& b : block) b.push_back(std::nan(""));
-        }
-        for (; next >= start && next < end && next <= last; next += decimate) {
-          for (std::size_t c = 0; c < channels.size(); ++c) {
-            block[c].push_back(w.columns[c][next - start]);
-          }
-        }
-        append_block();
-        return next <= last;
-      },
-      to_index(first), to_index(last));
-  writer.finish();
-  return writer.rows();
 }
 
 std::vector<std::pair<std::string, std::string>> gain_units(

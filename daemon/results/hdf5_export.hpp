@@ -34,7 +34,6 @@
 #include <boost/json.hpp>
 #include <cstdint>
 #include <filesystem>
-#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -42,9 +41,6 @@
 
 namespace jointrig {
 
-namespace db {
-class Store;
-}
 struct ExperimentPlan;
 struct ExperimentResult;
 struct RigProfile;
@@ -70,7 +66,10 @@ struct Hdf5RunInfo {
 };
 
 /// Writes one file: create it, append rows in time order, finish. The file is complete only
-/// after finish(); a writer destroyed before removes its file. Throws std::runtime_error
+/// after finish(); a writer destroyed before removes its file. Memory is bounded whatever the
+/// length: one chunk per channel is pending, chunks are written whole into the extendible
+/// datasets, and there is no chunk cache. The daemon feeds it from the store through the reader
+/// of its JSON and CSV downloads (daemon/service/lab_service.cpp). Throws std::runtime_error
 /// (naming the file) on any HDF5 or I/O error.
 class Hdf5SampleWriter {
  public:
@@ -96,14 +95,6 @@ class Hdf5SampleWriter {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
-
-/// Writes `file` from the store: the samples of `channels` of run `run_id`, rows first..last
-/// (inclusive, as sample indexes) every `decimate`-th, read one stored chunk at a time through
-/// Store::visit_samples. A gap in the stored samples reads as NaN. Returns the rows written.
-std::uint64_t export_run_hdf5(const std::filesystem::path& file, db::Store& store,
-                              std::int64_t run_id, const std::vector<std::string>& channels,
-                              double period_s, std::uint64_t first, std::uint64_t last,
-                              std::size_t decimate, const Hdf5RunInfo& info);
 
 /// `jointrig run --hdf5 FILE`: the offline run's samples, every channel of every tick (a
 /// ke_sweep's points one after the other, as the daemon stores them), with what the daemon's file

@@ -1,5 +1,6 @@
 #include "daemon/service/lab_service.hpp"
 
+#include <fcntl.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -10,7 +11,9 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <memory>
 #include <numbers>
+#include <span>
 
 #include "daemon/plan/analysis_document.hpp"
 #include "daemon/plan/design_document.hpp"
@@ -25,6 +28,7 @@
 #include "rt_core/experiment/frf.hpp"
 #include "web/api_error.hpp"
 #include "web/json_text.hpp"
+#include "web/sample_stream.hpp"
 
 namespace jointrig {
 
@@ -503,24 +507,14 @@ web::SampleSet LabService::samples(std::int64_t id, const web::SampleQuery& q) {
   });
 }
 
-std::string LabService::samples_hdf5(std::int64_t id, const web::SampleQuery& q) {
-  return api([&] {
+std::shared_ptr<web::BodyStream> LabService::samples_hdf5(std::int64_t id,
+                                                          const web::SampleQuery& q) {
+  // The reader of the JSON and CSV downloads (a few stored windows a read), checking the query.
+  const auto source = open_samples(id, q);
+  return api([&]() -> std::shared_ptr<web::BodyStream> {
     const db::ExperimentRecord record = store_.experiment(id);
     const auto run = last_run(id);
     if (!run) throw ApiError::conflict("experiment " + std::to_string(id) + " has not run yet");
-    const auto available = store_.channels(run->id);
-    const std::vector<std::string> names = q.channels.empty() ? available : q.channels;
-    for (const auto& n : names) {
-      if (std::find(available.begin(), available.end(), n) == available.end()) {
-        throw ApiError::bad_request("no channel '" + n + "' in this run", "channels");
-      }
-    }
-    const double period_s = period_of(*run);
-    std::uint64_t first = 0;
-    std::uint64_t last = std::numeric_limits<std::uint64_t>::max();
-    if (q.t0_s) first = static_cast<std::uint64_t>(std::ceil(*q.t0_s / period_s - 1e-9));
-    if (q.t1_s) last = static_cast<std::uint64_t>(std::floor(*q.t1_s / period_s + 1e-9));
-
     Hdf5RunInfo info;
     info.experiment = experiment_json(record);
     info.profile_snapshot = run->info.profile_snapshot;
@@ -538,18 +532,30 @@ std::string LabService::samples_hdf5(std::int64_t id, const web::SampleQuery& q)
     if (fd < 0) throw std::runtime_error("HDF5 export: cannot create a temporary file");
     ::close(fd);
     const std::filesystem::path path(name);
-    struct Remove {
+    struct Remove {  // the name goes in any case: the stream below reads the open file
       std::filesystem::path p;
       ~Remove() {
         std::error_code ignored;
         std::filesystem::remove(p, ignored);
       }
     } remove{path};
-    export_run_hdf5(path, store_, run->id, names, period_s, first, last, q.decimate, info);
-    std::ifstream in(path, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (!in.good() && !in.eof()) throw std::runtime_error(path.string() + ": read failed");
-    return bytes;
+    // Written a read's block at a time into the chunked, extendible datasets: memory holds one
+    // block and one chunk per channel, whatever the run's length.
+    const web::SampleSet& header = source->header();
+    Hdf5SampleWriter writer(path, header.channels, header.period_s, header.first_index,
+                            header.decimate, info);
+    web::SampleSet block;
+    std::vector<std::span<const double>> columns(header.channels.size());
+    std::size_t row = 0;
+    while (const std::size_t n = source->read(std::nullopt, row, block)) {
+      for (std::size_t c = 0; c < columns.size(); ++c) columns[c] = block.columns[c];
+      writer.append(columns);
+      row += n;
+    }
+    writer.finish();
+    const int in = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (in < 0) throw std::runtime_error(path.string() + ": cannot read the export back");
+    return std::make_shared<web::FileBodyStream>(in);
   });
 }
 

@@ -5,6 +5,7 @@
 // queue_full).
 
 #include <functional>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <unordered_map>
@@ -41,9 +42,11 @@ class LabService : public web::LabApi {
   boost::json::value resume(const std::string& who) override;
   boost::json::value move(std::int64_t id, std::size_t position, const std::string& who) override;
   web::SampleSet samples(std::int64_t id, const web::SampleQuery& query) override;
-  /// Written to a temporary file chunk by chunk from the store (daemon/results/hdf5_export.hpp),
-  /// read back and removed.
-  std::string samples_hdf5(std::int64_t id, const web::SampleQuery& query) override;
+  /// Written to a temporary file chunk by chunk from the store, through the reader of the JSON
+  /// and CSV downloads (daemon/results/hdf5_export.hpp), then streamed from the file, whose name
+  /// is removed at once (the open file goes when the download ends or breaks).
+  std::shared_ptr<web::BodyStream> samples_hdf5(std::int64_t id,
+                                                const web::SampleQuery& query) override;
   /// A window at a time from the store's read connections (a streamed download).
   std::unique_ptr<web::SampleSource> open_samples(std::int64_t id,
                                                   const web::SampleQuery& query) override;

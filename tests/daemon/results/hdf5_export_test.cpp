@@ -201,6 +201,10 @@ TEST_F(Hdf5ExportTest, TheDaemonsExportEqualsTheOfflineRunAndFetchWritesIt) {
                                       "/api/v1/experiments/" + id + "/samples?format=hdf5");
   ASSERT_EQ(got.status, 200u) << got.body;
   EXPECT_EQ(got.headers.at("Content-Type"), "application/x-hdf5");
+  // Streamed from the written file, a slice at a time, not one answer built in memory.
+  EXPECT_EQ(got.headers.count("Transfer-Encoding") ? got.headers.at("Transfer-Encoding") : "",
+            "chunked");
+  EXPECT_EQ(got.headers.count("Content-Length"), 0u);
   const fs::path online = dir_ / "online.h5";
   std::ofstream(online, std::ios::binary) << got.body;
   const std::string h = header(online);
