@@ -59,7 +59,10 @@ std::string option_of(const std::string& field) {
       {"input", "--input"},
       {"output", "--output"},
       {"current_bandwidth_rad_s", "--current-bandwidth"},
-      {"plant", "--plant"}};
+      {"plant", "--plant"},
+      {"sensor_lags", "--sensor-lags"},
+      {"torque_sensor_lag", "--torque-sensor-lag"},
+      {"accelerometer_lag", "--accelerometer-lag"}};
   const auto it = options.find(field);
   return it == options.end() ? field : it->second;
 }

@@ -39,7 +39,11 @@ TEST(CliAnalyze, BadInputExitsTwoNamingTheOption) {
   expect_bad_input("--what response --input nowhere", "--input");
   expect_bad_input("--what response --output plant.nowhere", "--output");
   expect_bad_input("--what response --output ''", "--output");
-  expect_bad_input("--what bode --input ref", "--input");    // only for response
+  expect_bad_input("--what bode --input ref", "--input");  // only for response
+  expect_bad_input("--what poles --plant real", "--plant");
+  expect_bad_input("--what poles --plant sim --sensor-lags", "--sensor-lags");  // the sim's own
+  expect_bad_input("--what poles --plant sim --torque-sensor-lag", "--torque-sensor-lag");
+  expect_bad_input("--what poles --plant sim --current-bandwidth 100", "--current-bandwidth");
   EXPECT_EQ(run_cli("analyze --controller dob").status, 2);  // --what is required
 }
 
