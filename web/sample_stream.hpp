@@ -4,6 +4,7 @@
 // run, without the whole run in memory. JSON is column-major ("t_s", then each channel), so it
 // takes one pass over the store per channel (the first one also gives the times).
 
+#include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
@@ -46,7 +47,7 @@ class JsonSampleStream : public BodyStream {
 /// breaks). Throws std::runtime_error on a read error.
 class FileBodyStream : public BodyStream {
  public:
-  static constexpr std::size_t kPartBytes = 64 * 1024;
+  static constexpr std::size_t kPartBytes = std::size_t{64} * 1024;
   /// Takes ownership of `fd`, open for reading.
   explicit FileBodyStream(int fd);
   ~FileBodyStream() override;

@@ -36,8 +36,7 @@ std::filesystem::path resolve_web_dir(const std::optional<std::filesystem::path>
                                       const std::filesystem::path& build_default) {
   if (given) return *given;
   std::error_code ec;
-  const auto installed =
-      (exe.parent_path() / ".." / "share" / "jointrig" / "web").lexically_normal();
+  auto installed = (exe.parent_path() / ".." / "share" / "jointrig" / "web").lexically_normal();
   if (!exe.empty() && std::filesystem::is_directory(installed / "static", ec)) return installed;
   return build_default;
 }

@@ -30,7 +30,7 @@ bool listed(const std::string& rel) {
 
 // A web folder with the source tree's static/ and stand-ins for the vendored uPlot.
 fs::path make_web_dir(const fs::path& root) {
-  const fs::path web = root / "web";
+  fs::path web = root / "web";
   fs::create_directories(web);
   fs::copy(kSourceWeb / "static", web / "static", fs::copy_options::recursive);
   fs::create_directories(web / "node_modules" / "uplot" / "dist");
