@@ -4,6 +4,7 @@
 // run, without the whole run in memory. JSON is column-major ("t_s", then each channel), so it
 // takes one pass over the store per channel (the first one also gives the times).
 
+#include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
@@ -39,6 +40,23 @@ class JsonSampleStream : public BodyStream {
   std::size_t pass_ = 0;               // 0: before "t_s"; 1: "t_s"; 2 + k: channels_[k]
   std::size_t row_ = 0;
   SampleSet block_;
+};
+
+/// An open file's bytes, 64 kB a part, from its start; closes the file when destroyed. The
+/// file may already be unlinked (a temporary export: it is gone once the download ends or
+/// breaks). Throws std::runtime_error on a read error.
+class FileBodyStream : public BodyStream {
+ public:
+  static constexpr std::size_t kPartBytes = std::size_t{64} * 1024;
+  /// Takes ownership of `fd`, open for reading.
+  explicit FileBodyStream(int fd);
+  ~FileBodyStream() override;
+  FileBodyStream(const FileBodyStream&) = delete;
+  FileBodyStream& operator=(const FileBodyStream&) = delete;
+  bool next(std::string& out) override;
+
+ private:
+  int fd_;
 };
 
 }  // namespace jointrig::web
