@@ -82,6 +82,22 @@ const std::vector<NumberField>& number_fields() {
       {{"sensors.disturbance_torque_noise_Nm", Kind::non_negative,
         "disturbance torque measurement noise (1 sigma) [N m]"},
        [](SimConfig& c) -> double& { return c.sensors.disturbance_torque_noise_Nm; }},
+      {{"defects.friction_scale", Kind::non_negative,
+        "scale of the true D_m and Coulomb friction; 1: none [1]"},
+       [](SimConfig& c) -> double& { return c.defects.friction_scale; }},
+      {{"defects.stiffness_scale", Kind::positive, "scale of the true K_s; 1: none [1]"},
+       [](SimConfig& c) -> double& { return c.defects.stiffness_scale; }},
+      {{"defects.backlash_rad", Kind::non_negative,
+        "lost motion: width of the torsion spring's dead zone at the load side; 0: none [rad]"},
+       [](SimConfig& c) -> double& { return c.defects.backlash_rad; }},
+      {{"defects.torque_offset_Nm", Kind::finite, "torsion torque sensor zero offset [N m]"},
+       [](SimConfig& c) -> double& { return c.defects.torque_offset_Nm; }},
+      {{"defects.torque_gain_error", Kind::finite,
+        "torsion torque sensor relative gain error: reads (1 + e) tau_s [1]"},
+       [](SimConfig& c) -> double& { return c.defects.torque_gain_error; }},
+      {{"defects.kt_error", Kind::finite,
+        "relative error of the true K_t: the motor gives (1 + e) K_t i_q [1]"},
+       [](SimConfig& c) -> double& { return c.defects.kt_error; }},
   };
   return table;
 }
@@ -243,6 +259,7 @@ SimConfig SimConfig::effective() const {
     c.environment.mode = EnvironmentMode::bilateral;
   }
   c.sensors = Sensors{};
+  c.defects = Defects{};
   return c;
 }
 
@@ -256,6 +273,10 @@ void SimConfig::validate() const {
   if (command_delay_periods < 0 || command_delay_periods > kMaxSimDelayPeriods) {
     fail("rig.delay_periods", "must be between 0 and " + std::to_string(kMaxSimDelayPeriods) +
                                   " (got " + std::to_string(command_delay_periods) + ")");
+  }
+  if (defects.kt_error <= -1.0) fail("sim.defects.kt_error", "must be above -1");
+  if (defects.torque_gain_error <= -1.0) {
+    fail("sim.defects.torque_gain_error", "must be above -1");
   }
   if (sensors.encoder_counts < 0) fail("sim.sensors.encoder_counts", "must not be negative");
   if (sensors.load_encoder_counts < 0) {

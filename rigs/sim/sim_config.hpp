@@ -88,6 +88,32 @@ struct SimConfig {
     double disturbance_torque_noise_Nm = 0.0;    ///< disturbance torque measurement noise
   } sensors;
 
+  /// Defects of the joint, seeded so that the acceptance battery (daemon/acceptance/) can be
+  /// shown to catch them. The defaults are no defect: the rig is then bit for bit the one
+  /// without them. `ideal` clears them all (the analysis' rig has none).
+  struct Defects {
+    /// Scales both friction terms of the true plant, D_m and the Coulomb friction: 1.5 is
+    /// "+50 % friction" [1].
+    double friction_scale = 1.0;
+    /// Scales the true torsion stiffness K_s (not D_s): 0.8 is "-20 % stiffness" [1].
+    double stiffness_scale = 1.0;
+    /// Lost motion in the gear: the full width of a dead zone of the torsion spring, in load-side
+    /// rad of twist. Inside |theta_m/R_g - theta_l| <= b/2 the gear transmits no torque (neither
+    /// K_s nor D_s); outside, tau_s = K_s (twist - sign(twist) b/2) + D_s twist' [rad].
+    double backlash_rad = 0.0;
+    /// Added to the torsion torque sensor's reading (the zero error) [N m].
+    double torque_offset_Nm = 0.0;
+    /// Relative gain error of the torque sensor: it reads (1 + e) tau_s [1].
+    double torque_gain_error = 0.0;
+    /// Relative error of the true torque constant against the plant's: the motor produces
+    /// (1 + e) K_t i_q, while the controllers are designed with the nominal [plant] K_t [1].
+    double kt_error = 0.0;
+    [[nodiscard]] bool any() const {
+      return friction_scale != 1.0 || stiffness_scale != 1.0 || backlash_rad != 0.0 ||
+             torque_offset_Nm != 0.0 || torque_gain_error != 0.0 || kt_error != 0.0;
+    }
+  } defects;
+
   /// The configuration of a profile without [sim]: the nominal plant, ideal, no environment.
   static SimConfig nominal(const PlantParams& plant);
 

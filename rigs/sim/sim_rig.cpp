@@ -55,6 +55,16 @@ Eigen::VectorXd balancing(const Eigen::MatrixXd& ab) {
 SimRig::SimRig(const SimConfig& config, double period_s, std::string name)
     : c_(config.effective()), period_s_(period_s), name_(std::move(name)) {
   config.validate();
+  // The plant's defects, folded into the plant that runs (x 1.0 is exact: no defect, no change).
+  auto& d = c_.defects;
+  c_.plant.Kt_Nm_A *= 1.0 + d.kt_error;
+  c_.plant.Dm_Nms_rad *= d.friction_scale;
+  c_.coulomb_Nm *= d.friction_scale;
+  c_.plant.Ks_Nm_rad *= d.stiffness_scale;
+  d.kt_error = 0.0;
+  d.friction_scale = 1.0;
+  d.stiffness_scale = 1.0;
+  backlash_half_ = 0.5 * d.backlash_rad;
   if (!std::isfinite(period_s) || period_s <= 0.0) {
     throw std::invalid_argument("sim.period_s must be positive and finite");
   }
@@ -121,12 +131,24 @@ double SimRig::environment_torque(double theta_l, double omega_l) const noexcept
   return 0.0;
 }
 
+double SimRig::spring_torque(double twist, double twist_rate) const noexcept {
+  if (backlash_half_ > 0.0) {
+    if (twist > backlash_half_) {
+      twist -= backlash_half_;
+    } else if (twist < -backlash_half_) {
+      twist += backlash_half_;
+    } else {
+      return 0.0;  // inside the dead zone the teeth do not touch
+    }
+  }
+  return c_.plant.Ks_Nm_rad * twist + c_.Ds_Nms_rad * twist_rate;
+}
+
 void SimRig::derivative(const State& x, State& dx) const noexcept {
   const auto& p = c_.plant;
   const double iq = c_.current_bandwidth_rad_s > 0.0 ? x[kIq] : iq_cmd_;
   const double td = c_.disturbance.bandwidth_rad_s > 0.0 ? x[kTd] : td_cmd_;
-  const double tau_s =
-      p.Ks_Nm_rad * (x[kThm] * inv_rg_ - x[kThl]) + c_.Ds_Nms_rad * (x[kWm] * inv_rg_ - x[kWl]);
+  const double tau_s = spring_torque(x[kThm] * inv_rg_ - x[kThl], x[kWm] * inv_rg_ - x[kWl]);
   const double w = x[kWm];
   double friction = p.Dm_Nms_rad * w;
   if (c_.coulomb_Nm > 0.0) friction += c_.coulomb_Nm * w / std::sqrt(w * w + eps2_);
@@ -149,7 +171,9 @@ void SimRig::build_exponential(double h) {
   const auto& e = c_.environment;
   const int nu = 4;
   for (int contact = 0; contact < 2; ++contact) {
-    using Row = Eigen::Matrix<double, 1, kStates + 4>;
+    // A fifth input, the backlash correction, is discretised apart (below): the four others'
+    // matrices are the same whether the rig has backlash or not.
+    using Row = Eigen::Matrix<double, 1, kStates + 5>;
     auto unit = [](int i) {
       Row r = Row::Zero();
       r(i) = 1.0;
@@ -171,16 +195,35 @@ void SimRig::build_exponential(double h) {
     const Row a_m =
         (p.Kt_Nm_A * iq - p.Dm_Nms_rad * unit(kWm) - tau_s / p.Rg + unit(u_fric)) * inv_jm_;
     const Row a_l = (tau_s - tau_e + td) * inv_jl_;
-    Eigen::Matrix<double, kStates, kStates + 4> ab =
-        Eigen::Matrix<double, kStates, kStates + 4>::Zero();
-    ab.row(kThm) = unit(kWm);
-    ab.row(kWm) = a_m;
-    ab.row(kThl) = unit(kWl);
-    ab.row(kWl) = a_l;
-    ab.row(kIq) = c_.current_bandwidth_rad_s * (unit(u_iq) - unit(kIq));
-    ab.row(kTd) = c_.disturbance.bandwidth_rad_s * (unit(u_td) - unit(kTd));
-    ab.row(kTrq) = c_.sensors.torque_bandwidth_rad_s * (tau_s - unit(kTrq));
-    ab.row(kAcc) = c_.sensors.accelerometer_bandwidth_rad_s * (a_l - unit(kAcc));
+    Eigen::Matrix<double, kStates, kStates + 5> ab5 =
+        Eigen::Matrix<double, kStates, kStates + 5>::Zero();
+    ab5.row(kThm) = unit(kWm);
+    ab5.row(kWm) = a_m;
+    ab5.row(kThl) = unit(kWl);
+    ab5.row(kWl) = a_l;
+    ab5.row(kIq) = c_.current_bandwidth_rad_s * (unit(u_iq) - unit(kIq));
+    ab5.row(kTd) = c_.disturbance.bandwidth_rad_s * (unit(u_td) - unit(kTd));
+    ab5.row(kTrq) = c_.sensors.torque_bandwidth_rad_s * (tau_s - unit(kTrq));
+    ab5.row(kAcc) = c_.sensors.accelerometer_bandwidth_rad_s * (a_l - unit(kAcc));
+    if (backlash_half_ > 0.0) {
+      // tau_s = tau_s^linear - c: c enters the motor as +c / R_g, the load and the sensor as -c.
+      const int u_bl = kStates + 4;
+      ab5(kWm, u_bl) = inv_jm_ / p.Rg;
+      ab5(kWl, u_bl) = -inv_jl_;
+      ab5(kTrq, u_bl) = -c_.sensors.torque_bandwidth_rad_s;
+      ab5(kAcc, u_bl) = -c_.sensors.accelerometer_bandwidth_rad_s * inv_jl_;
+      const Eigen::MatrixXd full = ab5;
+      const Eigen::VectorXd d5 = balancing(full);
+      const Eigen::MatrixXd dx5 = d5.head(kStates).asDiagonal();
+      const Eigen::MatrixXd dx5_inv = d5.head(kStates).cwiseInverse().asDiagonal();
+      const Eigen::MatrixXd du5_inv = d5.tail(nu + 1).cwiseInverse().asDiagonal();
+      const StateSpace cont5(dx5 * full.leftCols(kStates) * dx5_inv,
+                             dx5 * full.rightCols(nu + 1) * du5_inv,
+                             Eigen::MatrixXd::Zero(0, kStates), Eigen::MatrixXd::Zero(0, nu + 1));
+      const StateSpace z5 = discretize_zoh(cont5, h);
+      step_[contact].backlash = dx5_inv * z5.B.col(nu) * d5(kStates + nu);
+    }
+    const Eigen::Matrix<double, kStates, kStates + 4> ab = ab5.leftCols(kStates + 4);
     // The sensor rows make [A B] badly scaled (g_acc K_s / J_l ~ 5e8 against 1): balanced by a
     // diagonal similarity first, else the matrix exponential's scaling and squaring loses
     // digits in every entry.
@@ -215,6 +258,13 @@ void SimRig::exponential_step(const Vector (&held)[2]) noexcept {
   const StepMatrices& m = step_[contact ? 1 : 0];
   Eigen::Map<Vector> x(x_.data());
   Vector next = held[contact ? 1 : 0] - coulomb * m.bd.col(2);
+  if (backlash_half_ > 0.0) {
+    // The correction c = tau_s^linear - tau_s at the substep's start, held.
+    const double twist = x_[kThm] * inv_rg_ - x_[kThl];
+    const double rate = x_[kWm] * inv_rg_ - x_[kWl];
+    const double linear = c_.plant.Ks_Nm_rad * twist + c_.Ds_Nms_rad * rate;
+    next += (linear - spring_torque(twist, rate)) * m.backlash;
+  }
   next.noalias() += m.ad.lazyProduct(x);  // unrolled (Eigen would call its general gemv)
   x = next;
 }
@@ -276,7 +326,6 @@ RigStatus SimRig::read(Sensors& out) noexcept {
 }
 
 void SimRig::take_sample() noexcept {
-  const auto& p = c_.plant;
   Truth& t = truth_;
   t.theta_m_rad = x_[kThm];
   t.omega_m_rad_s = x_[kWm];
@@ -284,8 +333,7 @@ void SimRig::take_sample() noexcept {
   t.omega_l_rad_s = x_[kWl];
   t.iq_A = c_.current_bandwidth_rad_s > 0.0 ? x_[kIq] : iq_cmd_;
   t.tau_d_Nm = c_.disturbance.bandwidth_rad_s > 0.0 ? x_[kTd] : td_cmd_;
-  t.tau_s_Nm =
-      p.Ks_Nm_rad * (x_[kThm] * inv_rg_ - x_[kThl]) + c_.Ds_Nms_rad * (x_[kWm] * inv_rg_ - x_[kWl]);
+  t.tau_s_Nm = spring_torque(x_[kThm] * inv_rg_ - x_[kThl], x_[kWm] * inv_rg_ - x_[kWl]);
   t.tau_e_Nm = environment_torque(x_[kThl], x_[kWl]);
   t.a_l_rad_s2 = (t.tau_s_Nm - t.tau_e_Nm + t.tau_d_Nm) * inv_jl_;  // (2.65)
   t.in_contact =
@@ -314,7 +362,12 @@ void SimRig::take_sample() noexcept {
   theta_l_meas_prev_ = m.theta_l_rad;
   auto noise = [this](double sigma) { return sigma > 0.0 ? sigma * rng_.gaussian() : 0.0; };
   m.iq_A = t.iq_A + noise(s.current_noise_A);
-  m.tau_s_Nm = (s.torque_bandwidth_rad_s > 0.0 ? x_[kTrq] : t.tau_s_Nm) + noise(s.torque_noise_Nm);
+  double torque = s.torque_bandwidth_rad_s > 0.0 ? x_[kTrq] : t.tau_s_Nm;
+  const auto& d = c_.defects;
+  if (d.torque_gain_error != 0.0 || d.torque_offset_Nm != 0.0) {
+    torque = (1.0 + d.torque_gain_error) * torque + d.torque_offset_Nm;
+  }
+  m.tau_s_Nm = torque + noise(s.torque_noise_Nm);
   m.a_l_rad_s2 = (s.accelerometer_bandwidth_rad_s > 0.0 ? x_[kAcc] : t.a_l_rad_s2) +
                  noise(s.accelerometer_noise_rad_s2);
   m.tau_d_Nm = t.tau_d_Nm + noise(s.disturbance_torque_noise_Nm);

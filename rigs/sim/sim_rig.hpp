@@ -14,6 +14,10 @@
 //                = max(0, that) while theta_l > theta_c, else 0    unilateral (never pulls)
 //                = 0                                               none
 //
+// Defects (SimConfig::Defects, all off by default): K_t, D_m, tau_c and K_s of the true plant
+// scaled; a backlash dead zone of width b in the spring, tau_s = 0 while |twist| <= b/2, else
+// K_s (twist - sign(twist) b/2) + D_s twist'; the torque sensor reading (1 + e) tau_s + offset.
+//
 // Sensors, sampled at the end of each period (the left limit at the next tick's start):
 //   motor and load encoders: floor(theta / q) q with q = 2 pi / counts (or exact);
 //   velocities: the drive's estimate, the backward difference of the encoder angle over one
@@ -29,7 +33,8 @@
 //    of the linear dynamics of the present mode (free or in contact), the friction torque
 //    evaluated at the velocity extrapolated to mid-step (1.5 w_k - 0.5 w_k-1) and held. Exact
 //    for the linear rig whatever h; second order where the friction is smooth, first order
-//    where it turns over or the contact switches.
+//    where it turns over or the contact switches. The backlash correction (the linear spring
+//    torque minus the dead zone's) is held over the substep the same way, at its start.
 //  - rk4: classical fourth-order Runge-Kutta on the full nonlinear equations (fourth order
 //    where they are smooth; the same first order at friction reversals and contact switches).
 // Everything is deterministic: the
@@ -87,7 +92,9 @@ class SimRig final : public Rig, public ChannelSource {
   void sample_channels(std::span<double> out) const noexcept override;
 
   [[nodiscard]] const Truth& truth() const { return truth_; }
-  /// The configuration as run (SimConfig::effective()).
+  /// The configuration as run (SimConfig::effective()), with the plant's defects (friction and
+  /// stiffness scale, K_t error) folded into plant, coulomb_Nm and Ds_Nms_rad and reset in
+  /// defects; the backlash and the sensor's offset and gain error stay in defects.
   [[nodiscard]] const SimConfig& config() const { return c_; }
 
  private:
@@ -100,6 +107,9 @@ class SimRig final : public Rig, public ChannelSource {
   struct StepMatrices {
     Eigen::Matrix<double, kStates, kStates> ad;
     Eigen::Matrix<double, kStates, 4> bd;
+    // The ZOH input column of the backlash correction c = tau_s^linear - tau_s (subtracted from
+    // the spring torque), held over the substep like the friction; zero without backlash.
+    Vector backlash = Vector::Zero();
   };
 
   void derivative(const State& x, State& dx) const noexcept;
@@ -109,6 +119,8 @@ class SimRig final : public Rig, public ChannelSource {
   void build_exponential(double h);
   void take_sample() noexcept;
   [[nodiscard]] double environment_torque(double theta_l, double omega_l) const noexcept;
+  // tau_s of a twist theta_m / R_g - theta_l and its rate, with the backlash's dead zone.
+  [[nodiscard]] double spring_torque(double twist, double twist_rate) const noexcept;
 
   SimConfig c_;
   double period_s_;
@@ -117,8 +129,9 @@ class SimRig final : public Rig, public ChannelSource {
   double inv_jm_ = 0.0;
   double inv_jl_ = 0.0;
   double inv_rg_ = 0.0;
-  double eps2_ = 0.0;     // coulomb_velocity^2
-  StepMatrices step_[2];  // exact ZOH over one substep, [0] free, [1] in contact
+  double eps2_ = 0.0;           // coulomb_velocity^2
+  double backlash_half_ = 0.0;  // half the dead zone's width [rad]; 0: no backlash
+  StepMatrices step_[2];        // exact ZOH over one substep, [0] free, [1] in contact
   double inv_q_motor_ = 0.0;
   double inv_q_load_ = 0.0;
   double inv_period_ = 0.0;
