@@ -3,11 +3,14 @@
 #include <array>
 
 #include "daemon/acceptance/acceptance_test.hpp"
+#include "daemon/acceptance/tests/tests.hpp"
 
 namespace jointrig::acceptance {
 
 std::span<const AcceptanceTest* const> all_tests() {
-  static const std::array<const AcceptanceTest*, 0> tests{};
+  static const std::array<const AcceptanceTest*, 6> tests{&self_check_test(),   &kt_test(),
+                                                          &breakaway_test(),    &friction_test(),
+                                                          &torque_twist_test(), &frf_test()};
   return tests;
 }
 

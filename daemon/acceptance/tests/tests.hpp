@@ -1,0 +1,15 @@
+#pragma once
+// The battery's tests (one file each in this folder), for registry.cpp.
+
+#include "daemon/acceptance/acceptance_test.hpp"
+
+namespace jointrig::acceptance {
+
+const AcceptanceTest& self_check_test();
+const AcceptanceTest& kt_test();
+const AcceptanceTest& breakaway_test();
+const AcceptanceTest& friction_test();
+const AcceptanceTest& torque_twist_test();
+const AcceptanceTest& frf_test();
+
+}  // namespace jointrig::acceptance
