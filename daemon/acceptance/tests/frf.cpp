@@ -1,6 +1,7 @@
 // Test 6: the frequency response of the free joint and the two-inertia model fitted to it. The
-// frf experiment (rigs/plans/frf.json's plan): a Schroeder multisine of motor current, the H1
-// estimate of a_m / tau_m with its coherence, and the resonance fit of rt_core/experiment/frf.hpp
+// frf experiment (rigs/plans/frf.json's plan, 8.7 s): a Schroeder multisine of motor current, the
+// H1 estimate of a_m / tau_m with its coherence, and the resonance fit of
+// rt_core/experiment/frf.hpp
 //   a_m / tau_m = (1/J_m) (s^2 + 2 zeta_a omega_a s + omega_a^2) / (s^2 + 2 zeta_r omega_r s
 //                 + omega_r^2)
 // identified as in rt_core/experiment/metrics.hpp (identify()), with tau_m = K_t i_q from the kt
@@ -40,37 +41,49 @@ class Frf final : public AcceptanceTest {
     const double f_max = setting_or(ctx, "f_max_hz", 200.0);
     const double gate = setting_or(ctx, "min_coherence", 0.9);
     const double amplitude = setting_or(ctx, "amplitude_A", 0.3);
+    // rigs/plans/frf.json's Schroeder multisine for multisine_s (eight of its 1.024 s periods
+    // after the start by default), or with multisine_s = 0 a logarithmic sweep over sweep_s:
+    // the multisine costs a sine per tone (250) per tick, more than the rest of the battery,
+    // the sweep one; but the sweep is less accurate (J_l, K_s +2 %) and through the resonance
+    // it trips the torsion torque limit on a joint with backlash.
+    const double sweep_s = setting_or(ctx, "sweep_s", 8.0);
+    const double multisine_s = setting_or(ctx, "multisine_s", 8.7);
+    const bool multisine = multisine_s > 0.0;
+    const double start = 0.5;
+    const double duration = multisine ? multisine_s : start + sweep_s + 0.2;
+    json::object excitation =
+        multisine ? json::object{{"type", "multisine"}, {"amplitude", amplitude}, {"f_min_hz", 2.0},
+                                 {"f_max_hz", 250.0},   {"period_s", 1.024},      {"start_s", 0.0}}
+                  : json::object{{"type", "chirp"},      {"amplitude", amplitude},
+                                 {"f0_hz", 0.5 * f_min}, {"f1_hz", 1.25 * f_max},
+                                 {"start_s", start},     {"duration_s", sweep_s},
+                                 {"sweep", "log"}};
+    const char* window = multisine ? "rectangular" : "hann";
     json::object plan = {{"type", "frf"},
-                         {"name", "acceptance frf: motor current multisine"},
+                         {"name", "acceptance frf: motor current excitation"},
                          {"controller", {{"type", "none"}}},
                          {"safety", {{"instability_trip", false}}},
-                         {"duration_s", 16.5},
+                         {"duration_s", duration},
                          {"reference", {{"type", "constant"}, {"value", 0.0}}},
-                         {"excitation",
-                          {{"type", "multisine"},
-                           {"amplitude", amplitude},
-                           {"f_min_hz", 2.0},
-                           {"f_max_hz", 250.0},
-                           {"period_s", 1.024},
-                           {"start_s", 0.0}}},
+                         {"excitation", std::move(excitation)},
                          {"metrics",
                           {{"input", "current"},
-                           {"start_s", 0.5},
+                           {"start_s", start},
                            {"f_min_hz", f_min},
                            {"f_max_hz", f_max},
                            {"segment", 8192},
-                           {"window", "rectangular"},
+                           {"window", window},
                            {"min_coherence", 0.8}}}};
     free_load(ctx, plan);
     const ExperimentResult r = run_plan(ctx, std::move(plan));
     const Recording& rec = r.runs.front().recording;
     FrfSpec spec;
     spec.input = FrfInput::current;
-    spec.start_s = 0.5;
+    spec.start_s = start;
     spec.f_min_hz = f_min;
     spec.f_max_hz = f_max;
     spec.segment = 8192;
-    spec.window = SpectralWindow::rectangular;
+    spec.window = multisine ? SpectralWindow::rectangular : SpectralWindow::hann;
     spec.min_coherence = 0.8;
     spec.nominal = ctx.profile.plant;
     spec.nominal.Kt_Nm_A = torque_constant(ctx);
