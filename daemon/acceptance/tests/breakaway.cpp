@@ -56,7 +56,7 @@ class BreakawayTest final : public AcceptanceTest {
                              {"disturbance", {{"type", "constant"}, {"value", 0.0}}}};
         plan[from_load ? "disturbance" : "excitation"] = ramp;
         free_load(ctx, plan);
-        const ExperimentResult r = run_plan(ctx, std::move(plan));
+        const ExperimentResult r = run_plan(ctx, plan);
         const Recording& rec = r.runs.front().recording;
         const Breakaway b = detect(ctx, rec, from_load, threshold, kt);
         (from_load ? load : motor).push_back(b);

@@ -8,7 +8,7 @@ namespace jointrig::acceptance::detail {
 
 namespace json = boost::json;
 
-ExperimentResult run_plan(const TestContext& ctx, json::object plan) {
+ExperimentResult run_plan(const TestContext& ctx, const json::object& plan) {
   if (ctx.stop.stop_requested()) throw TestError("aborted");
   std::shared_ptr<const ExperimentPlan> parsed;
   try {

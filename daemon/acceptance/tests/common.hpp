@@ -20,7 +20,7 @@ namespace jointrig::acceptance::detail {
 /// Runs `plan` (a plan document; parse_plan() and check_plan() apply) on ctx.executor with every
 /// channel kept. Throws TestError when the plan is refused (a defect of the test), the battery
 /// was stopped, or any run did not complete (the trip is attached).
-ExperimentResult run_plan(const TestContext& ctx, boost::json::object plan);
+ExperimentResult run_plan(const TestContext& ctx, const boost::json::object& plan);
 
 /// The `rig` overrides that free the load on a simulated rig (its environment off): {} on any
 /// other rig, whose load is free by construction of the acceptance set-up.

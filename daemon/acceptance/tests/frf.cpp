@@ -75,7 +75,7 @@ class Frf final : public AcceptanceTest {
                            {"window", window},
                            {"min_coherence", 0.8}}}};
     free_load(ctx, plan);
-    const ExperimentResult r = run_plan(ctx, std::move(plan));
+    const ExperimentResult r = run_plan(ctx, plan);
     const Recording& rec = r.runs.front().recording;
     FrfSpec spec;
     spec.input = FrfInput::current;

@@ -63,7 +63,7 @@ class Friction final : public AcceptanceTest {
                          {"reference", {{"type", "sequence"}, {"segments", segments}}},
                          {"disturbance", {{"type", "constant"}, {"value", 0.0}}}};
     free_load(ctx, plan);
-    const ExperimentResult r = run_plan(ctx, std::move(plan));
+    const ExperimentResult r = run_plan(ctx, plan);
     const Recording& rec = r.runs.front().recording;
     const auto iq = rec.channel("iq_A");
     const auto tau = rec.channel("tau_s_Nm");

@@ -48,7 +48,7 @@ class Kt final : public AcceptanceTest {
                          {"reference", {{"type", "constant"}, {"value", 0.0}}},
                          {"disturbance", {{"type", "sequence"}, {"segments", segments}}}};
     free_load(ctx, plan);
-    const ExperimentResult r = run_plan(ctx, std::move(plan));
+    const ExperimentResult r = run_plan(ctx, plan);
     const Recording& rec = r.runs.front().recording;
     const auto iq = rec.channel("iq_A");
     const auto tau = rec.channel("tau_s_Nm");
@@ -90,6 +90,7 @@ class Kt final : public AcceptanceTest {
         measured("kt_nonlinearity_pct", "%", peak > 0.0 ? 100.0 * worst / peak : NAN,
                  "largest step off the line over the largest torque")};
     std::vector<double> fitted;
+    fitted.reserve(currents.size());
     for (const double i : currents) fitted.push_back(line.slope * i + line.intercept);
     out.plots.push_back({"kt",
                          "Torsion torque against current at rest",

@@ -31,7 +31,7 @@ class SelfCheck final : public AcceptanceTest {
                          {"reference", {{"type", "constant"}, {"value", 0.0}}},
                          {"disturbance", {{"type", "constant"}, {"value", 0.0}}}};
     free_load(ctx, plan);
-    const ExperimentResult r = run_plan(ctx, std::move(plan));
+    const ExperimentResult r = run_plan(ctx, plan);
     const Recording& rec = r.runs.front().recording;
     // The first 10 % are left out: a sensor lag settling from its power-up state.
     const auto tau = rec.channel("tau_s_Nm");

@@ -98,7 +98,7 @@ class TorqueTwist final : public AcceptanceTest {
                          {"reference", {{"type", "constant"}, {"value", 0.0}}},
                          {"disturbance", {{"type", "sequence"}, {"segments", segments}}}};
     free_load(ctx, plan);
-    const ExperimentResult r = run_plan(ctx, std::move(plan));
+    const ExperimentResult r = run_plan(ctx, plan);
     const Recording& rec = r.runs.front().recording;
     const auto tau = rec.channel("tau_s_Nm");
     const auto thm = rec.channel("theta_m_rad");
