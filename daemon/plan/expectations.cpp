@@ -104,9 +104,14 @@ ExpectLimits limits_from_json(const json::object& o, const std::string& field) {
 
 ExpectResult evaluate(const std::string& metric, const ExpectLimits& limits,
                       std::optional<double> value) {
+  return evaluate(metric, metric_unit(metric), limits, value);
+}
+
+ExpectResult evaluate(const std::string& metric, const std::string& unit,
+                      const ExpectLimits& limits, std::optional<double> value) {
   ExpectResult r;
   r.metric = metric;
-  r.unit = metric_unit(metric);
+  r.unit = unit;
   r.limits = limits;
   r.value = value;
   // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "[" + std::string&&.

@@ -54,6 +54,10 @@ ExpectLimits limits_from_json(const boost::json::object& o, const std::string& f
 /// Evaluates `value` against checked `limits`.
 ExpectResult evaluate(const std::string& metric, const ExpectLimits& limits,
                       std::optional<double> value);
+/// The same in a stated SI `unit` (an acceptance measurement's, which its name's suffix need not
+/// spell: "kt_Nm_A" is in "N m/A").
+ExpectResult evaluate(const std::string& metric, const std::string& unit,
+                      const ExpectLimits& limits, std::optional<double> value);
 
 /// web/API.md's Expectation; `point` is a ke_sweep point's index (null: none).
 boost::json::object to_json(const ExpectResult& r, std::optional<std::size_t> point);
