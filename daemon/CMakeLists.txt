@@ -14,6 +14,8 @@ add_library(jointrig::daemon_core ALIAS daemon_core)
 target_include_directories(daemon_core PUBLIC ${PROJECT_SOURCE_DIR})
 jointrig_embed_text(daemon_core ${CMAKE_CURRENT_SOURCE_DIR}/plan/plan_schema.json
                     daemon/plan_schema_embedded.hpp kPlanSchemaJson)
+jointrig_embed_text(daemon_core ${CMAKE_CURRENT_SOURCE_DIR}/acceptance/report_schema.json
+                    daemon/acceptance_report_schema_embedded.hpp kAcceptanceReportSchemaJson)
 target_link_libraries(daemon_core PUBLIC jointrig::rigs jointrig::rt_core jointrig::db
                                          jointrig::web_base CLI11::CLI11 Boost::json spdlog::spdlog
                       PRIVATE OpenSSL::Crypto HDF5::HDF5 jointrig::warnings)
