@@ -64,6 +64,7 @@ int run(int argc, char** argv, const std::string& software_version) {
   add(add_design);
   add(add_analyze);
   add(add_run);
+  add(add_accept);
   add(add_submit);
   add(add_status);
   add(add_queue);

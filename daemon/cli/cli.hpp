@@ -42,6 +42,7 @@ using Verb = std::function<int()>;
 Verb add_design(CLI::App& app, const Common& common);
 Verb add_analyze(CLI::App& app, const Common& common);
 Verb add_run(CLI::App& app, const Common& common);
+Verb add_accept(CLI::App& app, const Common& common);
 // Client verbs against a jointrigd (daemon/cli/cli_client.hpp: options, exit codes 3 and 4).
 Verb add_submit(CLI::App& app, const Common& common);
 Verb add_status(CLI::App& app, const Common& common);

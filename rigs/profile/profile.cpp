@@ -242,10 +242,9 @@ RigProfile parse_profile(const std::string& text, const std::string& source) {
   return p;
 }
 
-RigProfile load_profile(const std::string& name_or_path) {
+std::string profile_text(const std::string& name_or_path) {
   for (const auto& b : kBuiltinProfiles) {
-    if (name_or_path == b.name)
-      return parse_profile(std::string(b.text), "builtin:" + name_or_path);
+    if (name_or_path == b.name) return std::string(b.text);
   }
   if (!std::filesystem::exists(name_or_path)) {
     std::string known;
@@ -257,7 +256,14 @@ RigProfile load_profile(const std::string& name_or_path) {
   std::stringstream text;
   text << in.rdbuf();
   if (!in) throw ProfileError(name_or_path + ": cannot read");
-  return parse_profile(text.str(), name_or_path);
+  return text.str();
+}
+
+RigProfile load_profile(const std::string& name_or_path) {
+  const bool builtin = std::any_of(std::begin(kBuiltinProfiles), std::end(kBuiltinProfiles),
+                                   [&](const auto& b) { return name_or_path == b.name; });
+  return parse_profile(profile_text(name_or_path),
+                       builtin ? "builtin:" + name_or_path : name_or_path);
 }
 
 }  // namespace jointrig

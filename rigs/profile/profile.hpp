@@ -86,6 +86,10 @@ std::vector<std::string> builtin_profiles();
 /// Loads a builtin profile by name, or else a TOML file by path.
 RigProfile load_profile(const std::string& name_or_path);
 
+/// The TOML text of a builtin profile by name, or else of a file by path (what load_profile()
+/// parses). Throws ProfileError as load_profile() does.
+std::string profile_text(const std::string& name_or_path);
+
 /// Parses profile text; `source` names it in errors.
 RigProfile parse_profile(const std::string& toml_text, const std::string& source);
 
