@@ -85,7 +85,7 @@ struct TestContext {
 class TestError : public std::runtime_error {
  public:
   explicit TestError(const std::string& reason, std::optional<TripRecord> trip = std::nullopt)
-      : std::runtime_error(reason), trip_(std::move(trip)) {}
+      : std::runtime_error(reason), trip_(trip) {}
   [[nodiscard]] const std::optional<TripRecord>& trip() const { return trip_; }
 
  private:

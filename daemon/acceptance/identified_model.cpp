@@ -40,7 +40,7 @@ std::string identified_profile_toml(const std::string& nominal_text, const RigPr
       << "# The nominal profile " << nominal.name << " (" << nominal.source
       << ") with the battery's identified values in [sim.plant].\n"
       << root << "\n";
-  const std::string text = out.str();
+  std::string text = out.str();
   try {
     (void)parse_profile(text, "identified model of " + serial);
   } catch (const ProfileError& e) {

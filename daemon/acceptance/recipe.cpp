@@ -105,7 +105,8 @@ MeasurementLimits read_measurement(const toml::table& t, const MeasurementSpec& 
   for (const auto& [k, v] : t) {
     const std::string key(k.str());
     if (key != "unit" && key != "low" && key != "high" && key != "marginal") {
-      fail(field + "." + key, "unknown key (known: unit, low, high, marginal)");
+      fail(std::string(field).append(".").append(key),
+           "unknown key (known: unit, low, high, marginal)");
     }
   }
   MeasurementLimits m;
@@ -138,12 +139,14 @@ RecipeTest read_test(const std::string& name, const toml::table& t, const Accept
       const auto spec = std::find_if(specs.begin(), specs.end(),
                                      [&](const MeasurementSpec& s) { return s.name == key; });
       if (spec == specs.end()) {
-        fail(field + "." + key, "test '" + name + "' has no measurement '" + key +
-                                    "' (it measures: " + join(known) + ")");
+        std::string why = "test '";
+        why.append(name).append("' has no measurement '").append(key);
+        why.append("' (it measures: ").append(join(known)).append(")");
+        fail(std::string(field).append(".").append(key), why);
       }
       continue;
     }
-    rt.settings[key] = to_json_value(v, field + "." + key);
+    rt.settings[key] = to_json_value(v, std::string(field).append(".").append(key));
   }
   for (const auto& s : specs) {
     const toml::table* mt = t.get_as<toml::table>(s.name);
@@ -171,7 +174,7 @@ std::string sha256_hex(std::string_view bytes) {
   }
   static constexpr std::string_view kHex = "0123456789abcdef";
   std::string out;
-  out.reserve(2 * len);
+  out.reserve(2 * static_cast<std::size_t>(len));
   for (unsigned int i = 0; i < len; ++i) {
     out.push_back(kHex[md[i] >> 4U]);
     out.push_back(kHex[md[i] & 0xFU]);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 #include <stop_token>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "daemon/engine/experiment_run.hpp"
@@ -86,8 +87,8 @@ class BatteryTest : public ::testing::Test {
 
   BatteryResult run(const Recipe& r, std::stop_token stop = {}) {
     records.clear();
-    const BatteryInput in{r,   profile, executor, reg.lookup(), {{"serial", "J-1"}}, "test-version",
-                          stop};
+    const BatteryInput in{
+        r, profile, executor, reg.lookup(), {{"serial", "J-1"}}, "test-version", std::move(stop)};
     return run_battery(in, [this](const json::object& rec) { records.push_back(rec); });
   }
 

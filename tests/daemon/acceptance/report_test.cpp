@@ -6,6 +6,7 @@
 #include <fstream>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include "daemon/acceptance/battery.hpp"
 #include "rigs/profile/profile.hpp"
@@ -58,7 +59,8 @@ low = 1e4
 
   std::vector<json::object> run_to_file(std::stop_token stop = {}) {
     ReportWriter w(dir / "report.ndjson");
-    const BatteryInput in{recipe, profile, executor, reg.lookup(), {{"serial", "J-7"}}, "v1", stop};
+    const BatteryInput in{recipe, profile,        executor, reg.lookup(), {{"serial", "J-7"}},
+                          "v1",   std::move(stop)};
     (void)run_battery(in, [&w](const json::object& r) { w.write(r); });
     return read_report(dir / "report.ndjson");
   }
