@@ -1,5 +1,7 @@
 #include "web/server.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -9,6 +11,8 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
+#include <cerrno>
+#include <cstring>
 #include <stdexcept>
 
 #include "web/http_session.hpp"
@@ -118,12 +122,47 @@ class Listener : public std::enable_shared_from_this<Listener> {
 
 namespace {
 
-// One group of threads running an io_context until stop(). `nice` > 0 lowers their CPU priority
-// (Linux sets it per thread): the analysis pool yields the CPU to the I/O and e-stop threads.
+// Where a group's threads stand against each other for the CPU (Linux schedules threads, so the
+// policy and nice value are set per thread id).
+enum class Priority {
+  normal,  ///< SCHED_OTHER, nice 0: the work threads
+  raised,  ///< nice kRaisedNice where permitted (CAP_SYS_NICE or RLIMIT_NICE), else normal
+  idle,    ///< SCHED_IDLE (allowed unprivileged), else nice 19: runs on what the others leave
+};
+
+constexpr int kRaisedNice = -10;
+
+// Sets the calling thread's priority; a warning when it cannot be had (the thread runs on at
+// normal priority: the lanes still hold, only the e-stop's latency under load grows).
+void apply_priority(const char* group, Priority p) {
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  if (p == Priority::idle) {
+    const sched_param param{};
+    if (::sched_setscheduler(static_cast<pid_t>(tid), SCHED_IDLE, &param) == 0) return;
+    if (::setpriority(PRIO_PROCESS, tid, 19) != 0) {
+      spdlog::warn("http: cannot lower the priority of a {} thread: {}", group,
+                   std::strerror(errno));
+    }
+  } else if (p == Priority::raised) {
+    if (::setpriority(PRIO_PROCESS, tid, kRaisedNice) != 0) {
+      spdlog::warn(
+          "http: the {} threads run at normal priority (nice {} needs CAP_SYS_NICE or "
+          "RLIMIT_NICE: {})",
+          group, kRaisedNice, std::strerror(errno));
+    }
+  }
+}
+
+// One group of threads running an io_context until stop(), each named `thread_name` (as seen in
+// /proc/<pid>/task/*/comm and top -H) and at `priority`.
 class ThreadGroup {
  public:
-  ThreadGroup(const char* name, int threads, int nice)
-      : name_(name), count_(std::max(1, threads)), nice_(nice), ioc_(count_) {}
+  ThreadGroup(const char* name, const char* thread_name, int threads, Priority priority)
+      : name_(name),
+        thread_name_(thread_name),
+        count_(std::max(1, threads)),
+        priority_(priority),
+        ioc_(count_) {}
   ~ThreadGroup() { stop(); }
   ThreadGroup(const ThreadGroup&) = delete;
   ThreadGroup& operator=(const ThreadGroup&) = delete;
@@ -132,12 +171,8 @@ class ThreadGroup {
   void start() {
     for (int i = 0; i < count_; ++i) {
       threads_.emplace_back([this] {
-        if (nice_ > 0) {
-          const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
-          if (::setpriority(PRIO_PROCESS, tid, nice_) != 0) {
-            spdlog::warn("http: cannot lower the priority of a {} thread", name_);
-          }
-        }
+        ::pthread_setname_np(::pthread_self(), thread_name_);
+        apply_priority(name_, priority_);
         // A handler's exception must not end the thread (nor the process): log it and go on.
         for (;;) {
           try {
@@ -163,15 +198,14 @@ class ThreadGroup {
 
  private:
   const char* name_;
+  const char* thread_name_;
   int count_;
-  int nice_;
+  Priority priority_;
   asio::io_context ioc_;
   std::optional<asio::executor_work_guard<asio::io_context::executor_type>> guard_{
       ioc_.get_executor()};
   std::vector<std::thread> threads_;
 };
-
-constexpr int kAnalysisNice = 10;
 
 }  // namespace
 
@@ -181,12 +215,12 @@ struct HttpServer::Impl {
         auth_throttle({o.auth_failures_allowed, o.auth_failure_window, o.auth_block_initial,
                        o.auth_block_max}),
         ctx{std::move(o), r, a, b, connections, auth_throttle, {}, {}, {}, {}, &analysis_in_flight},
-        io("I/O", ctx.options.threads, 0),
-        work("work", ctx.options.work_threads, 0),
-        urgent("urgent", ctx.options.urgent_threads, 0),
-        analysis("analysis",
+        io("I/O", "http-io", ctx.options.threads, Priority::raised),
+        work("work", "http-work", ctx.options.work_threads, Priority::normal),
+        urgent("urgent", "http-urgent", ctx.options.urgent_threads, Priority::raised),
+        analysis("analysis", "http-analysis",
                  static_cast<int>(std::max<std::size_t>(1, ctx.options.analysis_concurrency)),
-                 kAnalysisNice) {
+                 Priority::idle) {
     ctx.work = work.context().get_executor();
     ctx.urgent = urgent.context().get_executor();
     ctx.analysis = analysis.context().get_executor();

@@ -15,7 +15,11 @@
 // Handlers never run on the I/O threads: each route names its lane (web/router.hpp). E-stop,
 // abort and health have a thread of their own, analysis a bounded pool that answers 503 with
 // Retry-After when full, everything else the work threads. So no request a caller can send
-// (eight parallel 5000-point analyses, a large download) delays an e-stop.
+// (eight parallel 5000-point analyses, a large download) delays an e-stop. The CPU is shared the
+// same way: the analysis threads run SCHED_IDLE (nice 19 where that is refused), the urgent and
+// I/O threads at nice -10 where permitted (CAP_SYS_NICE or RLIMIT_NICE, else nice 0 with a
+// warning), the work threads at nice 0. Threads are named http-io, http-work, http-urgent and
+// http-analysis.
 
 #include <boost/asio/io_context.hpp>
 #include <chrono>
@@ -50,7 +54,7 @@ struct ServerOptions {
   int work_threads = 2;
   /// Threads of Lane::urgent (e-stop, abort, health): never occupied by anything else.
   int urgent_threads = 1;
-  /// Analysis requests computed at once (the pool's threads, at a lower CPU priority); one more
+  /// Analysis requests computed at once (the pool's threads, SCHED_IDLE); one more
   /// is refused with 503 and Retry-After.
   std::size_t analysis_concurrency = 2;
   std::chrono::seconds analysis_retry_after{1};  ///< the Retry-After of that 503

@@ -1,10 +1,14 @@
 #include "daemon/access/control_socket.hpp"
 
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 #include <sys/eventfd.h>
+#include <sys/resource.h>
 #include <sys/socket.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <sys/un.h>
 #include <unistd.h>
 
@@ -148,6 +152,18 @@ ControlSocket::~ControlSocket() {
 }
 
 void ControlSocket::serve() {
+  // The local e-stop's thread stands above every normal thread for the CPU where that is
+  // permitted: SCHED_FIFO 1 (below any loop priority, 1..99; it sleeps in poll() and in the
+  // e-stop's wait for the tick), else nice -10, else it runs at normal priority.
+  ::pthread_setname_np(::pthread_self(), "control-socket");
+  const sched_param fifo{1};
+  if (::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &fifo) != 0 &&
+      ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), -10) != 0) {
+    spdlog::warn(
+        "control socket {}: its thread runs at normal priority (SCHED_FIFO 1 or nice -10 need "
+        "CAP_SYS_NICE, an rtprio or a nice limit: {})",
+        path_, std::strerror(errno));
+  }
   for (;;) {
     pollfd p[2] = {{listen_fd_, POLLIN, 0}, {stop_fd_, POLLIN, 0}};
     if (::poll(p, 2, -1) < 0) {

@@ -2,13 +2,17 @@
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
 #include <boost/beast/core.hpp>
 #include <boost/beast/websocket.hpp>
 #include <boost/json.hpp>
+#include <cerrno>
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
@@ -741,6 +745,70 @@ TEST_F(LaneServerTest, EstopIsAnsweredWhileAnalysisAndWorkThreadsAreSaturated) {
   EXPECT_EQ(answer.get().status, 200u);
   EXPECT_EQ(estops_.load(), 1);
   EXPECT_EQ(get("/api/v1/health").status, 200u);
+}
+
+// The thread ids of this process whose name (/proc/self/task/<tid>/comm) is `name`.
+std::vector<pid_t> threads_named(const std::string& name) {
+  std::vector<pid_t> out;
+  for (const auto& e : std::filesystem::directory_iterator("/proc/self/task")) {
+    std::ifstream comm(e.path() / "comm");
+    std::string line;
+    std::getline(comm, line);
+    if (line == name) out.push_back(static_cast<pid_t>(std::stol(e.path().filename().string())));
+  }
+  return out;
+}
+
+std::vector<pid_t> wait_for_threads(const std::string& name, std::size_t count) {
+  for (int i = 0; i < 200; ++i) {
+    auto found = threads_named(name);
+    if (found.size() >= count) return found;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return threads_named(name);
+}
+
+// Whether this process may raise a thread's priority (nice -10): root or CAP_SYS_NICE or an
+// RLIMIT_NICE that allows it. Tried on a thread of its own.
+bool may_raise_priority() {
+  bool ok = false;
+  std::thread([&] {
+    const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+    ok = ::setpriority(PRIO_PROCESS, tid, -10) == 0;
+  }).join();
+  return ok;
+}
+
+// The CPU stands in the lanes' order: analysis SCHED_IDLE (or nice 19), the e-stop's urgent
+// thread and the I/O threads above the work threads where permitted. Without it the analysis
+// pool shares the cores with the e-stop as an equal (bench-estop: p99 61 ms under the flood).
+TEST_F(LaneServerTest, AnalysisThreadsAreIdlePriorityAndTheUrgentThreadIsAboveTheWork) {
+  const auto analysis = wait_for_threads("http-analysis", 2);
+  const auto urgent = wait_for_threads("http-urgent", 1);
+  const auto work = wait_for_threads("http-work", 2);
+  const auto io = wait_for_threads("http-io", 2);
+  ASSERT_EQ(analysis.size(), 2u);
+  ASSERT_EQ(urgent.size(), 1u);
+  ASSERT_EQ(work.size(), 2u);
+  ASSERT_EQ(io.size(), 2u);
+  for (const pid_t tid : analysis) {
+    const int policy = ::sched_getscheduler(tid);
+    errno = 0;
+    const int nice = ::getpriority(PRIO_PROCESS, static_cast<id_t>(tid));
+    EXPECT_TRUE(policy == SCHED_IDLE || nice == 19) << "policy " << policy << ", nice " << nice;
+  }
+  // The work threads keep the priority they were started with (the test's own, e.g. under nice).
+  const int base = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)));
+  EXPECT_EQ(::sched_getscheduler(work[0]), SCHED_OTHER);
+  EXPECT_EQ(::getpriority(PRIO_PROCESS, static_cast<id_t>(work[0])), base);
+  for (const pid_t tid : {urgent[0], io[0], io[1]}) {
+    const int nice = ::getpriority(PRIO_PROCESS, static_cast<id_t>(tid));
+    if (may_raise_priority()) {
+      EXPECT_EQ(nice, -10) << "thread " << tid;
+    } else {
+      EXPECT_EQ(nice, base) << "thread " << tid;
+    }
+  }
 }
 
 // A body of `parts` parts of 256 kB each, streamed.
