@@ -14,7 +14,8 @@ add_library(web ${WEB_SOURCES})
 add_library(jointrig::web ALIAS web)
 target_include_directories(web PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(web PUBLIC jointrig::web_base Boost::headers Boost::json Boost::url
-                                 Threads::Threads spdlog::spdlog PRIVATE jointrig::warnings)
+                                 Threads::Threads spdlog::spdlog OpenSSL::SSL OpenSSL::Crypto
+                      PRIVATE jointrig::warnings)
 jointrig_embed_text(web ${CMAKE_CURRENT_SOURCE_DIR}/openapi.json web/openapi_embedded.hpp kOpenApiJson)
 
 # The example plans (rigs/plans/*.json), served by GET /api/v1/plans/examples for the dashboard's

@@ -58,35 +58,58 @@ Request to_request(const http::request<http::string_body>& req) {
   return r;
 }
 
-HttpSession::HttpSession(boost::asio::ip::tcp::socket&& socket, const ServerContext& ctx,
-                         ConnectionLimiter::Slot slot)
-    : stream_(std::move(socket)), ctx_(ctx), slot_(std::move(slot)) {
+template <class Stream>
+HttpSession<Stream>::HttpSession(Stream&& stream, const ServerContext& ctx,
+                                 ConnectionLimiter::Slot slot)
+    : stream_(std::move(stream)), ctx_(ctx), slot_(std::move(slot)) {
   beast::error_code ec;
-  const auto endpoint = stream_.socket().remote_endpoint(ec);
+  const auto endpoint = beast::get_lowest_layer(stream_).socket().remote_endpoint(ec);
   if (!ec) peer_ = endpoint.address();
 }
 
-void HttpSession::run() {
-  boost::asio::dispatch(stream_.get_executor(),
-                        beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
+template <class Stream>
+template <class Then>
+void HttpSession<Stream>::start(Then then) {
+  if constexpr (kTls) {
+    beast::get_lowest_layer(stream_).expires_after(ctx_.options.read_timeout);
+    stream_.async_handshake(
+        boost::asio::ssl::stream_base::server,
+        [self = this->shared_from_this(), then = std::move(then)](beast::error_code ec) mutable {
+          // Not TLS (a plain HTTP request, a scanner), a bad handshake or a timeout: nothing
+          // can be answered on this connection; it is closed.
+          if (ec) return;
+          then(*self);
+        });
+  } else {
+    boost::asio::dispatch(
+        stream_.get_executor(),
+        [self = this->shared_from_this(), then = std::move(then)]() mutable { then(*self); });
+  }
 }
 
-void HttpSession::refuse(Response why) {
-  boost::asio::dispatch(stream_.get_executor(),
-                        [self = shared_from_this(), why = std::move(why)]() mutable {
-                          self->send(std::move(why), 11, false, false);
-                        });
+template <class Stream>
+void HttpSession<Stream>::run() {
+  start([](HttpSession& s) { s.do_read(); });
 }
 
-void HttpSession::do_read() {
+template <class Stream>
+void HttpSession<Stream>::refuse(Response why) {
+  start(
+      [why = std::move(why)](HttpSession& s) mutable { s.send(std::move(why), 11, false, false); });
+}
+
+template <class Stream>
+void HttpSession<Stream>::do_read() {
   parser_.emplace();
   parser_->body_limit(ctx_.options.body_limit_bytes);
-  stream_.expires_after(ctx_.options.read_timeout);
-  http::async_read_header(stream_, buffer_, *parser_,
-                          beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+  beast::get_lowest_layer(stream_).expires_after(ctx_.options.read_timeout);
+  http::async_read_header(
+      stream_, buffer_, *parser_,
+      beast::bind_front_handler(&HttpSession::on_header, this->shared_from_this()));
 }
 
-bool HttpSession::answer_read_error(beast::error_code ec) {
+template <class Stream>
+bool HttpSession<Stream>::answer_read_error(beast::error_code ec) {
   if (ec.category() != http::make_error_code(http::error::bad_target).category() ||
       ec == http::error::partial_message) {
     return false;  // timeout, reset, or the client went away mid-message
@@ -103,7 +126,8 @@ bool HttpSession::answer_read_error(beast::error_code ec) {
   return true;
 }
 
-void HttpSession::on_header(beast::error_code ec, std::size_t /*bytes*/) {
+template <class Stream>
+void HttpSession<Stream>::on_header(beast::error_code ec, std::size_t /*bytes*/) {
   if (ec == http::error::end_of_stream) return do_close();
   if (ec) {
     answer_read_error(ec);
@@ -128,7 +152,7 @@ void HttpSession::on_header(beast::error_code ec, std::size_t /*bytes*/) {
                                                                  parser_->get().version());
     pending_ = go;
     http::async_write(stream_, *go,
-                      [self = shared_from_this()](beast::error_code write_ec, std::size_t) {
+                      [self = this->shared_from_this()](beast::error_code write_ec, std::size_t) {
                         if (write_ec) return;
                         self->pending_.reset();
                         self->read_body();
@@ -138,12 +162,14 @@ void HttpSession::on_header(beast::error_code ec, std::size_t /*bytes*/) {
   read_body();
 }
 
-void HttpSession::read_body() {
+template <class Stream>
+void HttpSession<Stream>::read_body() {
   http::async_read(stream_, buffer_, *parser_,
-                   beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
+                   beast::bind_front_handler(&HttpSession::on_read, this->shared_from_this()));
 }
 
-void HttpSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
+template <class Stream>
+void HttpSession<Stream>::on_read(beast::error_code ec, std::size_t /*bytes*/) {
   if (ec) {
     answer_read_error(ec);
     return;
@@ -151,7 +177,8 @@ void HttpSession::on_read(beast::error_code ec, std::size_t /*bytes*/) {
   handle();
 }
 
-std::optional<Response> HttpSession::screen() {
+template <class Stream>
+std::optional<Response> HttpSession<Stream>::screen() {
   const auto& req = parser_->get();
   const auto host = req.find(http::field::host);
   if (host == req.end()) {
@@ -166,7 +193,7 @@ std::optional<Response> HttpSession::screen() {
   const bool upgrade = beast::websocket::is_upgrade(req);
   if (mutating(req.method()) || upgrade) {
     if (const auto origin = req.find(http::field::origin); origin != req.end()) {
-      if (!origin_allowed(origin->value(), host->value(), ctx_.options.allowed_origins)) {
+      if (!origin_allowed(origin->value(), host->value(), ctx_.options.allowed_origins, kTls)) {
         return error_response(403, "forbidden_origin",
                               "Origin '" + std::string(origin->value()) +
                                   "' may not send this request (see http.allowed_origins)",
@@ -191,7 +218,8 @@ std::optional<Response> HttpSession::screen() {
   return authenticate(has_body);
 }
 
-std::optional<Response> HttpSession::authenticate(bool has_body) {
+template <class Stream>
+std::optional<Response> HttpSession<Stream>::authenticate(bool has_body) {
   request_.role = Role::none;
   request_.caller.clear();
   if (ctx_.auth.mode() == AuthMode::none) {
@@ -238,7 +266,8 @@ std::optional<Response> HttpSession::authenticate(bool has_body) {
   return res;
 }
 
-void HttpSession::handle() {
+template <class Stream>
+void HttpSession<Stream>::handle() {
   auto& req = parser_->get();
   request_.body = std::move(req.body());
   const unsigned version = req.version();
@@ -254,9 +283,9 @@ void HttpSession::handle() {
         out = error_response(401, "unauthorized", "a token is required for the stream");
       } else {
         beast::get_lowest_layer(stream_).expires_never();
-        std::make_shared<WebsocketSession>(std::move(stream_), ctx_.broadcaster,
-                                           ctx_.options.websocket_message_limit_bytes,
-                                           std::move(slot_))
+        std::make_shared<WebsocketSessionOver<Stream>>(std::move(stream_), ctx_.broadcaster,
+                                                       ctx_.options.websocket_message_limit_bytes,
+                                                       std::move(slot_))
             ->run(parser_->release());
         return;
       }
@@ -280,9 +309,10 @@ void HttpSession::handle() {
   send(std::move(out), version, keep_alive, head);
 }
 
-void HttpSession::dispatch(unsigned version, bool keep_alive, bool head) {
+template <class Stream>
+void HttpSession<Stream>::dispatch(unsigned version, bool keep_alive, bool head) {
   // No timer runs while the handler does (the read is over, the write not begun).
-  stream_.expires_never();
+  beast::get_lowest_layer(stream_).expires_never();
   path_ = request_.path;  // request_ goes to the handler
   const Lane lane = ctx_.router.lane_of(request_.method, request_.path);
   boost::asio::any_io_executor where = ctx_.work;
@@ -300,7 +330,7 @@ void HttpSession::dispatch(unsigned version, bool keep_alive, bool head) {
     }
     where = ctx_.analysis;
   }
-  boost::asio::post(where, [self = shared_from_this(), lane, version, keep_alive, head] {
+  boost::asio::post(where, [self = this->shared_from_this(), lane, version, keep_alive, head] {
     // Router::dispatch never throws; what it returns goes back to the connection's strand.
     Response out;
     try {
@@ -316,12 +346,14 @@ void HttpSession::dispatch(unsigned version, bool keep_alive, bool head) {
   });
 }
 
-void HttpSession::reject(Response out) {
+template <class Stream>
+void HttpSession<Stream>::reject(Response out) {
   const auto& req = parser_->get();
   send(std::move(out), req.version() == 10 ? 10 : 11, false, req.method() == http::verb::head);
 }
 
-std::optional<StaticFile> HttpSession::find_static(const std::string& path) const {
+template <class Stream>
+std::optional<StaticFile> HttpSession<Stream>::find_static(const std::string& path) const {
   for (const auto& [prefix, dir] : ctx_.options.static_mounts) {
     if (path.rfind(prefix, 0) == 0) {
       std::string rest(1, '/');
@@ -332,7 +364,8 @@ std::optional<StaticFile> HttpSession::find_static(const std::string& path) cons
   return load_static(ctx_.options.static_dir, path);
 }
 
-void HttpSession::send(Response out, unsigned version, bool keep_alive, bool head) {
+template <class Stream>
+void HttpSession<Stream>::send(Response out, unsigned version, bool keep_alive, bool head) {
   if (out.stream) return send_stream(std::move(out), version, keep_alive, head);
   auto res = std::make_shared<http::response<http::string_body>>(
       static_cast<http::status>(out.status), version);
@@ -348,13 +381,14 @@ void HttpSession::send(Response out, unsigned version, bool keep_alive, bool hea
   res->prepare_payload();
   if (head) res->body().clear();
   pending_ = res;
-  stream_.expires_after(ctx_.options.write_timeout);
+  beast::get_lowest_layer(stream_).expires_after(ctx_.options.write_timeout);
   http::async_write(
       stream_, *res,
-      beast::bind_front_handler(&HttpSession::on_write, shared_from_this(), res->need_eof()));
+      beast::bind_front_handler(&HttpSession::on_write, this->shared_from_this(), res->need_eof()));
 }
 
-void HttpSession::on_write(bool close, beast::error_code ec, std::size_t /*bytes*/) {
+template <class Stream>
+void HttpSession<Stream>::on_write(bool close, beast::error_code ec, std::size_t /*bytes*/) {
   if (ec) {
     if (ec == beast::error::timeout) {
       spdlog::warn("http: dropped {}: the answer to {} made no progress in {} s", peer_.to_string(),
@@ -365,7 +399,8 @@ void HttpSession::on_write(bool close, beast::error_code ec, std::size_t /*bytes
   finish_response(close);
 }
 
-void HttpSession::finish_response(bool close) {
+template <class Stream>
+void HttpSession<Stream>::finish_response(bool close) {
   pending_.reset();
   if (close) return do_close();
   request_ = {};
@@ -377,7 +412,8 @@ namespace {
 constexpr std::size_t kWriteSlice = std::size_t{64} * 1024;
 }  // namespace
 
-void HttpSession::send_stream(Response out, unsigned version, bool keep_alive, bool head) {
+template <class Stream>
+void HttpSession<Stream>::send_stream(Response out, unsigned version, bool keep_alive, bool head) {
   auto res = std::make_shared<http::response<http::empty_body>>(
       static_cast<http::status>(out.status), version);
   res->set(http::field::server, "jointrigd");
@@ -390,10 +426,10 @@ void HttpSession::send_stream(Response out, unsigned version, bool keep_alive, b
   auto serializer = std::make_shared<http::response_serializer<http::empty_body>>(*res);
   pending_ = serializer;
   const bool close = !keep_alive;
-  stream_.expires_after(ctx_.options.write_timeout);
+  beast::get_lowest_layer(stream_).expires_after(ctx_.options.write_timeout);
   http::async_write_header(
       stream_, *serializer,
-      [self = shared_from_this(), res, serializer, body = std::move(out.stream), close, head](
+      [self = this->shared_from_this(), res, serializer, body = std::move(out.stream), close, head](
           beast::error_code ec, std::size_t) mutable {
         if (ec) return self->on_write(close, ec, 0);
         if (head) return self->finish_response(close);
@@ -401,8 +437,9 @@ void HttpSession::send_stream(Response out, unsigned version, bool keep_alive, b
       });
 }
 
-void HttpSession::next_chunk(std::shared_ptr<BodyStream> body, bool close) {
-  boost::asio::post(ctx_.work, [self = shared_from_this(), body = std::move(body),
+template <class Stream>
+void HttpSession<Stream>::next_chunk(std::shared_ptr<BodyStream> body, bool close) {
+  boost::asio::post(ctx_.work, [self = this->shared_from_this(), body = std::move(body),
                                 close]() mutable {
     auto part = std::make_shared<std::string>();
     bool more = false;
@@ -421,7 +458,7 @@ void HttpSession::next_chunk(std::shared_ptr<BodyStream> body, bool close) {
         // The status is sent: cut the connection, so the client sees an incomplete body.
         spdlog::error("http: {} to {} cut off: {}", self->path_, self->peer_.to_string(), failure);
         beast::error_code ec;
-        self->stream_.socket().close(ec);
+        beast::get_lowest_layer(self->stream_).socket().close(ec);
         return;
       }
       // The chunk's framing (RFC 9112 7.1) around the part; the last chunk after the last part.
@@ -443,26 +480,37 @@ void HttpSession::next_chunk(std::shared_ptr<BodyStream> body, bool close) {
   });
 }
 
-void HttpSession::write_slices(std::shared_ptr<std::string> data, std::size_t offset, bool more,
-                               std::shared_ptr<BodyStream> body, bool close) {
+template <class Stream>
+void HttpSession<Stream>::write_slices(std::shared_ptr<std::string> data, std::size_t offset,
+                                       bool more, std::shared_ptr<BodyStream> body, bool close) {
   if (offset >= data->size()) {
     if (more) return next_chunk(std::move(body), close);
     return finish_response(close);
   }
   const std::size_t n = std::min(kWriteSlice, data->size() - offset);
-  stream_.expires_after(ctx_.options.write_timeout);
-  boost::asio::async_write(stream_, boost::asio::buffer(data->data() + offset, n),
-                           [self = shared_from_this(), data, offset, more, body = std::move(body),
-                            close](beast::error_code ec, std::size_t written) mutable {
-                             if (ec) return self->on_write(close, ec, 0);
-                             self->write_slices(std::move(data), offset + written, more,
-                                                std::move(body), close);
-                           });
+  beast::get_lowest_layer(stream_).expires_after(ctx_.options.write_timeout);
+  boost::asio::async_write(
+      stream_, boost::asio::buffer(data->data() + offset, n),
+      [self = this->shared_from_this(), data, offset, more, body = std::move(body), close](
+          beast::error_code ec, std::size_t written) mutable {
+        if (ec) return self->on_write(close, ec, 0);
+        self->write_slices(std::move(data), offset + written, more, std::move(body), close);
+      });
 }
 
-void HttpSession::do_close() {
-  beast::error_code ec;
-  stream_.socket().shutdown(boost::asio::ip::tcp::socket::shutdown_send, ec);
+template <class Stream>
+void HttpSession<Stream>::do_close() {
+  if constexpr (kTls) {
+    // close_notify, under the write timeout; the socket closes when the session ends.
+    beast::get_lowest_layer(stream_).expires_after(ctx_.options.write_timeout);
+    stream_.async_shutdown([self = this->shared_from_this()](beast::error_code) {});
+  } else {
+    beast::error_code ec;
+    stream_.socket().shutdown(boost::asio::ip::tcp::socket::shutdown_send, ec);
+  }
 }
+
+template class HttpSession<PlainStream>;
+template class HttpSession<TlsStream>;
 
 }  // namespace jointrig::web

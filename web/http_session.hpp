@@ -2,29 +2,41 @@
 // One HTTP connection: reads each request's header first and screens it (Host, Origin,
 // Content-Type, the bearer token with the per-address back-off) before it reads the body with a
 // body limit and a read timeout; answers from the Router or the static folder, and hands
-// /api/v1/stream upgrades to a WebsocketSession. Follows Beast's advanced_server example.
+// /api/v1/stream upgrades to a WebsocketSession. Follows Beast's advanced_server example; over
+// TLS (http.tls_cert, http.tls_key) after the handshake, as in advanced_server_flex.
 
 #include <boost/asio/ip/address.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <memory>
 #include <optional>
+#include <type_traits>
 
 #include "web/server_context.hpp"
 #include "web/static_files.hpp"
 
 namespace jointrig::web {
 
-class HttpSession : public std::enable_shared_from_this<HttpSession> {
+using PlainStream = boost::beast::tcp_stream;
+using TlsStream = boost::beast::ssl_stream<boost::beast::tcp_stream>;
+
+/// Stream: PlainStream or TlsStream (whose handshake run() and refuse() do first, under the read
+/// timeout; a client that does not speak TLS, e.g. a plain HTTP request, is dropped there).
+template <class Stream>
+class HttpSession : public std::enable_shared_from_this<HttpSession<Stream>> {
  public:
   /// `slot` is the connection's place under the caps (held as long as the connection lives).
-  HttpSession(boost::asio::ip::tcp::socket&& socket, const ServerContext& ctx,
-              ConnectionLimiter::Slot slot);
+  HttpSession(Stream&& stream, const ServerContext& ctx, ConnectionLimiter::Slot slot);
   void run();
   /// Answers `why` (e.g. 503 when the connection caps are reached) and closes.
   void refuse(Response why);
 
  private:
+  static constexpr bool kTls = std::is_same_v<Stream, TlsStream>;
+  /// The TLS handshake (nothing for PlainStream), then `then` on the strand.
+  template <class Then>
+  void start(Then then);
   void do_read();
   void on_header(boost::beast::error_code ec, std::size_t bytes);
   /// Reads the body of a screened request (after "100 Continue" when the client asked).
@@ -56,7 +68,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   void do_close();
   [[nodiscard]] std::optional<StaticFile> find_static(const std::string& path) const;
 
-  boost::beast::tcp_stream stream_;
+  Stream stream_;
   boost::beast::flat_buffer buffer_;
   const ServerContext& ctx_;
   ConnectionLimiter::Slot slot_;
@@ -67,6 +79,9 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
   std::string path_;               // of the request being answered (for log lines)
   std::shared_ptr<void> pending_;  // the response being written
 };
+
+extern template class HttpSession<PlainStream>;
+extern template class HttpSession<TlsStream>;
 
 /// Builds the Router's Request from a Beast request, without the caller's identity (role
 /// none). Throws ApiError for a malformed target.

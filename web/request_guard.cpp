@@ -83,9 +83,9 @@ bool host_allowed(std::string_view host, const ip::address& bound,
 }
 
 bool origin_allowed(std::string_view origin, std::string_view host,
-                    const std::vector<std::string>& allowed) {
+                    const std::vector<std::string>& allowed, bool tls) {
   const std::string o = normal_origin(origin);
-  if (o == normal_origin("http://" + std::string(trim(host)))) return true;
+  if (o == normal_origin((tls ? "https://" : "http://") + std::string(trim(host)))) return true;
   return std::any_of(allowed.begin(), allowed.end(),
                      [&](const std::string& a) { return normal_origin(a) == o; });
 }

@@ -26,10 +26,10 @@ const std::vector<std::pair<std::string, std::string>>& security_headers();
 bool host_allowed(std::string_view host, const boost::asio::ip::address& bound,
                   const std::vector<std::string>& names);
 
-/// True if `origin` is the server's own ("http://" + host header) or one of `allowed`
-/// (case-insensitive, a trailing "/" ignored).
+/// True if `origin` is the server's own ("http://" + host header, "https://" when `tls`) or one
+/// of `allowed` (case-insensitive, a trailing "/" ignored).
 bool origin_allowed(std::string_view origin, std::string_view host,
-                    const std::vector<std::string>& allowed);
+                    const std::vector<std::string>& allowed, bool tls = false);
 
 /// True for "application/json", with or without parameters ("; charset=utf-8").
 bool is_json_media_type(std::string_view content_type);

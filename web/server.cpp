@@ -1,5 +1,6 @@
 #include "web/server.hpp"
 
+#include <openssl/ssl.h>
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
@@ -9,10 +10,12 @@
 
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ssl/context.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <stdexcept>
 
 #include "web/http_session.hpp"
@@ -89,7 +92,15 @@ class Listener : public std::enable_shared_from_this<Listener> {
     const auto peer = socket.remote_endpoint(ec).address();
     auto slot = ctx_.connections.acquire(peer);
     if (slot) {
-      std::make_shared<HttpSession>(std::move(socket), ctx_, std::move(slot))->run();
+      if (ctx_.tls != nullptr) {
+        std::make_shared<HttpSession<TlsStream>>(TlsStream(std::move(socket), *ctx_.tls), ctx_,
+                                                 std::move(slot))
+            ->run();
+      } else {
+        std::make_shared<HttpSession<PlainStream>>(PlainStream(std::move(socket)), ctx_,
+                                                   std::move(slot))
+            ->run();
+      }
       return;
     }
     // Over a cap: a short 503 and close. Logged at most once a second, with the count.
@@ -106,7 +117,14 @@ class Listener : public std::enable_shared_from_this<Listener> {
     }
     Response res = error_response(503, "unavailable", "too many connections; try again later");
     res.headers.emplace_back("Retry-After", "1");
-    std::make_shared<HttpSession>(std::move(socket), ctx_, nullptr)->refuse(std::move(res));
+    if (ctx_.tls != nullptr) {
+      std::make_shared<HttpSession<TlsStream>>(TlsStream(std::move(socket), *ctx_.tls), ctx_,
+                                               nullptr)
+          ->refuse(std::move(res));
+    } else {
+      std::make_shared<HttpSession<PlainStream>>(PlainStream(std::move(socket)), ctx_, nullptr)
+          ->refuse(std::move(res));
+    }
   }
 
   asio::io_context& ioc_;
@@ -207,6 +225,43 @@ class ThreadGroup {
   std::vector<std::thread> threads_;
 };
 
+// The server's TLS context: TLS 1.2 or newer, the chain and key of the options, checked to match.
+// Errors name the field and the file.
+asio::ssl::context make_tls_context(const std::filesystem::path& cert,
+                                    const std::filesystem::path& key) {
+  if (cert.empty()) throw std::runtime_error("http.tls_cert: required with http.tls_key");
+  if (key.empty()) throw std::runtime_error("http.tls_key: required with http.tls_cert");
+  const auto readable = [](const std::filesystem::path& p, const char* field) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(p, ec) || ::access(p.c_str(), R_OK) != 0) {
+      throw std::runtime_error(std::string(field) + ": cannot read '" + p.string() + "'" +
+                               (std::filesystem::exists(p, ec) ? "" : ": no such file"));
+    }
+  };
+  readable(cert, "http.tls_cert");
+  readable(key, "http.tls_key");
+  asio::ssl::context ctx(asio::ssl::context::tls_server);
+  ctx.set_options(asio::ssl::context::default_workarounds | asio::ssl::context::no_sslv2 |
+                  asio::ssl::context::no_sslv3 | asio::ssl::context::no_tlsv1 |
+                  asio::ssl::context::no_tlsv1_1 | asio::ssl::context::single_dh_use);
+  boost::system::error_code ec;
+  ctx.use_certificate_chain_file(cert.string(), ec);
+  if (ec) {
+    throw std::runtime_error("http.tls_cert: '" + cert.string() +
+                             "' is not a PEM certificate chain: " + ec.message());
+  }
+  ctx.use_private_key_file(key.string(), asio::ssl::context::pem, ec);
+  if (ec) {
+    throw std::runtime_error("http.tls_key: '" + key.string() +
+                             "' is not a PEM private key: " + ec.message());
+  }
+  if (::SSL_CTX_check_private_key(ctx.native_handle()) != 1) {
+    throw std::runtime_error("http.tls_key: '" + key.string() +
+                             "' is not the key of the certificate '" + cert.string() + "'");
+  }
+  return ctx;
+}
+
 }  // namespace
 
 struct HttpServer::Impl {
@@ -233,6 +288,7 @@ struct HttpServer::Impl {
   ThreadGroup work;
   ThreadGroup urgent;
   ThreadGroup analysis;
+  std::optional<asio::ssl::context> tls;
   std::shared_ptr<Listener> listener;
 };
 
@@ -253,6 +309,23 @@ void HttpServer::start() {
     throw std::runtime_error("http.auth: refusing to bind " + o.address +
                              " without access tokens; set http.auth = \"tokens\" (and create one "
                              "with `jointrigd token create --role admin`) or bind 127.0.0.1");
+  }
+  const bool tls = !o.tls_cert.empty() || !o.tls_key.empty();
+  if (tls) {
+    impl_->tls.emplace(make_tls_context(o.tls_cert, o.tls_key));
+    impl_->ctx.tls = &*impl_->tls;
+    tls_ = true;
+  } else if (!address.is_loopback()) {
+    if (!o.insecure_plaintext) {
+      throw std::runtime_error(
+          "http.tls_cert: refusing to serve " + o.address +
+          " in plain HTTP (bearer tokens would cross the network readable); set http.tls_cert "
+          "and http.tls_key, or http.insecure_plaintext = true");
+    }
+    spdlog::warn(
+        "http: serving {} in PLAIN HTTP (http.insecure_plaintext = true): bearer tokens and "
+        "data cross the network readable",
+        o.address);
   }
   impl_->ctx.bound = address;
   try {

@@ -49,6 +49,12 @@ struct ServerOptions {
   std::filesystem::path static_dir;  ///< served at "/"; empty: no static files
   /// Further folders served under a URL prefix, e.g. {"/vendor/uplot/", node_modules/uplot/dist}.
   std::vector<std::pair<std::string, std::filesystem::path>> static_mounts;
+  /// TLS: the certificate chain and the private key (PEM files). Both or neither; when set,
+  /// every connection is HTTPS/WSS. Checked by start(), whose error names the field and file.
+  std::filesystem::path tls_cert, tls_key;
+  /// Serve plain HTTP on a non-loopback address anyway (bearer tokens then cross the network
+  /// readable); start() logs a warning. Without it such an address needs tls_cert and tls_key.
+  bool insecure_plaintext = false;
   int threads = 2;  ///< I/O threads: they read, screen and route, and run no handler
   /// Threads that run the handlers of Lane::work (listing, experiments, samples, tokens, ...).
   int work_threads = 2;
@@ -83,16 +89,20 @@ class HttpServer {
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
 
-  /// Binds and starts the threads. Throws std::runtime_error when the address cannot be bound,
-  /// or when it is not a loopback address and the authenticator is not in AuthMode::tokens.
+  /// Binds and starts the threads. Throws std::runtime_error when the address cannot be bound;
+  /// when it is not a loopback address and the authenticator is not in AuthMode::tokens, or it
+  /// is served without TLS and without insecure_plaintext; when a TLS file cannot be used.
   void start();
   void stop();
   [[nodiscard]] std::uint16_t port() const { return bound_port_; }
+  /// Whether connections are TLS ("https", "wss"); valid after start().
+  [[nodiscard]] bool tls() const { return tls_; }
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::uint16_t bound_port_ = 0;
+  bool tls_ = false;
 };
 
 }  // namespace jointrig::web

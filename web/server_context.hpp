@@ -4,6 +4,7 @@
 #include <atomic>
 #include <boost/asio/any_io_executor.hpp>
 #include <boost/asio/ip/address.hpp>
+#include <boost/asio/ssl/context.hpp>
 
 #include "web/broadcaster.hpp"
 #include "web/request_guard.hpp"
@@ -23,6 +24,8 @@ struct ServerContext {
   /// Where the handlers of each lane run (set by HttpServer::start).
   boost::asio::any_io_executor work, urgent, analysis;
   std::atomic<std::size_t>* analysis_in_flight = nullptr;  ///< analyses taken, <= concurrency
+  /// The TLS context when http.tls_cert is set (every connection is then TLS), else null.
+  boost::asio::ssl::context* tls = nullptr;
 };
 
 }  // namespace jointrig::web

@@ -143,6 +143,14 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
                      static_cast<long long>(c.http_max_connections_per_client), 1, 1000000));
     c.http_analysis_concurrency = static_cast<std::size_t>(r.integer_or(
         "http.analysis_concurrency", static_cast<long long>(c.http_analysis_concurrency), 1, 64));
+    c.http_tls_cert = r.string_or("http.tls_cert", "");
+    c.http_tls_key = r.string_or("http.tls_key", "");
+    if (c.http_tls_cert.empty() != c.http_tls_key.empty()) {
+      r.fail(c.http_tls_cert.empty() ? "http.tls_cert" : "http.tls_key",
+             "is required with " +
+                 std::string(c.http_tls_cert.empty() ? "http.tls_key" : "http.tls_cert"));
+    }
+    c.http_insecure_plaintext = r.boolean_or("http.insecure_plaintext", false);
     check_auth_address(c, source + ": http.auth");
     c.max_queued = static_cast<std::size_t>(
         r.integer_or("queue.max_queued", static_cast<long long>(c.max_queued), 1, 1000000));

@@ -20,6 +20,11 @@
 //   max_connections_per_client = 32   # open connections per client IP address
 //   analysis_concurrency = 2     # analysis requests computed at once; one more is answered 503
 //                                # with Retry-After (the e-stop never waits for them)
+//   tls_cert = ""                # PEM certificate chain: with tls_key, HTTPS and WSS only
+//   tls_key = ""                 # PEM private key of tls_cert (both checked at start)
+//   insecure_plaintext = false   # true: plain HTTP on a non-loopback address (tokens cross
+//                                # the network readable; a warning at start). Without TLS such
+//                                # an address is refused.
 //   [control]
 //   socket = ""                  # the local e-stop's Unix socket; "" = "<database>.control.sock"
 //   [queue]
@@ -74,6 +79,8 @@ struct DaemonConfig {
   std::size_t http_max_connections_per_client = 32;
   std::size_t max_queued = 1000;  ///< [queue] max_queued (Scheduler::kDefaultMaxQueued)
   std::size_t http_analysis_concurrency = 2;
+  std::string http_tls_cert, http_tls_key;  ///< empty: plain HTTP
+  bool http_insecure_plaintext = false;
   std::string control_socket;  ///< empty: beside the database (control_socket_path())
   int rt_priority = 80;
   int rt_cpu = -1;

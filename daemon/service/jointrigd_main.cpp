@@ -48,7 +48,10 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
             {"allowed_origins", boost::json::value_from(c.http_allowed_origins)},
             {"max_connections", c.http_max_connections},
             {"max_connections_per_client", c.http_max_connections_per_client},
-            {"analysis_concurrency", c.http_analysis_concurrency}}},
+            {"analysis_concurrency", c.http_analysis_concurrency},
+            {"tls_cert", c.http_tls_cert},
+            {"tls_key", c.http_tls_key},
+            {"insecure_plaintext", c.http_insecure_plaintext}}},
           {"queue", {{"max_queued", c.max_queued}}},
           {"control", {{"socket", c.control_socket_path()}}},
           {"realtime",
@@ -175,6 +178,9 @@ int run_daemon(int argc, char** argv) {
     http.max_connections = config.http_max_connections;
     http.max_connections_per_client = config.http_max_connections_per_client;
     http.analysis_concurrency = config.http_analysis_concurrency;
+    http.tls_cert = config.http_tls_cert;
+    http.tls_key = config.http_tls_key;
+    http.insecure_plaintext = config.http_insecure_plaintext;
     http.static_dir = std::filesystem::path(web_dir) / "static";
     http.static_mounts = {
         {"/vendor/uplot/", std::filesystem::path(web_dir) / "node_modules" / "uplot" / "dist"}};
@@ -204,8 +210,8 @@ int run_daemon(int argc, char** argv) {
     web::HttpServer server(http, router, auth, broadcaster);
     server.start();
     scheduler.start();
-    spdlog::info("jointrigd: listening on http://{}:{}/ (dashboard at /)", config.http_host,
-                 server.port());
+    spdlog::info("jointrigd: listening on {}://{}:{}/ (dashboard at /)",
+                 server.tls() ? "https" : "http", config.http_host, server.port());
     spdlog::info("jointrigd: local e-stop on {} (`jointrig estop`, or SIGUSR1)", control.path());
 
     int received = 0;

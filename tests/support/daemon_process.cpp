@@ -37,7 +37,7 @@ DaemonProcess::DaemonProcess(const std::string& binary, const std::filesystem::p
     execv(binary.c_str(), argv.data());
     _exit(127);
   }
-  const std::regex listening(R"(listening on http://127\.0\.0\.1:(\d+)/)");
+  const std::regex listening(R"(listening on https?://127\.0\.0\.1:(\d+)/)");
   for (int i = 0; i < 300; ++i) {
     std::smatch m;
     const std::string text = log();

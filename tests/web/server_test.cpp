@@ -212,6 +212,7 @@ TEST(ServerBind, TokenModeWithZeroTokensGivesNoRights) {
   ServerOptions o;
   o.address = "0.0.0.0";
   o.port = 0;
+  o.insecure_plaintext = true;  // plain HTTP on 0.0.0.0 needs it (TLS is another test's)
   HttpServer s(o, router, auth, b);
   s.start();
   EXPECT_EQ(test::http_request(s.port(), "GET", "/api/v1/secret").status, 401u);
@@ -571,6 +572,9 @@ TEST(RequestGuard, HostAndOriginRules) {
   EXPECT_TRUE(origin_allowed("http://127.0.0.1:8080", "127.0.0.1:8080", {}));
   EXPECT_TRUE(origin_allowed("http://rig.lab", "rig.lab:80", {}));
   EXPECT_FALSE(origin_allowed("https://127.0.0.1:8080", "127.0.0.1:8080", {}));
+  // Over TLS the own origin is https (and http is foreign).
+  EXPECT_TRUE(origin_allowed("https://127.0.0.1:8443", "127.0.0.1:8443", {}, true));
+  EXPECT_FALSE(origin_allowed("http://127.0.0.1:8443", "127.0.0.1:8443", {}, true));
   EXPECT_FALSE(origin_allowed("http://127.0.0.1:8081", "127.0.0.1:8080", {}));
   EXPECT_TRUE(origin_allowed("https://portal.lab", "127.0.0.1:8080", {"https://portal.lab/"}));
   EXPECT_TRUE(is_json_media_type("application/json;charset=utf-8"));
