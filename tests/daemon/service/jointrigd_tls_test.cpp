@@ -46,7 +46,7 @@ class JointrigdTlsTest : public ::testing::Test {
   [[nodiscard]] fs::path key() const { return dir_ / "key.pem"; }
   // A config file with `http` lines in its [http] section; returns its path.
   fs::path config(const std::string& http) {
-    const fs::path p = dir_ / "jointrigd.toml";
+    fs::path p = dir_ / "jointrigd.toml";
     std::ofstream(p) << "[http]\n" << http;
     return p;
   }
