@@ -182,8 +182,17 @@ jointrig::web::Role role_of(const http::request<http::string_body>& req) {
 void check_answer(const jointrig::web::Response& out) {
   if (out.status < 100 || out.status > 599) finding("status out of range");
   if (out.content_type != "application/json") return;
+  // A streamed answer (the samples) has its body in out.stream: drained as the session would.
+  std::string body = out.body;
+  if (out.stream) {
+    for (bool more = true; more;) {
+      std::string part;
+      more = out.stream->next(part);
+      body += part;
+    }
+  }
   boost::system::error_code ec;
-  const json::value v = json::parse(out.body, ec);
+  const json::value v = json::parse(body, ec);
   if (ec) finding("a JSON answer that is not valid JSON");
   if (out.status >= 400) {
     const auto* e = v.is_object() ? v.as_object().if_contains("error") : nullptr;
