@@ -1,5 +1,8 @@
 #include "web/server.hpp"
 
+#include <openssl/ssl.h>
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
@@ -7,8 +10,12 @@
 
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ssl/context.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <boost/asio/strand.hpp>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <stdexcept>
 
 #include "web/http_session.hpp"
@@ -85,7 +92,15 @@ class Listener : public std::enable_shared_from_this<Listener> {
     const auto peer = socket.remote_endpoint(ec).address();
     auto slot = ctx_.connections.acquire(peer);
     if (slot) {
-      std::make_shared<HttpSession>(std::move(socket), ctx_, std::move(slot))->run();
+      if (ctx_.tls != nullptr) {
+        std::make_shared<HttpSession<TlsStream>>(TlsStream(std::move(socket), *ctx_.tls), ctx_,
+                                                 std::move(slot))
+            ->run();
+      } else {
+        std::make_shared<HttpSession<PlainStream>>(PlainStream(std::move(socket)), ctx_,
+                                                   std::move(slot))
+            ->run();
+      }
       return;
     }
     // Over a cap: a short 503 and close. Logged at most once a second, with the count.
@@ -102,7 +117,14 @@ class Listener : public std::enable_shared_from_this<Listener> {
     }
     Response res = error_response(503, "unavailable", "too many connections; try again later");
     res.headers.emplace_back("Retry-After", "1");
-    std::make_shared<HttpSession>(std::move(socket), ctx_, nullptr)->refuse(std::move(res));
+    if (ctx_.tls != nullptr) {
+      std::make_shared<HttpSession<TlsStream>>(TlsStream(std::move(socket), *ctx_.tls), ctx_,
+                                               nullptr)
+          ->refuse(std::move(res));
+    } else {
+      std::make_shared<HttpSession<PlainStream>>(PlainStream(std::move(socket)), ctx_, nullptr)
+          ->refuse(std::move(res));
+    }
   }
 
   asio::io_context& ioc_;
@@ -118,12 +140,47 @@ class Listener : public std::enable_shared_from_this<Listener> {
 
 namespace {
 
-// One group of threads running an io_context until stop(). `nice` > 0 lowers their CPU priority
-// (Linux sets it per thread): the analysis pool yields the CPU to the I/O and e-stop threads.
+// Where a group's threads stand against each other for the CPU (Linux schedules threads, so the
+// policy and nice value are set per thread id).
+enum class Priority {
+  normal,  ///< SCHED_OTHER, nice 0: the work threads
+  raised,  ///< nice kRaisedNice where permitted (CAP_SYS_NICE or RLIMIT_NICE), else normal
+  idle,    ///< SCHED_IDLE (allowed unprivileged), else nice 19: runs on what the others leave
+};
+
+constexpr int kRaisedNice = -10;
+
+// Sets the calling thread's priority; a warning when it cannot be had (the thread runs on at
+// normal priority: the lanes still hold, only the e-stop's latency under load grows).
+void apply_priority(const char* group, Priority p) {
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  if (p == Priority::idle) {
+    const sched_param param{};
+    if (::sched_setscheduler(static_cast<pid_t>(tid), SCHED_IDLE, &param) == 0) return;
+    if (::setpriority(PRIO_PROCESS, tid, 19) != 0) {
+      spdlog::warn("http: cannot lower the priority of a {} thread: {}", group,
+                   std::strerror(errno));
+    }
+  } else if (p == Priority::raised) {
+    if (::setpriority(PRIO_PROCESS, tid, kRaisedNice) != 0) {
+      spdlog::warn(
+          "http: the {} threads run at normal priority (nice {} needs CAP_SYS_NICE or "
+          "RLIMIT_NICE: {})",
+          group, kRaisedNice, std::strerror(errno));
+    }
+  }
+}
+
+// One group of threads running an io_context until stop(), each named `thread_name` (as seen in
+// /proc/<pid>/task/*/comm and top -H) and at `priority`.
 class ThreadGroup {
  public:
-  ThreadGroup(const char* name, int threads, int nice)
-      : name_(name), count_(std::max(1, threads)), nice_(nice), ioc_(count_) {}
+  ThreadGroup(const char* name, const char* thread_name, int threads, Priority priority)
+      : name_(name),
+        thread_name_(thread_name),
+        count_(std::max(1, threads)),
+        priority_(priority),
+        ioc_(count_) {}
   ~ThreadGroup() { stop(); }
   ThreadGroup(const ThreadGroup&) = delete;
   ThreadGroup& operator=(const ThreadGroup&) = delete;
@@ -132,12 +189,8 @@ class ThreadGroup {
   void start() {
     for (int i = 0; i < count_; ++i) {
       threads_.emplace_back([this] {
-        if (nice_ > 0) {
-          const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
-          if (::setpriority(PRIO_PROCESS, tid, nice_) != 0) {
-            spdlog::warn("http: cannot lower the priority of a {} thread", name_);
-          }
-        }
+        ::pthread_setname_np(::pthread_self(), thread_name_);
+        apply_priority(name_, priority_);
         // A handler's exception must not end the thread (nor the process): log it and go on.
         for (;;) {
           try {
@@ -163,15 +216,51 @@ class ThreadGroup {
 
  private:
   const char* name_;
+  const char* thread_name_;
   int count_;
-  int nice_;
+  Priority priority_;
   asio::io_context ioc_;
   std::optional<asio::executor_work_guard<asio::io_context::executor_type>> guard_{
       ioc_.get_executor()};
   std::vector<std::thread> threads_;
 };
 
-constexpr int kAnalysisNice = 10;
+// The server's TLS context: TLS 1.2 or newer, the chain and key of the options, checked to match.
+// Errors name the field and the file.
+asio::ssl::context make_tls_context(const std::filesystem::path& cert,
+                                    const std::filesystem::path& key) {
+  if (cert.empty()) throw std::runtime_error("http.tls_cert: required with http.tls_key");
+  if (key.empty()) throw std::runtime_error("http.tls_key: required with http.tls_cert");
+  const auto readable = [](const std::filesystem::path& p, const char* field) {
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(p, ec) || ::access(p.c_str(), R_OK) != 0) {
+      throw std::runtime_error(std::string(field) + ": cannot read '" + p.string() + "'" +
+                               (std::filesystem::exists(p, ec) ? "" : ": no such file"));
+    }
+  };
+  readable(cert, "http.tls_cert");
+  readable(key, "http.tls_key");
+  asio::ssl::context ctx(asio::ssl::context::tls_server);
+  ctx.set_options(asio::ssl::context::default_workarounds | asio::ssl::context::no_sslv2 |
+                  asio::ssl::context::no_sslv3 | asio::ssl::context::no_tlsv1 |
+                  asio::ssl::context::no_tlsv1_1 | asio::ssl::context::single_dh_use);
+  boost::system::error_code ec;
+  ctx.use_certificate_chain_file(cert.string(), ec);
+  if (ec) {
+    throw std::runtime_error("http.tls_cert: '" + cert.string() +
+                             "' is not a PEM certificate chain: " + ec.message());
+  }
+  ctx.use_private_key_file(key.string(), asio::ssl::context::pem, ec);
+  if (ec) {
+    throw std::runtime_error("http.tls_key: '" + key.string() +
+                             "' is not a PEM private key: " + ec.message());
+  }
+  if (::SSL_CTX_check_private_key(ctx.native_handle()) != 1) {
+    throw std::runtime_error("http.tls_key: '" + key.string() +
+                             "' is not the key of the certificate '" + cert.string() + "'");
+  }
+  return ctx;
+}
 
 }  // namespace
 
@@ -181,12 +270,12 @@ struct HttpServer::Impl {
         auth_throttle({o.auth_failures_allowed, o.auth_failure_window, o.auth_block_initial,
                        o.auth_block_max}),
         ctx{std::move(o), r, a, b, connections, auth_throttle, {}, {}, {}, {}, &analysis_in_flight},
-        io("I/O", ctx.options.threads, 0),
-        work("work", ctx.options.work_threads, 0),
-        urgent("urgent", ctx.options.urgent_threads, 0),
-        analysis("analysis",
+        io("I/O", "http-io", ctx.options.threads, Priority::raised),
+        work("work", "http-work", ctx.options.work_threads, Priority::normal),
+        urgent("urgent", "http-urgent", ctx.options.urgent_threads, Priority::raised),
+        analysis("analysis", "http-analysis",
                  static_cast<int>(std::max<std::size_t>(1, ctx.options.analysis_concurrency)),
-                 kAnalysisNice) {
+                 Priority::idle) {
     ctx.work = work.context().get_executor();
     ctx.urgent = urgent.context().get_executor();
     ctx.analysis = analysis.context().get_executor();
@@ -199,6 +288,7 @@ struct HttpServer::Impl {
   ThreadGroup work;
   ThreadGroup urgent;
   ThreadGroup analysis;
+  std::optional<asio::ssl::context> tls;
   std::shared_ptr<Listener> listener;
 };
 
@@ -219,6 +309,23 @@ void HttpServer::start() {
     throw std::runtime_error("http.auth: refusing to bind " + o.address +
                              " without access tokens; set http.auth = \"tokens\" (and create one "
                              "with `jointrigd token create --role admin`) or bind 127.0.0.1");
+  }
+  const bool tls = !o.tls_cert.empty() || !o.tls_key.empty();
+  if (tls) {
+    impl_->tls.emplace(make_tls_context(o.tls_cert, o.tls_key));
+    impl_->ctx.tls = &*impl_->tls;
+    tls_ = true;
+  } else if (!address.is_loopback()) {
+    if (!o.insecure_plaintext) {
+      throw std::runtime_error(
+          "http.tls_cert: refusing to serve " + o.address +
+          " in plain HTTP (bearer tokens would cross the network readable); set http.tls_cert "
+          "and http.tls_key, or http.insecure_plaintext = true");
+    }
+    spdlog::warn(
+        "http: serving {} in PLAIN HTTP (http.insecure_plaintext = true): bearer tokens and "
+        "data cross the network readable",
+        o.address);
   }
   impl_->ctx.bound = address;
   try {

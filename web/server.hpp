@@ -15,7 +15,11 @@
 // Handlers never run on the I/O threads: each route names its lane (web/router.hpp). E-stop,
 // abort and health have a thread of their own, analysis a bounded pool that answers 503 with
 // Retry-After when full, everything else the work threads. So no request a caller can send
-// (eight parallel 5000-point analyses, a large download) delays an e-stop.
+// (eight parallel 5000-point analyses, a large download) delays an e-stop. The CPU is shared the
+// same way: the analysis threads run SCHED_IDLE (nice 19 where that is refused), the urgent and
+// I/O threads at nice -10 where permitted (CAP_SYS_NICE or RLIMIT_NICE, else nice 0 with a
+// warning), the work threads at nice 0. Threads are named http-io, http-work, http-urgent and
+// http-analysis.
 
 #include <boost/asio/io_context.hpp>
 #include <chrono>
@@ -45,12 +49,18 @@ struct ServerOptions {
   std::filesystem::path static_dir;  ///< served at "/"; empty: no static files
   /// Further folders served under a URL prefix, e.g. {"/vendor/uplot/", node_modules/uplot/dist}.
   std::vector<std::pair<std::string, std::filesystem::path>> static_mounts;
+  /// TLS: the certificate chain and the private key (PEM files). Both or neither; when set,
+  /// every connection is HTTPS/WSS. Checked by start(), whose error names the field and file.
+  std::filesystem::path tls_cert, tls_key;
+  /// Serve plain HTTP on a non-loopback address anyway (bearer tokens then cross the network
+  /// readable); start() logs a warning. Without it such an address needs tls_cert and tls_key.
+  bool insecure_plaintext = false;
   int threads = 2;  ///< I/O threads: they read, screen and route, and run no handler
   /// Threads that run the handlers of Lane::work (listing, experiments, samples, tokens, ...).
   int work_threads = 2;
   /// Threads of Lane::urgent (e-stop, abort, health): never occupied by anything else.
   int urgent_threads = 1;
-  /// Analysis requests computed at once (the pool's threads, at a lower CPU priority); one more
+  /// Analysis requests computed at once (the pool's threads, SCHED_IDLE); one more
   /// is refused with 503 and Retry-After.
   std::size_t analysis_concurrency = 2;
   std::chrono::seconds analysis_retry_after{1};  ///< the Retry-After of that 503
@@ -79,16 +89,20 @@ class HttpServer {
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
 
-  /// Binds and starts the threads. Throws std::runtime_error when the address cannot be bound,
-  /// or when it is not a loopback address and the authenticator is not in AuthMode::tokens.
+  /// Binds and starts the threads. Throws std::runtime_error when the address cannot be bound;
+  /// when it is not a loopback address and the authenticator is not in AuthMode::tokens, or it
+  /// is served without TLS and without insecure_plaintext; when a TLS file cannot be used.
   void start();
   void stop();
   [[nodiscard]] std::uint16_t port() const { return bound_port_; }
+  /// Whether connections are TLS ("https", "wss"); valid after start().
+  [[nodiscard]] bool tls() const { return tls_; }
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::uint16_t bound_port_ = 0;
+  bool tls_ = false;
 };
 
 }  // namespace jointrig::web
