@@ -3,8 +3,19 @@
 #include <toml++/toml.h>
 
 #include <sstream>
+#include <string_view>
 
 namespace jointrig::acceptance {
+namespace {
+
+// Where an identified value goes in the twin's profile: the torque sensor's zero is the sensor's
+// offset, which the simulated rig hosts as a defect ([sim.defects], rigs/profiles/default.toml),
+// so that the twin reads what this joint's sensor reads; everything else is [sim.plant].
+std::string_view section_of(const std::string& key) {
+  return key == "torque_offset_Nm" ? "defects" : "plant";
+}
+
+}  // namespace
 
 std::string identified_profile_toml(const std::string& nominal_text, const RigProfile& nominal,
                                     const boost::json::object& identified,
@@ -33,12 +44,20 @@ std::string identified_profile_toml(const std::string& nominal_text, const RigPr
     if (!v.is_number()) {
       throw ProfileError("identified." + key + ": must be a number", "identified." + key);
     }
-    plant->insert_or_assign(key, v.to_number<double>());
+    toml::table* section = plant;
+    if (section_of(key) == "defects") {
+      if (!sim->contains("defects")) sim->insert("defects", toml::table{});
+      section = (*sim)["defects"].as_table();
+      if (section == nullptr)
+        throw ProfileError(nominal.source + ": sim.defects is not a table", "sim.defects");
+    }
+    section->insert_or_assign(key, v.to_number<double>());
   }
   std::ostringstream out;
   out << "# Identified model of joint " << serial << ", written by `jointrig accept`.\n"
       << "# The nominal profile " << nominal.name << " (" << nominal.source
-      << ") with the battery's identified values in [sim.plant].\n"
+      << ") with the battery's identified values in [sim.plant] (the sensor zero in\n"
+      << "# [sim.defects]).\n"
       << root << "\n";
   std::string text = out.str();
   try {
@@ -46,7 +65,8 @@ std::string identified_profile_toml(const std::string& nominal_text, const RigPr
   } catch (const ProfileError& e) {
     // Name the identified key when it is the one refused.
     for (const auto& [k, v] : identified) {
-      const std::string field = "sim.plant." + std::string(k);
+      const std::string field =
+          "sim." + std::string(section_of(std::string(k))) + "." + std::string(k);
       if (e.field() == field || std::string(e.what()).find(field) != std::string::npos) {
         throw ProfileError(std::string("identified.") + std::string(k) + ": " + e.what(),
                            "identified." + std::string(k));
