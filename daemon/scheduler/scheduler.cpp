@@ -195,16 +195,48 @@ void Scheduler::pause(const std::string& why, const std::string& cause) {
     const std::lock_guard lock(pause_mutex_);
     paused_cause_ = cause;
     paused_reason_ = why;
+    deferred_pause_.reset();  // this one supersedes it, and is stored now
   }
   paused_.store(true, std::memory_order_release);
-  spdlog::warn("scheduler: queue paused ({}): {}", cause, why);
+  store_pause(why, cause);
+}
+
+void Scheduler::pause_now(const std::string& why, const std::string& cause) noexcept {
   try {
+    const std::lock_guard lock(pause_mutex_);
+    paused_cause_ = cause;
+    paused_reason_ = why;
+    deferred_pause_.emplace(why, cause);
+  } catch (...) {
+    // Out of memory for the sentence: the flag below is what stops the queue.
+  }
+  paused_.store(true, std::memory_order_release);
+  wake_.notify_all();
+}
+
+bool Scheduler::store_deferred_pause() noexcept {
+  std::optional<std::pair<std::string, std::string>> pending;
+  {
+    const std::lock_guard lock(pause_mutex_);
+    pending.swap(deferred_pause_);
+  }
+  if (!pending || !paused()) return false;
+  store_pause(pending->first, pending->second);
+  return true;
+}
+
+void Scheduler::store_pause(const std::string& why, const std::string& cause) noexcept {
+  try {
+    spdlog::warn("scheduler: queue paused ({}): {}", cause, why);
     store_.set_setting(kPausedKey, "true");
     store_.set_setting(kPausedCauseKey, cause);
     store_.set_setting(kPausedReasonKey, why);
     store_.log_event("queue", "paused: " + why);
   } catch (const std::exception& e) {
-    spdlog::error("scheduler: queue paused ({}), but the pause is not stored: {}", why, e.what());
+    try {
+      spdlog::error("scheduler: queue paused ({}), but the pause is not stored: {}", why, e.what());
+    } catch (...) {
+    }
   }
 }
 
@@ -215,6 +247,7 @@ void Scheduler::resume() {
     const std::lock_guard lock(pause_mutex_);
     paused_cause_.clear();
     paused_reason_.clear();
+    deferred_pause_.reset();
   }
   try {
     store_.log_event("queue", "resumed");
@@ -355,17 +388,64 @@ void Scheduler::finish(const db::ExperimentRecord& experiment, std::int64_t run_
               "is resumed",
           "trip");
   }
+  UnstoredEnd end{run_id,
+                  {outcome.metrics_json, outcome.timing, outcome.trip},
+                  final_status(outcome.kind),
+                  message,
+                  {}};
   try {
-    store_.finish_run(experiment.id, run_id, {outcome.metrics_json, outcome.timing, outcome.trip},
-                      final_status(outcome.kind), message);
+    store_.finish_run(experiment.id, run_id, end.results, end.status, end.message);
   } catch (const std::exception& e) {
     // A store that cannot record the end of a run cannot record the next one either: hold the
-    // queue until an operator has looked. The experiment stays `running` in the file and
-    // becomes `interrupted` at the next start.
+    // queue until an operator has looked. The end stays in memory (the API shows it) and is
+    // written again while the queue is idle; if the process ends first, the experiment is
+    // `running` in the file and becomes `interrupted` at the next start.
     spdlog::error("scheduler: cannot store the end of {} ({}): {}", name(experiment.id),
-                  std::string(db::to_string(final_status(outcome.kind))), e.what());
-    pause("the store refused the end of " + name(experiment.id), "store");
+                  std::string(db::to_string(end.status)), e.what());
+    end.error = e.what();
+    {
+      const std::lock_guard lock(unstored_mutex_);
+      unstored_.insert_or_assign(experiment.id, std::move(end));
+    }
+    pause("the store refused the end of " + name(experiment.id) + " (" + e.what() +
+              "); it is kept in memory and written again while the queue is idle",
+          "store");
   }
+}
+
+std::optional<Scheduler::UnstoredEnd> Scheduler::unstored_end(std::int64_t experiment_id) const {
+  const std::lock_guard lock(unstored_mutex_);
+  const auto it = unstored_.find(experiment_id);
+  if (it == unstored_.end()) return std::nullopt;
+  return it->second;
+}
+
+std::size_t Scheduler::store_unstored_ends() noexcept {
+  std::map<std::int64_t, UnstoredEnd> pending;
+  {
+    const std::lock_guard lock(unstored_mutex_);
+    pending.swap(unstored_);
+  }
+  for (auto it = pending.begin(); it != pending.end();) {
+    const auto& [id, end] = *it;
+    try {
+      store_.finish_run(id, end.run_id, end.results, end.status, end.message);
+      spdlog::info("scheduler: the end of {} ({}) is stored now", name(id),
+                   std::string(db::to_string(end.status)));
+      try {
+        store_.log_event("recovery", "the end of " + name(id) + " is stored now", id);
+      } catch (const std::exception&) {
+        // The end is what counts; the event is a courtesy.
+      }
+      it = pending.erase(it);
+    } catch (const std::exception& e) {
+      it->second.error = e.what();
+      ++it;
+    }
+  }
+  const std::lock_guard lock(unstored_mutex_);
+  unstored_.merge(pending);  // a newer end of the same experiment (none can exist) would win
+  return unstored_.size();
 }
 
 void Scheduler::start() {
@@ -373,14 +453,20 @@ void Scheduler::start() {
   if (worker_.joinable()) return;
   stopping_ = false;
   worker_ = std::thread([this] {
+    auto next_retry = std::chrono::steady_clock::now();
     std::unique_lock lock(mutex_);
     while (!stopping_) {
       lock.unlock();
+      store_deferred_pause();
       bool ran = false;
       try {
         ran = run_next();
       } catch (const std::exception& e) {
         spdlog::error("scheduler: {}", e.what());
+      }
+      if (!ran && std::chrono::steady_clock::now() >= next_retry) {
+        store_unstored_ends();
+        next_retry = std::chrono::steady_clock::now() + std::chrono::seconds(1);
       }
       beat();
       lock.lock();
@@ -415,6 +501,8 @@ void Scheduler::stop() {
   }
   wake_.notify_all();
   if (worker_.joinable()) worker_.join();
+  store_deferred_pause();
+  store_unstored_ends();  // a last try; what remains becomes `interrupted` at the next start
 }
 
 }  // namespace jointrig

@@ -17,8 +17,16 @@
 //
 // The pause lives in memory first: pause() and a trip take effect at once and then try to write
 // it to the store; a store that refuses (a full disk) is logged and changes neither the answer
-// nor the state. resume() writes first and resumes only once it is stored (a resume that is
-// lost is safe, a pause that is lost is not).
+// nor the state. The e-stop's pause (pause_now()) does not even wait for the store: the worker
+// writes it right after, so that a busy or failing database cannot delay the e-stop's answer.
+// resume() writes first and resumes only once it is stored (a resume that is lost is safe, a
+// pause that is lost is not).
+//
+// A run's end that the store refuses (a full disk) is not lost either: it is kept in memory
+// (unstored_end()), the API shows the experiment `failed` with the store's error instead of
+// `running`, the queue pauses with cause "store", and the worker writes the end again while the
+// queue is idle. If the process ends first, the experiment is `running` in the file and becomes
+// `interrupted` at the next start, as after a kill -9.
 //
 // No silent loss: a run whose samples were not all stored (the store refused a batch, the tick
 // dropped frames on a full recorder queue, frames were malformed) is never `completed`: it ends
@@ -41,6 +49,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <stop_token>
@@ -101,6 +110,13 @@ class Scheduler {
   /// web/API.md's Queue.paused_cause ("operator", "estop", "trip", "interrupted", "store"),
   /// `why` the sentence an operator reads; both are stored with the pause and survive a restart.
   void pause(const std::string& why = "paused by operator", const std::string& cause = "operator");
+  /// The e-stop's pause: in memory at once, without touching the store or the log, so that
+  /// nothing delays the e-stop's answer; the worker stores it right after (store_deferred_pause).
+  /// Never throws.
+  void pause_now(const std::string& why, const std::string& cause) noexcept;
+  /// Writes a pause_now() that is not stored yet (the worker does this at once); false when
+  /// there was none, or the queue was resumed meanwhile. Never throws (a store error is logged).
+  bool store_deferred_pause() noexcept;
   /// Writes the resume, then resumes; a store error propagates and the queue stays paused.
   void resume();
   [[nodiscard]] bool paused() const { return paused_.load(std::memory_order_acquire); }
@@ -111,6 +127,20 @@ class Scheduler {
   [[nodiscard]] std::size_t max_queued() const { return max_queued_; }
   /// The experiment being run, if any.
   [[nodiscard]] std::optional<std::int64_t> current() const;
+
+  /// The end of a run that the store refused, kept in memory until it is stored.
+  struct UnstoredEnd {
+    std::int64_t run_id = 0;
+    db::RunResults results;
+    db::ExperimentStatus status = db::ExperimentStatus::failed;  ///< the end the run reached
+    std::string message;                                         ///< its message
+    std::string error;                                           ///< why the store refused it
+  };
+  /// The experiment's end that is not stored yet, if any.
+  [[nodiscard]] std::optional<UnstoredEnd> unstored_end(std::int64_t experiment_id) const;
+  /// Tries to store every end kept in memory (the worker does this every second while the queue
+  /// is idle); returns how many are still not stored. Never throws.
+  std::size_t store_unstored_ends() noexcept;
 
   /// Runs the head of the queue to its end in the calling thread. Returns false when there was
   /// nothing to run (queue empty or paused).
@@ -127,6 +157,7 @@ class Scheduler {
   /// Why a run with `setup` does not fit on the database's filesystem, if it does not.
   [[nodiscard]] std::optional<std::string> no_room_for(const RunSetup& setup) const;
   void beat();
+  void store_pause(const std::string& why, const std::string& cause) noexcept;
 
   db::Store& store_;
   ExperimentRunner& runner_;
@@ -137,6 +168,9 @@ class Scheduler {
   mutable std::mutex pause_mutex_;  // the two below; never held with mutex_ taken after it
   std::string paused_cause_;
   std::string paused_reason_;
+  std::optional<std::pair<std::string, std::string>> deferred_pause_;  // {why, cause}
+  mutable std::mutex unstored_mutex_;  // unstored_; never held while another is taken
+  std::map<std::int64_t, UnstoredEnd> unstored_;
   std::size_t max_queued_;
 
   mutable std::mutex mutex_;  // queue decisions; never held while the runner runs

@@ -138,8 +138,24 @@ std::optional<db::RunRecord> LabService::last_run(std::int64_t id) {
   return runs.back();
 }
 
-json::object LabService::experiment_json(const db::ExperimentRecord& e) {
-  if (!db::is_final(e.status)) return build_experiment_json(e);
+json::object LabService::experiment_json(const db::ExperimentRecord& stored) {
+  if (!db::is_final(stored.status)) {
+    // `running` in the file but ended in memory: the store refused its end (Scheduler).
+    if (stored.status == db::ExperimentStatus::running) {
+      if (const auto end = scheduler_.unstored_end(stored.id)) {
+        db::ExperimentRecord e = stored;
+        e.status = db::ExperimentStatus::failed;
+        e.message = "the end of this run is not stored: " + end->error + ". It ended " +
+                    std::string(db::to_string(end->status)) +
+                    (end->message.empty() ? std::string() : " (" + end->message + ")") +
+                    "; its metrics and verdict are kept in memory and written again while the "
+                    "queue is idle, and it becomes interrupted if the daemon stops first";
+        return build_experiment_json(e);
+      }
+    }
+    return build_experiment_json(stored);
+  }
+  const db::ExperimentRecord& e = stored;
   {
     const std::lock_guard lock(cache_mutex_);
     if (const auto it = final_documents_.find(e.id); it != final_documents_.end()) {
@@ -701,8 +717,9 @@ json::value LabService::estop(const std::string& who) {
 }
 
 void LabService::after_estop(const std::string& who) {
-  scheduler_.pause("e-stop by " + who + ": an admin resets the rig, then the queue is resumed",
-                   "estop");
+  // In memory only: the scheduler's worker stores the pause right after the answer.
+  scheduler_.pause_now("e-stop by " + who + ": an admin resets the rig, then the queue is resumed",
+                       "estop");
   try {
     event("paused", std::nullopt);
   } catch (const std::exception& e) {

@@ -56,9 +56,10 @@ class LabService : public web::LabApi {
   boost::json::value plan_schema() override;
   /// Latches the e-stop (DaemonRunner::estop), then after_estop(), and answers health().
   boost::json::value estop(const std::string& who) override;
-  /// What follows a latched e-stop: the queue paused (in memory first; a store that refuses the
-  /// write is logged and changes nothing) and the clients told. For the local control socket,
-  /// which answers once the latch is confirmed and then calls this.
+  /// What follows a latched e-stop: the queue paused in memory and the clients told; nothing
+  /// here waits for the store (Scheduler::pause_now: its worker stores the pause right after, and
+  /// a store that refuses it is logged and changes nothing). For the local control socket, which
+  /// answers once the latch is confirmed and then calls this.
   void after_estop(const std::string& who);
   boost::json::value reset(const std::string& who) override;
   boost::json::value tokens() override;

@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <condition_variable>
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <string>
+#include <thread>
 
 #include "tests/support/temp_dir.hpp"
 
@@ -524,6 +527,93 @@ TEST(Scheduler, AnAbortedRunThatLostSamplesStaysCancelled) {
   const auto a = s.submit("step", "{}", "");
   s.run_next();
   EXPECT_EQ(store.experiment(a).status, S::cancelled);
+}
+
+// A store that refuses a run's end (the disk filled between the samples and the end): before,
+// the experiment stayed `running` in the store and nothing else knew how it ended. Now the end
+// is kept in memory, the queue pauses with cause "store", and a retry once there is room stores
+// it as it was.
+TEST(Scheduler, ARunsEndThatTheStoreRefusedIsKeptAndStoredOnceThereIsRoom) {
+  db::Store store(":memory:");
+  FakeRunner runner;
+  runner.on_run = [&](const db::ExperimentRecord&, const RunContext&) {
+    ExperimentOutcome o;
+    // 64 kB of metrics need new pages; the disk is full for them.
+    o.metrics_json = R"({"metrics": {"pad": ")" + std::string(64 * 1024, 'x') + R"("}})";
+    o.timing = db::TimingRecord{};
+    o.timing->ticks = 8000;
+    store.set_writer_pragma("max_page_count", store.page_count());
+    return o;
+  };
+  Scheduler s(store, runner, nullptr);
+  const auto a = s.submit("step", "{}", "alice");
+  s.submit("step", "{}", "alice");
+  EXPECT_TRUE(s.run_next());
+
+  EXPECT_EQ(store.experiment(a).status, S::running);  // the file could not take the end
+  const auto end = s.unstored_end(a);
+  ASSERT_TRUE(end.has_value());
+  EXPECT_EQ(end->status, S::completed);
+  EXPECT_NE(end->error.find("full"), std::string::npos) << end->error;
+  EXPECT_TRUE(s.paused());
+  EXPECT_EQ(s.paused_reason().first, "store");
+  EXPECT_FALSE(s.run_next());  // nothing else runs on a store that cannot keep it
+
+  EXPECT_EQ(s.store_unstored_ends(), 1u);  // still full: kept
+  EXPECT_TRUE(s.unstored_end(a).has_value());
+
+  store.set_writer_pragma("max_page_count", 1 << 30);
+  EXPECT_EQ(s.store_unstored_ends(), 0u);
+  EXPECT_FALSE(s.unstored_end(a).has_value());
+  EXPECT_EQ(store.experiment(a).status, S::completed);
+  const auto runs = store.runs(a);
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_NE(store.metrics(runs[0].id).value_or("").find("pad"), std::string::npos);
+  ASSERT_TRUE(store.timing(runs[0].id).has_value());
+  EXPECT_EQ(store.timing(runs[0].id)->ticks, 8000u);
+  EXPECT_TRUE(s.paused());  // an operator looks before the queue goes on
+}
+
+// The e-stop's pause is in memory at once and touches no store: a database that is busy or
+// full cannot delay the e-stop's answer (before, pause() wrote four rows first, 1.5-6 ms under
+// the analysis flood of scripts/bench-estop). The worker stores it right after.
+TEST(Scheduler, TheEstopsPauseTakesEffectBeforeItIsStored) {
+  Fixture fx;
+  const auto events = fx.store.events(1000).size();
+  fx.scheduler.pause_now("e-stop by alice", "estop");
+  EXPECT_TRUE(fx.scheduler.paused());
+  EXPECT_EQ(fx.scheduler.paused_reason().first, "estop");
+  EXPECT_FALSE(fx.scheduler.run_next());
+  EXPECT_NE(fx.store.setting("queue.paused").value_or("false"), "true");
+  EXPECT_EQ(fx.store.events(1000).size(), events);
+
+  EXPECT_TRUE(fx.scheduler.store_deferred_pause());
+  EXPECT_EQ(fx.store.setting("queue.paused").value_or(""), "true");
+  EXPECT_EQ(fx.store.setting("queue.paused_cause").value_or(""), "estop");
+  EXPECT_EQ(fx.store.events(1000).size(), events + 1);
+  EXPECT_FALSE(fx.scheduler.store_deferred_pause());  // once
+}
+
+// A resume that comes before the worker stored the e-stop's pause wins: the stale pause is not
+// written afterwards (it would pause the queue again at the next start).
+TEST(Scheduler, AResumeBeforeTheDeferredPauseIsStoredDropsIt) {
+  Fixture fx;
+  fx.scheduler.pause_now("e-stop by alice", "estop");
+  fx.scheduler.resume();
+  EXPECT_FALSE(fx.scheduler.store_deferred_pause());
+  EXPECT_EQ(fx.store.setting("queue.paused").value_or(""), "false");
+}
+
+// The worker stores the e-stop's pause by itself, without anything else happening.
+TEST(Scheduler, TheWorkerStoresTheEstopsPause) {
+  Fixture fx;
+  fx.scheduler.start();
+  fx.scheduler.pause_now("e-stop by alice", "estop");
+  for (int i = 0; i < 500 && fx.store.setting("queue.paused").value_or("") != "true"; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  EXPECT_EQ(fx.store.setting("queue.paused").value_or(""), "true");
+  fx.scheduler.stop();
 }
 
 // The cap: a submit or a re-run beyond it is refused with QueueFull naming the cap and the

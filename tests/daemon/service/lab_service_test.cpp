@@ -111,6 +111,72 @@ TEST(LabService, EstopTripsAndPausesWhenTheStoreRefusesWrites) {
   EXPECT_TRUE(fx.lab.queue().at("paused").as_bool());
 }
 
+// The e-stop's answer waits for no store write: the queue is paused in memory when it returns,
+// and the pause reaches the store only through the scheduler's worker afterwards.
+TEST(LabService, EstopAnswersBeforeThePauseIsStored) {
+  Fixture fx;
+  const auto answer = fx.lab.estop("alice");
+  EXPECT_TRUE(answer.at("queue").at("paused").as_bool());
+  EXPECT_EQ(answer.at("queue").at("paused_cause").as_string(), "estop");
+  EXPECT_NE(fx.store.setting("queue.paused").value_or("false"), "true");
+  EXPECT_TRUE(fx.scheduler.store_deferred_pause());
+  EXPECT_EQ(fx.store.setting("queue.paused").value_or(""), "true");
+}
+
+// A runner that ends every run completed, and fills the disk before the end is stored.
+struct FillingRunner : ExperimentRunner {
+  db::Store* store = nullptr;
+  RunSetup prepare(const db::ExperimentRecord&) override {
+    RunSetup s;
+    s.run = {"{}", "", "test", 1, 125e-6};
+    s.period_s = 125e-6;
+    return s;
+  }
+  ExperimentOutcome run(const db::ExperimentRecord&, const RunContext&) override {
+    ExperimentOutcome o;
+    o.metrics_json = R"({"metrics": {"pad": ")" + std::string(64 * 1024, 'x') + R"("}})";
+    store->set_writer_pragma("max_page_count", store->page_count());
+    return o;
+  }
+};
+
+// A run whose end the store refused is not shown `running` (before, it was, until the next
+// start): the API says it failed, why, and how it ended in memory; once stored, it is what it
+// was.
+TEST(LabService, ARunWhoseEndIsNotStoredShowsFailedWithTheStoresError) {
+  db::Store store{":memory:"};
+  RigProfile profile = load_profile("default");
+  SafetySignals safety;
+  DaemonRunner::Options o;
+  o.profile = profile;
+  o.loop = LoopConfig{profile.period_s, false, 80, -1, false};
+  o.software_version = "test";
+  DaemonRunner runner{o, safety};
+  FillingRunner filling;
+  filling.store = &store;
+  Scheduler scheduler{store, filling, nullptr};
+  TokenStore auth{store};
+  LabService lab{store, scheduler, runner, auth, "test", [](const std::string&) {}};
+
+  const auto id = scheduler.submit("step", "{}", "alice");
+  ASSERT_TRUE(scheduler.run_next());
+  ASSERT_EQ(store.experiment(id).status, db::ExperimentStatus::running);
+  const auto shown = lab.get(id);
+  EXPECT_EQ(shown.at("status").as_string(), "failed");
+  const std::string message(shown.at("message").as_string());
+  EXPECT_NE(message.find("not stored"), std::string::npos) << message;
+  EXPECT_NE(message.find("full"), std::string::npos) << message;
+  EXPECT_NE(message.find("It ended completed"), std::string::npos) << message;
+  EXPECT_FALSE(shown.at("verdict").at("passed").as_bool());
+  const auto listed = lab.list({}).at("items").as_array();
+  ASSERT_EQ(listed.size(), 1u);
+  EXPECT_EQ(listed[0].at("status").as_string(), "failed");
+
+  store.set_writer_pragma("max_page_count", 1 << 30);
+  EXPECT_EQ(scheduler.store_unstored_ends(), 0u);
+  EXPECT_EQ(lab.get(id).at("status").as_string(), "completed");
+}
+
 const boost::json::value& step_plan() {
   static const boost::json::value plan = boost::json::parse(
       R"({"type": "step", "name": "cap", "controller": {"type": "ttc_mnc"},
