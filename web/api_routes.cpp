@@ -262,7 +262,7 @@ void add_api_routes(Router& router, LabApi& lab) {
 
   router.add(
       verb::post, "/api/v1/estop", Role::viewer,
-      [&](const Request& r) { return ok(lab.estop(r.caller)); }, {}, Lane::urgent);
+      [&](const Request& r) { return ok(lab.estop(r.caller)); }, {}, Lane::estop);
   router.add(verb::post, "/api/v1/reset", Role::admin,
              [&](const Request& r) { return ok(lab.reset(r.caller)); });
 

@@ -316,6 +316,7 @@ void HttpSession<Stream>::dispatch(unsigned version, bool keep_alive, bool head)
   path_ = request_.path;  // request_ goes to the handler
   const Lane lane = ctx_.router.lane_of(request_.method, request_.path);
   boost::asio::any_io_executor where = ctx_.work;
+  if (lane == Lane::estop) where = ctx_.estop;
   if (lane == Lane::urgent) where = ctx_.urgent;
   if (lane == Lane::analysis) {
     if (ctx_.analysis_in_flight->fetch_add(1) >= ctx_.options.analysis_concurrency) {

@@ -60,7 +60,8 @@ using Handler = std::function<Response(const Request&)>;
 /// Where a route's handler runs (web/server.hpp). The I/O threads only read, screen and route.
 enum class Lane {
   work,      ///< the general worker threads (everything not named below)
-  urgent,    ///< e-stop, abort, health: a thread of their own that nothing else occupies
+  estop,     ///< the e-stop alone: a thread that nothing else occupies, not even health or abort
+  urgent,    ///< abort and health: a thread of their own, apart from the work threads
   analysis,  ///< the bounded analysis pool: 503 with Retry-After when every slot is taken
 };
 

@@ -269,14 +269,17 @@ struct HttpServer::Impl {
       : connections(o.max_connections, o.max_connections_per_client),
         auth_throttle({o.auth_failures_allowed, o.auth_failure_window, o.auth_block_initial,
                        o.auth_block_max}),
-        ctx{std::move(o), r, a, b, connections, auth_throttle, {}, {}, {}, {}, &analysis_in_flight},
+        ctx{std::move(o), r,  a,  b,  connections, auth_throttle,
+            {},           {}, {}, {}, {},          &analysis_in_flight},
         io("I/O", "http-io", ctx.options.threads, Priority::raised),
         work("work", "http-work", ctx.options.work_threads, Priority::normal),
+        estop("e-stop", "http-estop", 1, Priority::raised),
         urgent("urgent", "http-urgent", ctx.options.urgent_threads, Priority::raised),
         analysis("analysis", "http-analysis",
                  static_cast<int>(std::max<std::size_t>(1, ctx.options.analysis_concurrency)),
                  Priority::idle) {
     ctx.work = work.context().get_executor();
+    ctx.estop = estop.context().get_executor();
     ctx.urgent = urgent.context().get_executor();
     ctx.analysis = analysis.context().get_executor();
   }
@@ -286,6 +289,7 @@ struct HttpServer::Impl {
   ServerContext ctx;
   ThreadGroup io;
   ThreadGroup work;
+  ThreadGroup estop;
   ThreadGroup urgent;
   ThreadGroup analysis;
   std::optional<asio::ssl::context> tls;
@@ -337,6 +341,7 @@ void HttpServer::start() {
   }
   bound_port_ = impl_->listener->port();
   impl_->listener->run();
+  impl_->estop.start();
   impl_->urgent.start();
   impl_->work.start();
   impl_->analysis.start();
@@ -350,6 +355,7 @@ void HttpServer::stop() {
   impl_->analysis.stop();
   impl_->work.stop();
   impl_->urgent.stop();
+  impl_->estop.stop();
 }
 
 }  // namespace jointrig::web

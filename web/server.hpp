@@ -12,14 +12,14 @@
 // headers (CSP, X-Frame-Options, nosniff, Referrer-Policy). No exception of a handler ends the
 // process: it becomes a 500 with the JSON error body.
 //
-// Handlers never run on the I/O threads: each route names its lane (web/router.hpp). E-stop,
-// abort and health have a thread of their own, analysis a bounded pool that answers 503 with
-// Retry-After when full, everything else the work threads. So no request a caller can send
+// Handlers never run on the I/O threads: each route names its lane (web/router.hpp). The e-stop
+// has a thread of its own, abort and health another, analysis a bounded pool that answers 503
+// with Retry-After when full, everything else the work threads. So no request a caller can send
 // (eight parallel 5000-point analyses, a large download) delays an e-stop. The CPU is shared the
-// same way: the analysis threads run SCHED_IDLE (nice 19 where that is refused), the urgent and
-// I/O threads at nice -10 where permitted (CAP_SYS_NICE or RLIMIT_NICE, else nice 0 with a
-// warning), the work threads at nice 0. Threads are named http-io, http-work, http-urgent and
-// http-analysis.
+// same way: the analysis threads run SCHED_IDLE (nice 19 where that is refused), the e-stop, urgent
+// and I/O threads at nice -10 where permitted (CAP_SYS_NICE or RLIMIT_NICE, else nice 0 with a
+// warning), the work threads at nice 0. Threads are named http-io, http-work, http-estop,
+// http-urgent and http-analysis.
 
 #include <boost/asio/io_context.hpp>
 #include <chrono>
@@ -58,7 +58,8 @@ struct ServerOptions {
   int threads = 2;  ///< I/O threads: they read, screen and route, and run no handler
   /// Threads that run the handlers of Lane::work (listing, experiments, samples, tokens, ...).
   int work_threads = 2;
-  /// Threads of Lane::urgent (e-stop, abort, health): never occupied by anything else.
+  /// Threads of Lane::urgent (abort, health). The e-stop (Lane::estop) has one more of its own,
+  /// so that a flood of health requests or an abort on a slow store cannot delay it.
   int urgent_threads = 1;
   /// Analysis requests computed at once (the pool's threads, SCHED_IDLE); one more
   /// is refused with 503 and Retry-After.

@@ -22,7 +22,7 @@ struct ServerContext {
   AuthThrottle& auth_throttle;
   boost::asio::ip::address bound;  ///< the address listened on (set by HttpServer::start)
   /// Where the handlers of each lane run (set by HttpServer::start).
-  boost::asio::any_io_executor work, urgent, analysis;
+  boost::asio::any_io_executor work, estop, urgent, analysis;
   std::atomic<std::size_t>* analysis_in_flight = nullptr;  ///< analyses taken, <= concurrency
   /// The TLS context when http.tls_cert is set (every connection is then TLS), else null.
   boost::asio::ssl::context* tls = nullptr;

@@ -683,6 +683,14 @@ class LaneServerTest : public ServerTest {
           estops_.fetch_add(1);
           return Response::json(R"({"estop":true})");
         },
+        {}, Lane::estop);
+    // A health or abort that takes long (a slow store) holds the urgent thread.
+    router_.add(
+        http::verb::get, "/api/v1/slow-health", Role::viewer,
+        [this](const Request&) {
+          gate_.wait();
+          return Response::json("{}");
+        },
         {}, Lane::urgent);
   }
   void TearDown() override {
@@ -751,6 +759,19 @@ TEST_F(LaneServerTest, EstopIsAnsweredWhileAnalysisAndWorkThreadsAreSaturated) {
   EXPECT_EQ(get("/api/v1/health").status, 200u);
 }
 
+// Health and abort share the urgent thread; the e-stop does not wait for them (before, all three
+// were one lane, and eight parallel health requests queued ahead of an e-stop).
+TEST_F(LaneServerTest, EstopIsAnsweredWhileTheUrgentThreadIsHeld) {
+  for (int i = 0; i < 4; ++i) start("GET", "/api/v1/slow-health");
+  ASSERT_TRUE(gate_.wait_for_waiting(1));  // the one urgent thread is held, three wait behind
+  auto answer = std::async(std::launch::async, [this] { return estop(); });
+  const bool answered = answer.wait_for(std::chrono::seconds(5)) == std::future_status::ready;
+  gate_.open();
+  ASSERT_TRUE(answered) << "the e-stop waited for the urgent lane's health requests";
+  EXPECT_EQ(answer.get().status, 200u);
+  EXPECT_EQ(estops_.load(), 1);
+}
+
 // The thread ids of this process whose name (/proc/self/task/<tid>/comm) is `name`.
 std::vector<pid_t> threads_named(const std::string& name) {
   std::vector<pid_t> out;
@@ -789,6 +810,8 @@ bool may_raise_priority() {
 TEST_F(LaneServerTest, AnalysisThreadsAreIdlePriorityAndTheUrgentThreadIsAboveTheWork) {
   const auto analysis = wait_for_threads("http-analysis", 2);
   const auto urgent = wait_for_threads("http-urgent", 1);
+  const auto estop = wait_for_threads("http-estop", 1);
+  ASSERT_EQ(estop.size(), 1u);
   const auto work = wait_for_threads("http-work", 2);
   const auto io = wait_for_threads("http-io", 2);
   ASSERT_EQ(analysis.size(), 2u);
@@ -805,7 +828,7 @@ TEST_F(LaneServerTest, AnalysisThreadsAreIdlePriorityAndTheUrgentThreadIsAboveTh
   const int base = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)));
   EXPECT_EQ(::sched_getscheduler(work[0]), SCHED_OTHER);
   EXPECT_EQ(::getpriority(PRIO_PROCESS, static_cast<id_t>(work[0])), base);
-  for (const pid_t tid : {urgent[0], io[0], io[1]}) {
+  for (const pid_t tid : {estop[0], urgent[0], io[0], io[1]}) {
     const int nice = ::getpriority(PRIO_PROCESS, static_cast<id_t>(tid));
     if (may_raise_priority()) {
       EXPECT_EQ(nice, -10) << "thread " << tid;
