@@ -539,7 +539,8 @@ TEST(Scheduler, ARunsEndThatTheStoreRefusedIsKeptAndStoredOnceThereIsRoom) {
   runner.on_run = [&](const db::ExperimentRecord&, const RunContext&) {
     ExperimentOutcome o;
     // 64 kB of metrics need new pages; the disk is full for them.
-    o.metrics_json = R"({"metrics": {"pad": ")" + std::string(64 * 1024, 'x') + R"("}})";
+    o.metrics_json =
+        R"({"metrics": {"pad": ")" + std::string(std::size_t{64} * 1024, 'x') + R"("}})";
     o.timing = db::TimingRecord{};
     o.timing->ticks = 8000;
     store.set_writer_pragma("max_page_count", store.page_count());

@@ -134,7 +134,8 @@ struct FillingRunner : ExperimentRunner {
   }
   ExperimentOutcome run(const db::ExperimentRecord&, const RunContext&) override {
     ExperimentOutcome o;
-    o.metrics_json = R"({"metrics": {"pad": ")" + std::string(64 * 1024, 'x') + R"("}})";
+    o.metrics_json =
+        R"({"metrics": {"pad": ")" + std::string(std::size_t{64} * 1024, 'x') + R"("}})";
     store->set_writer_pragma("max_page_count", store->page_count());
     return o;
   }
