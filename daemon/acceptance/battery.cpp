@@ -200,8 +200,7 @@ BatteryResult run_battery(const BatteryInput& in, const ReportSink& sink) {
               "the test gave it in '" + it->unit + "', the recipe's unit is '" + ml.unit + "'";
         }
       }
-      mr.result =
-          evaluate(ml.name, ml.unit, ml.limits, unit_problem.empty() ? value : std::nullopt);
+      mr.result = evaluate(ml.name, ml.limits, unit_problem.empty() ? value : std::nullopt);
       mr.result.value = value;
       if (!unit_problem.empty()) mr.result.reason = unit_problem;
       if (mr.result.status == ExpectStatus::fail) {

@@ -38,27 +38,39 @@ std::string_view to_string(ExpectStatus s) {
 }
 
 std::string metric_unit(std::string_view metric) {
-  // Longest suffixes first: "_rad_s2" before "_rad_s" before "_s".
-  static constexpr std::array<std::pair<std::string_view, std::string_view>, 14> kSuffixes{{
+  // A unit's suffix may hold several parts ("_Nm_A", "_Nms_rad", "_rad_s2"): the longest suffix
+  // that the name ends with wins, so "kt_Nm_A" is in "N m/A", not in "A", whatever the order here.
+  static constexpr std::array<std::pair<std::string_view, std::string_view>, 19> kSuffixes{{
       {"_kgm2_inv", "1/(kg m^2)"},
+      {"_Nms_rad", "N m s/rad"},
       {"_Nm_rad", "N m/rad"},
       {"_rad_s2", "rad/s^2"},
       {"_rad_s", "rad/s"},
+      {"_Nm_A", "N m/A"},
       {"_1_s", "1/s"},
       {"_Nms", "N m s"},
       {"_kgm2", "kg m^2"},
       {"_pct", "%"},
       {"_rad", "rad"},
+      {"_deg", "deg"},
       {"_db", "dB"},
+      {"_dB", "dB"},
       {"_hz", "Hz"},
+      {"_Hz", "Hz"},
       {"_Nm", "N m"},
       {"_A", "A"},
       {"_s", "s"},
   }};
+  std::string_view best_suffix;
+  std::string_view best_unit;
   for (const auto& [suffix, unit] : kSuffixes) {
-    if (metric.size() > suffix.size() && metric.ends_with(suffix)) return std::string(unit);
+    if (metric.size() > suffix.size() && metric.ends_with(suffix) &&
+        suffix.size() > best_suffix.size()) {
+      best_suffix = suffix;
+      best_unit = unit;
+    }
   }
-  return "";
+  return std::string(best_unit);
 }
 
 void check_limits(const ExpectLimits& l, const std::string& field) {
@@ -104,14 +116,9 @@ ExpectLimits limits_from_json(const json::object& o, const std::string& field) {
 
 ExpectResult evaluate(const std::string& metric, const ExpectLimits& limits,
                       std::optional<double> value) {
-  return evaluate(metric, metric_unit(metric), limits, value);
-}
-
-ExpectResult evaluate(const std::string& metric, const std::string& unit,
-                      const ExpectLimits& limits, std::optional<double> value) {
   ExpectResult r;
   r.metric = metric;
-  r.unit = unit;
+  r.unit = metric_unit(metric);
   r.limits = limits;
   r.value = value;
   // Appended piece by piece: GCC 12 warns falsely (-Wrestrict) on "[" + std::string&&.

@@ -39,8 +39,10 @@ struct ExpectResult {
 };
 
 /// The SI unit of a metric from its name's suffix: "overshoot_pct" -> "%", "settling_time_s" ->
-/// "s", "peak_torsion_torque_Nm" -> "N m", "growth_rate_1_s" -> "1/s", "gbf_low_db" -> "dB", ...;
-/// "" for a name without a unit suffix (a ratio, a count).
+/// "s", "peak_torsion_torque_Nm" -> "N m", "growth_rate_1_s" -> "1/s", "gbf_low_db" -> "dB",
+/// and the compound suffixes "kt_Nm_A" -> "N m/A", "viscous_Nms_rad" -> "N m s/rad",
+/// "ks_Nm_rad" -> "N m/rad", "jm_kgm2" -> "kg m^2" (the longest suffix the name ends with); ""
+/// for a name without a unit suffix (a ratio, a count).
 std::string metric_unit(std::string_view metric);
 
 /// Checks limits read from field `field` (e.g. "expect.overshoot_pct"); throws FieldError naming
@@ -54,10 +56,6 @@ ExpectLimits limits_from_json(const boost::json::object& o, const std::string& f
 /// Evaluates `value` against checked `limits`.
 ExpectResult evaluate(const std::string& metric, const ExpectLimits& limits,
                       std::optional<double> value);
-/// The same in a stated SI `unit` (an acceptance measurement's, which its name's suffix need not
-/// spell: "kt_Nm_A" is in "N m/A").
-ExpectResult evaluate(const std::string& metric, const std::string& unit,
-                      const ExpectLimits& limits, std::optional<double> value);
 
 /// web/API.md's Expectation; `point` is a ke_sweep point's index (null: none).
 boost::json::object to_json(const ExpectResult& r, std::optional<std::size_t> point);

@@ -237,6 +237,21 @@ TEST(Expectations, PassMarginalAndFailWithTheLimitAndUnit) {
   EXPECT_EQ(metric_unit("gbf_low_db"), "dB");
   EXPECT_EQ(metric_unit("gbf_low_kgm2_inv"), "1/(kg m^2)");
   EXPECT_EQ(metric_unit("restitution"), "");
+  // Compound suffixes: the longest one the name ends with, not its last part.
+  EXPECT_EQ(metric_unit("kt_Nm_A"), "N m/A");
+  EXPECT_EQ(metric_unit("viscous_Nms_rad"), "N m s/rad");
+  EXPECT_EQ(metric_unit("ds_Nms_rad"), "N m s/rad");
+  EXPECT_EQ(metric_unit("jm_kgm2"), "kg m^2");
+  EXPECT_EQ(metric_unit("stiffness_k1_Nm_rad"), "N m/rad");
+  EXPECT_EQ(metric_unit("omega_a_rad_s"), "rad/s");
+  EXPECT_EQ(metric_unit("impulse_Nms"), "N m s");
+  EXPECT_EQ(metric_unit("ke_phase_margin_deg"), "deg");
+  EXPECT_EQ(metric_unit("smallest_gain_margin_dB"), "dB");
+  EXPECT_EQ(metric_unit("current_zero_A"), "A");
+  EXPECT_EQ(metric_unit("_A"), "");  // a suffix alone is no unit
+  EXPECT_EQ(evaluate("kt_Nm_A", ExpectLimits{0.4, 0.6, 0.0}, 0.7).reason.find("N m/A") !=
+                std::string::npos,
+            true);
   // check_limits names the field.
   try {
     check_limits(ExpectLimits{2.0, 1.0, 0.0}, "expect.x");
