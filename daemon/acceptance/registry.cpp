@@ -8,9 +8,10 @@
 namespace jointrig::acceptance {
 
 std::span<const AcceptanceTest* const> all_tests() {
-  static const std::array<const AcceptanceTest*, 6> tests{&self_check_test(),   &kt_test(),
-                                                          &breakaway_test(),    &friction_test(),
-                                                          &torque_twist_test(), &frf_test()};
+  static const std::array<const AcceptanceTest*, 10> tests{
+      &self_check_test(),   &kt_test(),           &breakaway_test(),   &friction_test(),
+      &torque_twist_test(), &frf_test(),          &drivability_test(), &ttc_step_test(),
+      &contact_test(),      &ke_robustness_test()};
   return tests;
 }
 

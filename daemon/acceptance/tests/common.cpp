@@ -1,5 +1,6 @@
 #include "daemon/acceptance/tests/common.hpp"
 
+#include <algorithm>
 #include <boost/json/serialize.hpp>
 #include <cmath>
 #include <limits>
@@ -60,6 +61,13 @@ double setting_or(const TestContext& ctx, const char* key, double fallback) {
   throw TestError(std::string("setting ") + key + ": must be a finite number");
 }
 
+std::string text_setting_or(const TestContext& ctx, const char* key, const std::string& fallback) {
+  const auto* v = ctx.settings.if_contains(key);
+  if (v == nullptr) return fallback;
+  if (v->is_string() && !v->as_string().empty()) return std::string(v->as_string());
+  throw TestError(std::string("setting ") + key + ": must be a non-empty string");
+}
+
 double torque_offset(const TestContext& ctx) {
   return identified_or(ctx, "torque_offset_Nm", 0.0);
 }
@@ -106,6 +114,20 @@ std::vector<double> every(std::span<const double> v, std::size_t n) {
   out.reserve(v.size() / n + 1);
   for (std::size_t i = 0; i < v.size(); i += n) out.push_back(v[i]);
   return out;
+}
+
+PlotSeries time_series(const std::string& name, std::span<const double> v, double period_s,
+                       double from_s, double to_s, std::size_t points) {
+  PlotSeries s{name, {}, {}};
+  const auto k0 = std::min(v.size(), static_cast<std::size_t>(std::max(0.0, from_s / period_s)));
+  const auto k1 = std::min(v.size(), static_cast<std::size_t>(std::max(0.0, to_s / period_s)));
+  const std::size_t step =
+      std::max<std::size_t>(1, (k1 - std::min(k0, k1)) / std::max<std::size_t>(1, points));
+  for (std::size_t k = k0; k < k1; k += step) {
+    s.x.push_back(static_cast<double>(k) * period_s);
+    s.y.push_back(v[k]);
+  }
+  return s;
 }
 
 Measurement measured(const std::string& name, const std::string& unit, double value,

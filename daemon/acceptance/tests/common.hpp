@@ -33,6 +33,9 @@ double identified_or(const TestContext& ctx, const char* key, double fallback);
 /// The recipe's setting for this test (TestContext::settings), or `fallback`. Throws TestError
 /// naming the setting when it is present but not a finite number.
 double setting_or(const TestContext& ctx, const char* key, double fallback);
+/// The same for a text setting (a controller's name). Throws TestError naming the setting when it
+/// is present but not a non-empty string.
+std::string text_setting_or(const TestContext& ctx, const char* key, const std::string& fallback);
 
 /// The torque sensor's zero found by the self-check ("torque_offset_Nm"; 0 before it ran).
 double torque_offset(const TestContext& ctx);
@@ -52,6 +55,11 @@ Line fit_line(std::span<const double> x, std::span<const double> y);
 
 /// Every n-th sample of v (for plots).
 std::vector<double> every(std::span<const double> v, std::size_t n);
+
+/// The (x, y) series of a recording's channel against time over [from_s, to_s), at most about
+/// `points` samples (for plots).
+PlotSeries time_series(const std::string& name, std::span<const double> v, double period_s,
+                       double from_s, double to_s, std::size_t points = 2000);
 
 Measurement measured(const std::string& name, const std::string& unit, double value,
                      std::string detail);

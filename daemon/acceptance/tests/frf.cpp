@@ -41,6 +41,14 @@ class Frf final : public AcceptanceTest {
     const double f_max = setting_or(ctx, "f_max_hz", 200.0);
     const double gate = setting_or(ctx, "min_coherence", 0.9);
     const double amplitude = setting_or(ctx, "amplitude_A", 0.3);
+    // The gear preloaded (README.md): a motor current i_0 = preload / (R_g K_t) under the
+    // excitation, balanced by the disturbance actuator's -preload on the load, so that the teeth
+    // stay on one flank and a gap in the gear is not crossed; 0: no preload. Both are ramped in
+    // over the first ramp_s (before the record's analysed part begins at 0.5 s): a current step
+    // would throw the motor across a gap into the teeth.
+    const double ramp_s = 0.3;
+    const double preload = setting_or(ctx, "preload_Nm", 10.0);
+    const double i0 = preload / (ctx.profile.plant.Rg * torque_constant(ctx));
     // rigs/plans/frf.json's Schroeder multisine for multisine_s (eight of its 1.024 s periods
     // after the start by default), or with multisine_s = 0 a logarithmic sweep over sweep_s:
     // the multisine costs a sine per tone (250) per tick, more than the rest of the battery,
@@ -53,27 +61,36 @@ class Frf final : public AcceptanceTest {
     const double duration = multisine ? multisine_s : start + sweep_s + 0.2;
     json::object excitation =
         multisine ? json::object{{"type", "multisine"}, {"amplitude", amplitude}, {"f_min_hz", 2.0},
-                                 {"f_max_hz", 250.0},   {"period_s", 1.024},      {"start_s", 0.0}}
+                                 {"f_max_hz", 250.0},   {"period_s", 1.024},      {"start_s", 0.0},
+                                 {"offset", 0.0}}
                   : json::object{{"type", "chirp"},      {"amplitude", amplitude},
                                  {"f0_hz", 0.5 * f_min}, {"f1_hz", 1.25 * f_max},
                                  {"start_s", start},     {"duration_s", sweep_s},
                                  {"sweep", "log"}};
+    json::object excitation_preloaded = {
+        {"type", "sum"},
+        {"terms",
+         {std::move(excitation),
+          {{"type", "ramp"}, {"slope_per_s", i0 / ramp_s}, {"duration_s", ramp_s}}}}};
     const char* window = multisine ? "rectangular" : "hann";
-    json::object plan = {{"type", "frf"},
-                         {"name", "acceptance frf: motor current excitation"},
-                         {"controller", {{"type", "none"}}},
-                         {"safety", {{"instability_trip", false}}},
-                         {"duration_s", duration},
-                         {"reference", {{"type", "constant"}, {"value", 0.0}}},
-                         {"excitation", std::move(excitation)},
-                         {"metrics",
-                          {{"input", "current"},
-                           {"start_s", start},
-                           {"f_min_hz", f_min},
-                           {"f_max_hz", f_max},
-                           {"segment", 8192},
-                           {"window", window},
-                           {"min_coherence", 0.8}}}};
+    json::object plan = {
+        {"type", "frf"},
+        {"name", "acceptance frf: motor current excitation"},
+        {"controller", {{"type", "none"}}},
+        {"safety", {{"instability_trip", false}}},
+        {"duration_s", duration},
+        {"reference", {{"type", "constant"}, {"value", 0.0}}},
+        {"excitation", std::move(excitation_preloaded)},
+        {"disturbance",
+         {{"type", "ramp"}, {"slope_per_s", -preload / ramp_s}, {"duration_s", ramp_s}}},
+        {"metrics",
+         {{"input", "current"},
+          {"start_s", start},
+          {"f_min_hz", f_min},
+          {"f_max_hz", f_max},
+          {"segment", 8192},
+          {"window", window},
+          {"min_coherence", 0.8}}}};
     free_load(ctx, plan);
     const ExperimentResult r = run_plan(ctx, plan);
     const Recording& rec = r.runs.front().recording;

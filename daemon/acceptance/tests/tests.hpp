@@ -11,5 +11,9 @@ const AcceptanceTest& breakaway_test();
 const AcceptanceTest& friction_test();
 const AcceptanceTest& torque_twist_test();
 const AcceptanceTest& frf_test();
+const AcceptanceTest& drivability_test();
+const AcceptanceTest& ttc_step_test();
+const AcceptanceTest& contact_test();
+const AcceptanceTest& ke_robustness_test();
 
 }  // namespace jointrig::acceptance

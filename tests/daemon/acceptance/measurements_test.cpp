@@ -13,6 +13,7 @@
 #include <string>
 
 #include "daemon/acceptance/acceptance_test.hpp"
+#include "daemon/plan/expectations.hpp"
 #include "rigs/profile/profile.hpp"
 
 namespace jointrig::acceptance {
@@ -50,6 +51,17 @@ const std::map<std::string, Limit>& limits() {
       {"jl_kgm2", {0.1425, 0.1575}},
       {"ks_Nm_rad", {11322.0, 13838.0}},
       {"ds_Nms_rad", {0.5, 4.0}},
+      {"gbf_low_db", {-1.0, 1.0}},
+      {"gbf_peak_db", {-100.0, 6.0}},
+      {"step_rise_time_s", {0.006, 0.02}},
+      {"step_overshoot_pct", {-100.0, 5.0}},
+      {"step_settling_time_s", {0.0, 0.05}},
+      {"step_error_pct", {-1.0, 1.0}},
+      {"contact_bounces", {0.0, 0.0}},
+      {"peak_contact_torque_Nm", {0.0, 6.0}},
+      {"ke_gain_margin_db", {10.0, 1000.0}},
+      {"ke_phase_margin_deg", {10.0, 180.0}},
+      {"ke_max_abs_z", {0.0, 1.0}},
   };
   return l;
 }
@@ -116,6 +128,8 @@ TEST(AcceptanceMeasurements, EveryTestPromisesWhatItMeasuresWithUnits) {
     for (const auto& m : t->measurements()) {
       EXPECT_TRUE(names.insert(m.name).second) << "duplicate " << m.name;
       EXPECT_TRUE(limits().contains(m.name)) << m.name << " has no proposed limit";
+      // The battery evaluates a measurement in the unit its name spells (metric_unit()).
+      EXPECT_EQ(metric_unit(m.name), m.unit) << m.name;
     }
   }
   EXPECT_EQ(names.size(), limits().size());
@@ -153,6 +167,7 @@ class AcceptanceDefect : public ::testing::TestWithParam<Seeded> {};
 
 TEST_P(AcceptanceDefect, FailsOnTheRightMeasurementsAndNoOther) {
   const BatteryRun r = run_all(profile_with(GetParam().seed));
+  std::printf("%s", describe(r).c_str());
   EXPECT_TRUE(r.errors.empty()) << describe(r);
   EXPECT_EQ(failing(r), GetParam().fails) << describe(r);
 }
@@ -167,14 +182,13 @@ INSTANTIATE_TEST_SUITE_P(
                              [](SimConfig::Defects& d) { d.stiffness_scale = 0.8; },
                              {"stiffness_k1_Nm_rad", "stiffness_k2_Nm_rad", "stiffness_k3_Nm_rad",
                               "ks_Nm_rad", "omega_a_rad_s", "omega_r_rad_s"}},
-                      // The FRF of a joint with a gap is not linear: its coherence gate fails and
-                      // nothing is identified (README.md, "Cross-effects").
+                      // The FRF, the drivability and the step preload the gear, so that only
+                      // the torque-twist sees the gap (README.md, "Cross-effects").
                       Seeded{"backlash_0_2deg",
                              [](SimConfig::Defects& d) {
                                d.backlash_rad = 0.2 * std::numbers::pi / 180.0;
                              },
-                             {"lost_motion_rad", "frf_coherence", "omega_a_rad_s", "omega_r_rad_s",
-                              "jm_kgm2", "jl_kgm2", "ks_Nm_rad", "ds_Nms_rad"}},
+                             {"lost_motion_rad"}},
                       Seeded{"torque_offset_0_5Nm",
                              [](SimConfig::Defects& d) { d.torque_offset_Nm = 0.5; },
                              {"torque_zero_Nm"}},
