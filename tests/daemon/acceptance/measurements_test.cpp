@@ -5,15 +5,21 @@
 // every other one within them.
 #include <gtest/gtest.h>
 
+#include <boost/json.hpp>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <numbers>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "daemon/acceptance/acceptance_test.hpp"
+#include "daemon/acceptance/identified_model.hpp"
+#include "daemon/engine/experiment_run.hpp"
 #include "daemon/plan/expectations.hpp"
+#include "daemon/plan/plan.hpp"
 #include "rigs/profile/profile.hpp"
 
 namespace jointrig::acceptance {
@@ -155,6 +161,51 @@ TEST(AcceptanceMeasurements, TheNominalJointPassesAndItsModelIsThePlants) {
   // D_s, the damping of a 2 % damped zero, is biased low by the motor's friction (README.md).
   EXPECT_NEAR(id("Ds_Nms_rad"), plant.Ds_Nms_rad, 0.4 * plant.Ds_Nms_rad);
   EXPECT_NEAR(id("torque_offset_Nm"), 0.0, 0.005);
+}
+
+// Issue 14: "The same plan run on the identified twin and on the original gives step metrics
+// within 2 %". rigs/plans/step.json on the default profile and on the identified model the
+// battery writes (identified_profile_toml()), both with the sensor noise off: with it, the
+// overshoot (0.23 %, 9 mN m of a 4 N m step) is the 10 mN m RMS noise's, and a 0.1 % change of
+// the Coulomb friction alone moves it by 7 % (README.md). Rise, settling, the peak torque and the
+// final value are compared within 2 % (and at least the one sample the times are quantised to);
+// the overshoot, 0.08 % of the step without noise, within 0.05 % of the step, absolute.
+TEST(AcceptanceMeasurements, TheIdentifiedTwinGivesTheOriginalsStepMetrics) {
+  const RigProfile original = load_profile("default");
+  const BatteryRun r = run_all(original);
+  ASSERT_TRUE(r.errors.empty()) << describe(r);
+  const RigProfile twin = parse_profile(
+      identified_profile_toml(profile_text("default"), original, r.identified, "twin", "test"),
+      "twin");
+  std::ifstream in(std::string(JOINTRIG_SOURCE_DIR_PATH) + "/rigs/plans/step.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  boost::json::object plan = boost::json::parse(text.str()).as_object();
+  plan["rig"].as_object()["sensors"] = {
+      {"torque_noise_Nm", 0.0}, {"accelerometer_noise_rad_s2", 0.0}, {"current_noise_A", 0.0}};
+  auto step = [&](const RigProfile& p) {
+    const auto parsed = for_profile(parse_plan(boost::json::serialize(plan)), p);
+    check_plan(*parsed, p);
+    const ExperimentResult e = run_experiment(*parsed, p);
+    EXPECT_FALSE(e.failed);
+    return e.metrics;
+  };
+  const auto a = step(original);
+  const auto b = step(twin);
+  const double sample = original.period_s;
+  for (const char* k :
+       {"rise_time_s", "settling_time_s", "peak_torsion_torque_Nm", "final_value"}) {
+    const double x = a.at(k).to_number<double>();
+    const double y = b.at(k).to_number<double>();
+    const double tol =
+        std::max(0.02 * std::abs(x), std::string_view(k).ends_with("_s") ? sample : 0.0);
+    std::printf("  %-24s original %.6g twin %.6g (%+.2f %%)\n", k, x, y, 100.0 * (y - x) / x);
+    EXPECT_NEAR(y, x, tol) << k;
+  }
+  const double oa = a.at("overshoot_pct").to_number<double>();
+  const double ob = b.at("overshoot_pct").to_number<double>();
+  std::printf("  overshoot_pct            original %.4g twin %.4g\n", oa, ob);
+  EXPECT_NEAR(ob, oa, 0.05);
 }
 
 struct Seeded {
