@@ -5,14 +5,21 @@
 // every other one within them.
 #include <gtest/gtest.h>
 
+#include <boost/json.hpp>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <numbers>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include "daemon/acceptance/acceptance_test.hpp"
+#include "daemon/acceptance/identified_model.hpp"
+#include "daemon/engine/experiment_run.hpp"
+#include "daemon/plan/expectations.hpp"
+#include "daemon/plan/plan.hpp"
 #include "rigs/profile/profile.hpp"
 
 namespace jointrig::acceptance {
@@ -50,6 +57,17 @@ const std::map<std::string, Limit>& limits() {
       {"jl_kgm2", {0.1425, 0.1575}},
       {"ks_Nm_rad", {11322.0, 13838.0}},
       {"ds_Nms_rad", {0.5, 4.0}},
+      {"gbf_low_db", {-1.0, 1.0}},
+      {"gbf_peak_db", {-100.0, 6.0}},
+      {"step_rise_time_s", {0.006, 0.02}},
+      {"step_overshoot_pct", {-100.0, 5.0}},
+      {"step_settling_time_s", {0.0, 0.05}},
+      {"step_error_pct", {-1.0, 1.0}},
+      {"contact_bounces", {0.0, 0.0}},
+      {"peak_contact_torque_Nm", {0.0, 6.0}},
+      {"ke_gain_margin_db", {10.0, 1000.0}},
+      {"ke_phase_margin_deg", {10.0, 180.0}},
+      {"ke_max_abs_z", {0.0, 1.0}},
   };
   return l;
 }
@@ -116,6 +134,8 @@ TEST(AcceptanceMeasurements, EveryTestPromisesWhatItMeasuresWithUnits) {
     for (const auto& m : t->measurements()) {
       EXPECT_TRUE(names.insert(m.name).second) << "duplicate " << m.name;
       EXPECT_TRUE(limits().contains(m.name)) << m.name << " has no proposed limit";
+      // The battery evaluates a measurement in the unit its name spells (metric_unit()).
+      EXPECT_EQ(metric_unit(m.name), m.unit) << m.name;
     }
   }
   EXPECT_EQ(names.size(), limits().size());
@@ -143,6 +163,51 @@ TEST(AcceptanceMeasurements, TheNominalJointPassesAndItsModelIsThePlants) {
   EXPECT_NEAR(id("torque_offset_Nm"), 0.0, 0.005);
 }
 
+// Issue 14: "The same plan run on the identified twin and on the original gives step metrics
+// within 2 %". rigs/plans/step.json on the default profile and on the identified model the
+// battery writes (identified_profile_toml()), both with the sensor noise off: with it, the
+// overshoot (0.23 %, 9 mN m of a 4 N m step) is the 10 mN m RMS noise's, and a 0.1 % change of
+// the Coulomb friction alone moves it by 7 % (README.md). Rise, settling, the peak torque and the
+// final value are compared within 2 % (and at least the one sample the times are quantised to);
+// the overshoot, 0.08 % of the step without noise, within 0.05 % of the step, absolute.
+TEST(AcceptanceMeasurements, TheIdentifiedTwinGivesTheOriginalsStepMetrics) {
+  const RigProfile original = load_profile("default");
+  const BatteryRun r = run_all(original);
+  ASSERT_TRUE(r.errors.empty()) << describe(r);
+  const RigProfile twin = parse_profile(
+      identified_profile_toml(profile_text("default"), original, r.identified, "twin", "test"),
+      "twin");
+  std::ifstream in(std::string(JOINTRIG_SOURCE_DIR_PATH) + "/rigs/plans/step.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  boost::json::object plan = boost::json::parse(text.str()).as_object();
+  plan["rig"].as_object()["sensors"] = {
+      {"torque_noise_Nm", 0.0}, {"accelerometer_noise_rad_s2", 0.0}, {"current_noise_A", 0.0}};
+  auto step = [&](const RigProfile& p) {
+    const auto parsed = for_profile(parse_plan(boost::json::serialize(plan)), p);
+    check_plan(*parsed, p);
+    const ExperimentResult e = run_experiment(*parsed, p);
+    EXPECT_FALSE(e.failed);
+    return e.metrics;
+  };
+  const auto a = step(original);
+  const auto b = step(twin);
+  const double sample = original.period_s;
+  for (const char* k :
+       {"rise_time_s", "settling_time_s", "peak_torsion_torque_Nm", "final_value"}) {
+    const double x = a.at(k).to_number<double>();
+    const double y = b.at(k).to_number<double>();
+    const double tol =
+        std::max(0.02 * std::abs(x), std::string_view(k).ends_with("_s") ? sample : 0.0);
+    std::printf("  %-24s original %.6g twin %.6g (%+.2f %%)\n", k, x, y, 100.0 * (y - x) / x);
+    EXPECT_NEAR(y, x, tol) << k;
+  }
+  const double oa = a.at("overshoot_pct").to_number<double>();
+  const double ob = b.at("overshoot_pct").to_number<double>();
+  std::printf("  overshoot_pct            original %.4g twin %.4g\n", oa, ob);
+  EXPECT_NEAR(ob, oa, 0.05);
+}
+
 struct Seeded {
   const char* name;
   void (*seed)(SimConfig::Defects&);
@@ -153,6 +218,7 @@ class AcceptanceDefect : public ::testing::TestWithParam<Seeded> {};
 
 TEST_P(AcceptanceDefect, FailsOnTheRightMeasurementsAndNoOther) {
   const BatteryRun r = run_all(profile_with(GetParam().seed));
+  std::printf("%s", describe(r).c_str());
   EXPECT_TRUE(r.errors.empty()) << describe(r);
   EXPECT_EQ(failing(r), GetParam().fails) << describe(r);
 }
@@ -167,14 +233,13 @@ INSTANTIATE_TEST_SUITE_P(
                              [](SimConfig::Defects& d) { d.stiffness_scale = 0.8; },
                              {"stiffness_k1_Nm_rad", "stiffness_k2_Nm_rad", "stiffness_k3_Nm_rad",
                               "ks_Nm_rad", "omega_a_rad_s", "omega_r_rad_s"}},
-                      // The FRF of a joint with a gap is not linear: its coherence gate fails and
-                      // nothing is identified (README.md, "Cross-effects").
+                      // The FRF, the drivability and the step preload the gear, so that only
+                      // the torque-twist sees the gap (README.md, "Cross-effects").
                       Seeded{"backlash_0_2deg",
                              [](SimConfig::Defects& d) {
                                d.backlash_rad = 0.2 * std::numbers::pi / 180.0;
                              },
-                             {"lost_motion_rad", "frf_coherence", "omega_a_rad_s", "omega_r_rad_s",
-                              "jm_kgm2", "jl_kgm2", "ks_Nm_rad", "ds_Nms_rad"}},
+                             {"lost_motion_rad"}},
                       Seeded{"torque_offset_0_5Nm",
                              [](SimConfig::Defects& d) { d.torque_offset_Nm = 0.5; },
                              {"torque_zero_Nm"}},
