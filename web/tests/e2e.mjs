@@ -353,6 +353,223 @@ async function resultPages(page, pageErrors) {
   });
 }
 
+// The acceptance page (issue 14) on the examples daemon (fast mode, so that a battery of ~41 s
+// simulated takes about a second) or the mock: joints and calibrations made through the page's
+// forms (client and daemon field errors), a past-due calibration refused, an acceptance queued
+// and watched as its rows appear, the battery verdict, the certificate opened with the token,
+// the history against golden units, and a viewer who sees it all without the forms.
+async function acceptancePages(page, base, tok) {
+  if (!base) { await check('acceptance page', async () => 'skip'); return; }
+  const api = async (method, path, body, t = tok) => {
+    const r = await fetch(`${base}/api/v1${path}`, { method, headers: { ...(t ? { Authorization: `Bearer ${t}` } : {}), ...(body ? { 'Content-Type': 'application/json' } : {}) }, body: body ? JSON.stringify(body) : undefined });
+    const text = await r.text();
+    if (!r.ok) throw new Error(`${method} ${path}: ${r.status} ${text.slice(0, 200)}`);
+    return JSON.parse(text);
+  };
+  const stamp = Date.now().toString(36).toUpperCase();
+  const S = { main: `E2E-${stamp}-A`, past: `E2E-${stamp}-PAST`, g1: `E2E-${stamp}-G1`, g2: `E2E-${stamp}-G2` };
+  const today = new Date().toISOString().slice(0, 10);
+  const nextYear = `${Number(today.slice(0, 4)) + 1}${today.slice(4)}`;
+  const problemsOrShot = async (name) => {
+    const problems = await pageProblems(page);
+    await shot(page, name);
+    if (problems.length) throw new Error(problems.join(' | '));
+  };
+  const fillJoint = async (serial, cal) => {
+    const f = tid('joint-form');
+    await page.fill(`${f} ${tid('joint-form-serial')}`, serial);
+    await page.fill(`${f} ${tid('joint-form-firmware_version')}`, '2.4.1');
+    await page.fill(`${f} ${tid('joint-form-calibration.sensor_serial')}`, `TS-${serial}`);
+    await page.fill(`${f} ${tid('joint-form-calibration.calibrated_on')}`, cal.calibrated_on);
+    await page.fill(`${f} ${tid('joint-form-calibration.due_on')}`, cal.due_on);
+    await page.fill(`${f} ${tid('joint-form-calibration.scale')}`, '1');
+    await page.fill(`${f} ${tid('joint-form-calibration.offset_Nm')}`, '0');
+  };
+  const rowOf = (serial) => tid(`joint-row-${serial}`);
+
+  await check('acceptance: add joints with their first calibration through the page; errors at their fields', async () => {
+    await page.goto(`${base}/#/acceptance`);
+    await page.waitForSelector('main[data-ready="true"]', { timeout: within(15000) });
+    await page.waitForSelector(tid('joint-form'), { timeout: within(10000) });
+    // The page's own check: a due date before the calibration date, at its field.
+    await fillJoint(S.main, { calibrated_on: today, due_on: '2001-01-01' });
+    await page.click(tid('joint-form-submit'));
+    const local = await page.textContent(tid('joint-form-error-calibration.due_on'));
+    if (!/before the calibration date/.test(local)) throw new Error(`the due date's field error reads "${local}"`);
+    await fillJoint(S.main, { calibrated_on: today, due_on: nextYear });
+    await page.click(tid('joint-form-submit'));
+    await page.waitForSelector(rowOf(S.main), { timeout: within(10000) });
+    // The daemon's check: a duplicate serial is 409 naming "serial", shown at that field.
+    await fillJoint(S.main, { calibrated_on: today, due_on: nextYear });
+    await page.click(tid('joint-form-submit'));
+    await page.waitForFunction(() => document.querySelector('[data-testid="joint-form-error-serial"]')?.textContent, null, { timeout: within(10000) });
+    const box = await page.getAttribute(`${tid('joint-form-errors')} ${tid('error')}`, 'data-field');
+    if (box !== 'serial') throw new Error(`the duplicate's error names the field "${box}"`);
+    await shot(page, 'acceptance-field-error');
+    // A joint whose calibration is past due: listed with a loud warning.
+    await fillJoint(S.past, { calibrated_on: '2024-01-02', due_on: '2025-01-02' });
+    await page.click(tid('joint-form-submit'));
+    await page.waitForSelector(`${rowOf(S.past)}[data-calibration="past_due"]`, { timeout: within(10000) });
+    const warning = await page.textContent(tid('calibration-warning'));
+    if (!warning.includes(S.past) || !/PAST DUE/.test(warning)) throw new Error(`the calibration warning reads "${warning}"`);
+    for (const g of [S.g1, S.g2]) {
+      await fillJoint(g, { calibrated_on: today, due_on: nextYear });
+      await page.click(tid('joint-form-submit'));
+      await page.waitForSelector(rowOf(g), { timeout: within(10000) });
+    }
+    await problemsOrShot('acceptance-joints');
+  });
+
+  await check('acceptance: a past-due calibration is refused, and a new calibration version fixes it', async () => {
+    await page.selectOption(`${tid('queue-acceptance')} ${tid('queue-acceptance-serial')}`, S.past);
+    const said = await page.textContent(tid('queue-calibration'));
+    if (!/PAST DUE/.test(said)) throw new Error(`the queue form says "${said}" for a past-due joint`);
+    await page.click(tid('queue-acceptance-submit'));
+    await page.waitForSelector(`${tid('queue-acceptance-errors')} ${tid('error')}`, { timeout: within(10000) });
+    const field = await page.getAttribute(`${tid('queue-acceptance-errors')} ${tid('error')}`, 'data-field');
+    const code = await page.getAttribute(`${tid('queue-acceptance-errors')} ${tid('error')}`, 'data-code');
+    if (field !== 'calibration.due_on') throw new Error(`the refusal names the field "${field}" (code ${code})`);
+    await shot(page, 'acceptance-past-due-refused');
+    const f = tid('calibration-form');
+    await page.selectOption(`${f} ${tid('calibration-form-serial')}`, S.past);
+    await page.fill(`${f} ${tid('calibration-form-sensor_serial')}`, `TS2-${S.past}`);
+    await page.fill(`${f} ${tid('calibration-form-calibrated_on')}`, today);
+    await page.fill(`${f} ${tid('calibration-form-due_on')}`, nextYear);
+    await page.click(tid('calibration-form-submit'));
+    await page.waitForSelector(`${rowOf(S.past)}[data-calibration="ok"]`, { timeout: within(10000) });
+    const cell = await page.textContent(tid(`joint-calibration-${S.past}`));
+    if (!/^v2 · due /.test(cell)) throw new Error(`after a new calibration the joint reads "${cell}"`);
+  }, { needs: ['acceptance: add joints with their first calibration through the page; errors at their fields'] });
+
+  let accId = null;
+  await check('acceptance: queue a battery; its measurements appear live; the battery verdict', async () => {
+    await page.goto(`${base}/#/acceptance`);
+    await page.waitForSelector(tid('queue-acceptance'), { timeout: within(15000) });
+    await page.selectOption(`${tid('queue-acceptance')} ${tid('queue-acceptance-serial')}`, S.main);
+    // What the page shows as it changes, recorded in the page from before the submission.
+    await page.evaluate(() => {
+      window.__acc = [];
+      const mainEl = document.querySelector('main');
+      new MutationObserver(() => {
+        const st = mainEl.dataset.state;
+        if (!st) return;
+        const rows = mainEl.querySelectorAll('[data-testid^="measurement-"]').length;
+        const last = window.__acc.at(-1);
+        if (!last || last.state !== st || last.rows !== rows) window.__acc.push({ t: performance.now(), state: st, rows });
+      }).observe(mainEl, { subtree: true, childList: true, attributes: true });
+    });
+    await page.click(tid('queue-acceptance-submit'));
+    await page.waitForFunction(() => /^#\/acceptance\/\d+$/.test(location.hash), null, { timeout: within(10000) });
+    accId = Number((await page.evaluate(() => location.hash)).split('/').pop());
+    await page.waitForFunction(() => ['finished', 'cancelled', 'interrupted'].includes(document.querySelector('main')?.dataset.state), null, { timeout: within(90000), polling: 100 });
+    await page.waitForSelector(`${tid('battery-verdict')}`, { timeout: within(5000) });
+    const seen = await page.evaluate(() => window.__acc);
+    const finalState = await page.getAttribute('main', 'data-state');
+    if (finalState !== 'finished') throw new Error(`the battery ended ${finalState}: ${await page.textContent(tid('acceptance-verdict'))}`);
+    const server = await api('GET', `/acceptance/${accId}`);
+    const total = server.records.filter((r) => r.record === 'measurement').length;
+    const rows = await page.$$eval('[data-testid^="measurement-"]', (r) => r.length);
+    if (rows !== total || total === 0) throw new Error(`${rows} measurement rows on the page, ${total} in the daemon's report`);
+    // Live: the page showed the battery running with some but not all of its rows.
+    const live = seen.filter((x) => x.state === 'running' && x.rows > 0 && x.rows < total);
+    console.log(`  acceptance #${accId}: ${seen.length} page states; running with rows: ${live.map((x) => x.rows).join(', ') || 'none'}; ${total} measurements`);
+    if (!live.length) throw new Error(`the rows never appeared while the battery ran (page states: ${JSON.stringify(seen).slice(0, 300)})`);
+    const v = await page.getAttribute(tid('battery-verdict'), 'data-verdict');
+    const label = (await page.textContent(tid('battery-verdict'))).trim();
+    if (v !== server.verdict || label !== server.verdict) throw new Error(`the page's battery verdict "${label}" (${v}); the daemon's ${server.verdict}`);
+    // Every row's verdict badge is the report's.
+    const pageRows = await page.$$eval('[data-testid^="measurement-"]', (rs) => rs.map((r) => [r.dataset.testid, r.dataset.verdict]));
+    for (const m of server.records.filter((r) => r.record === 'measurement')) {
+      const row = pageRows.find(([t]) => t === `measurement-${m.test}-${m.name}`);
+      if (!row || row[1] !== m.verdict.toUpperCase()) throw new Error(`${m.test}.${m.name}: the page shows ${row?.[1]}, the report ${m.verdict}`);
+    }
+    const kt = await page.textContent(`${tid('measurement-kt-kt_Nm_A')} ${tid('m-value')}`).catch(() => null);
+    if (kt !== null && !/^[0-9.]+ N·m\/A$/.test(kt)) throw new Error(`K_t reads "${kt}"`);
+    await problemsOrShot('acceptance-run');
+  }, { needs: ['acceptance: add joints with their first calibration through the page; errors at their fields'] });
+
+  await check('acceptance: the certificate opens (with the token) and renders styled, with its plots', async () => {
+    if (!accId) throw new Error('no battery');
+    const [cert] = await Promise.all([context.waitForEvent('page', { timeout: within(10000) }), page.click(tid('open-certificate'))]);
+    await cert.waitForFunction(() => document.querySelector('#verdict') && document.adoptedStyleSheets.length + document.styleSheets.length > 0, null, { timeout: within(15000) });
+    await cert.waitForFunction(() => getComputedStyle(document.body).maxWidth === '980px' || document.title.startsWith('Certificate'), null, { timeout: within(5000) });
+    const info = await cert.evaluate(() => ({
+      verdict: document.querySelector('#verdict')?.textContent.trim() ?? null,
+      styled: getComputedStyle(document.body).maxWidth,
+      plots: [...document.querySelectorAll('[id^="plot-"]')].map((f) => ({ id: f.id, w: f.querySelector('svg')?.getBoundingClientRect().width ?? 0, lines: f.querySelectorAll('polyline').length })),
+      text: document.body.innerText.slice(0, 2000),
+    }));
+    await cert.screenshot({ path: join(ARTIFACTS, `${String(++shotN).padStart(2, '0')}-acceptance-certificate.png`), fullPage: true }).catch(() => {});
+    await cert.close();
+    const server = await api('GET', `/acceptance/${accId}`);
+    if (!info.text.includes(server.serial)) throw new Error(`the certificate does not name ${server.serial}`);
+    if (info.verdict !== server.verdict) throw new Error(`the certificate's verdict ${info.verdict}, the daemon's ${server.verdict}`);
+    if (info.styled !== '980px') throw new Error(`the certificate's CSS is not applied (body max-width ${info.styled})`);
+    const empty = info.plots.filter((p) => !(p.w > 300 && p.lines > 0));
+    if (!info.plots.length || empty.length) throw new Error(`certificate plots: ${JSON.stringify(info.plots)}`);
+  }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
+
+  await check('acceptance: the history of a serial, against golden units', async () => {
+    // Two golden units with a battery each (queued through the API; the page queued the first).
+    const ids = [];
+    for (const g of [S.g1, S.g2]) ids.push((await api('POST', '/acceptance', { serial: g, recipe: (await api('GET', '/recipes')).recipes[0].name })).id);
+    for (const i of ids) {
+      for (let n = 0; n < 600; n++) {
+        const a = await api('GET', `/acceptance/${i}`);
+        if (['finished', 'cancelled', 'interrupted'].includes(a.state)) { if (a.state !== 'finished') throw new Error(`golden battery #${i} ended ${a.state}`); break; }
+        if (n === 599) throw new Error(`golden battery #${i} did not finish`);
+        await new Promise((r) => setTimeout(r, 100));
+      }
+    }
+    await page.goto(`${base}/#/acceptance/${accId}`);
+    await page.click(tid('history-link'));
+    await page.waitForSelector(`${tid(`history-row-${accId}`)}`, { timeout: within(10000) });
+    const hv = await page.getAttribute(tid(`history-verdict-${accId}`), 'data-state');
+    const server = await api('GET', `/acceptance/${accId}`);
+    if (hv !== String(server.verdict).toLowerCase()) throw new Error(`history verdict ${hv}, the daemon's ${server.verdict}`);
+    await page.check(tid(`golden-${S.g1}`));
+    await page.check(tid(`golden-${S.g2}`));
+    await page.click(tid('golden-apply'));
+    await page.waitForSelector(tid('golden-serials'), { timeout: within(10000) });
+    const golden = await page.$$eval('[data-testid^="golden-"]:not([data-testid="golden-pick"]):not([data-testid="golden-serials"]):not([data-testid="golden-apply"]):not([data-testid="golden-clear"])', (els) => els.filter((e) => e.tagName === 'TD').map((e) => e.textContent));
+    if (!golden.length || !golden.every((g) => /±/.test(g) && /\(n 2\)/.test(g))) throw new Error(`golden cells: ${golden.slice(0, 4).join(' | ')}`);
+    const zs = await page.$$eval('[data-testid^="z-"]', (els) => els.map((e) => e.textContent.trim()));
+    if (!zs.length || !zs.every((z) => /^z ([+−]\d+\.\d\d σ|sd 0)$/.test(z))) throw new Error(`z cells: ${zs.slice(0, 4).join(' | ')}`);
+    await problemsOrShot('acceptance-history-golden');
+  }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
+
+  await check('acceptance: a viewer sees the joints, the battery and the certificate, but no forms', async () => {
+    let viewer = null;
+    if (process.env.BASE_URL || process.env.EXAMPLES_URL) {
+      if (!tok) return 'skip'; // no tokens: everyone is admin
+      viewer = (await api('POST', '/tokens', { name: `e2e-viewer-${stamp}`, role: 'viewer' })).token;
+    } else {
+      viewer = 'viewer-secret'; // the mock's
+    }
+    const p = await context.newPage();
+    try {
+      await p.goto(`${base}/#/signin`);
+      await p.evaluate((t) => localStorage.setItem('jointrig.token', t), viewer);
+      await p.goto(`${base}/#/acceptance`);
+      await p.reload();
+      await p.waitForSelector(rowOf(S.main), { timeout: within(15000) });
+      await p.waitForSelector(tid('viewer-note'), { timeout: within(10000) });
+      for (const t of ['joint-form', 'calibration-form', 'queue-acceptance']) {
+        if (await p.$(tid(t))) throw new Error(`a viewer is shown the ${t}`);
+      }
+      await p.goto(`${base}/#/acceptance/${accId}`);
+      await p.waitForSelector(tid('battery-verdict'), { timeout: within(10000) });
+      if (await p.$(tid('acceptance-abort')) || await p.$(tid('acceptance-cancel'))) throw new Error('a viewer is shown abort or cancel');
+      if (!(await p.$(tid('open-certificate')))) throw new Error('a viewer has no certificate');
+      await shot(p, 'acceptance-viewer');
+    } finally {
+      await p.close();
+      await page.evaluate((t) => localStorage.setItem('jointrig.token', t), tok || '').catch(() => {});
+    }
+    return undefined;
+  }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
+}
+
 // Signed out on a daemon with tokens: the E-STOP is shown and says what it needs.
 async function signedOutEstop() {
   const base = (process.env.BASE_URL || '').replace(/\/+$/, '');
@@ -445,6 +662,15 @@ async function main() {
     pageErrors.push(`console: ${m.text()}`);
   });
 
+  if (process.env.E2E_ONLY === 'acceptance') {  // iterating: the acceptance page's checks only
+    const base = (process.env.EXAMPLES_URL || baseUrl).replace(/\/+$/, '');
+    const tok = process.env.EXAMPLES_URL ? process.env.EXAMPLES_TOKEN || '' : tokenValue;
+    await page.goto(`${base}/#/signin`);
+    if (tok) await page.evaluate((t) => localStorage.setItem('jointrig.token', t), tok);
+    await page.reload();
+    await acceptancePages(page, base, tok);
+    return;
+  }
   if (process.env.E2E_ONLY === 'results') {  // iterating: the examples daemon's checks only
     await resultPages(page, pageErrors);
     await signedOutEstop();
@@ -697,6 +923,9 @@ async function main() {
   }, { needs: ['E-STOP trips the supervisor and shows it'] });
 
   await resultPages(page, pageErrors);
+  if (process.env.EXAMPLES_URL) await acceptancePages(page, process.env.EXAMPLES_URL.replace(/\/+$/, ''), process.env.EXAMPLES_TOKEN || '');
+  else if (mock) await acceptancePages(page, baseUrl, tokenValue);
+  else await check('acceptance page', async () => 'skip');
   await signedOutEstop();
   await staleState(page);
 

@@ -15,6 +15,7 @@ import { dirname, extname, join, normalize, resolve, sep } from 'node:path';
 import { fileURLToPath } from 'node:url';
 
 import { acceptWebSocket } from './mock/websocket.mjs';
+import { acceptanceRoutes } from './mock/acceptance.mjs';
 import { planSchema, CONTROLLERS } from './mock/plan_schema.mjs';
 import { PROFILES, simulate, measuredFrf, metricsOf, design, loopCurve, loopMargins, bodeCurve, logspace, rng } from './mock/physics.mjs';
 import { validate, pathString } from '../static/js/schema.js';
@@ -389,11 +390,15 @@ export function startMock(options = {}) {
     try { return JSON.parse(text); } catch (err) { throw badRequest(`body is not valid JSON: ${err.message}`, 'body'); }
   };
 
+  const acceptance = acceptanceRoutes({ need, badRequest, notFound, conflict, broadcast, nowIso });
+
   async function api(req, url, who) {
     const m = req.method;
     const p = url.pathname.replace(/^\/api\/v1/, '');
     const seg = p.split('/').filter(Boolean);
-    const body = m === 'POST' ? await readBody(req) : '';
+    const body = m === 'POST' || m === 'PATCH' ? await readBody(req) : '';
+    const acc = acceptance(m, seg, url, body, who, jsonBody);
+    if (acc !== undefined) return acc;
 
     if (m === 'GET' && p === '/health') {
       return { status: 'ok', version: VERSION, auth: opts.auth, rig: 'sim', profile: profile.name, supervisor, queue: queueJson() };
@@ -584,6 +589,7 @@ export function startMock(options = {}) {
         const out = await api(req, url, who);
         const [status, body] = Array.isArray(out) ? out : [200, out];
         if (body && typeof body.csv === 'string') return send(res, 200, 'text/csv; charset=utf-8', body.csv);
+        if (body && typeof body.text === 'string' && typeof body.type === 'string') return send(res, status, body.type, body.text);
         return send(res, status, 'application/json', JSON.stringify(body));
       }
       if (req.method !== 'GET' && req.method !== 'HEAD') throw new ApiError(405, 'method_not_allowed', 'static files are read-only');

@@ -13,6 +13,9 @@ import results from './pages/results.js';
 import run from './pages/run.js';
 import analysis from './pages/analysis.js';
 import compare from './pages/compare.js';
+import acceptance from './pages/acceptance.js';
+import acceptanceRun from './pages/acceptance_run.js';
+import jointHistory from './pages/joint_history.js';
 
 const ROUTES = [
   { re: /^\/signin$/, page: signin, nav: null },
@@ -22,6 +25,9 @@ const ROUTES = [
   { re: /^\/results\/(\d+)$/, page: run, nav: 'results' },
   { re: /^\/analysis$/, page: analysis, nav: 'analysis' },
   { re: /^\/compare$/, page: compare, nav: 'results' },
+  { re: /^\/acceptance$/, page: acceptance, nav: 'acceptance' },
+  { re: /^\/acceptance\/(\d+)$/, page: acceptanceRun, nav: 'acceptance' },
+  { re: /^\/acceptance\/joint\/([^/]+)$/, page: jointHistory, nav: 'acceptance' },
 ];
 
 const main = document.getElementById('main');
@@ -184,7 +190,9 @@ function renderWho() {
   const out = document.getElementById('signout');
   if (!state.auth) { who.textContent = 'no tokens configured'; out.hidden = true; return; }
   if (!token.get()) { who.textContent = 'signed out'; out.hidden = true; return; }
-  who.textContent = state.isAdmin === true ? 'signed in (admin)' : state.isAdmin === false ? 'signed in (operator or viewer)' : 'signed in';
+  who.textContent = state.isAdmin === true ? 'signed in (admin)'
+    : state.isAdmin === false ? (state.canOperate === true ? 'signed in (operator)' : state.canOperate === false ? 'signed in (viewer)' : 'signed in (operator or viewer)')
+    : 'signed in';
   out.hidden = false;
 }
 
@@ -273,15 +281,27 @@ async function refreshHealth() {
   }
 }
 
-/** Whether the caller is admin: GET /tokens is admin-only and changes nothing (200 or 403). */
+/** Whether the caller is admin: GET /tokens is admin-only and changes nothing (200 or 403).
+ *  Whether a non-admin may operate: POST /queue/move with an empty body is refused 403 for a
+ *  viewer (the role is checked first) and 400 (no id) for an operator, and moves nothing. */
 async function probeRole() {
-  if (!state.auth) { state.isAdmin = true; bus.emit('role'); return; }
-  if (!token.get()) { state.isAdmin = null; bus.emit('role'); return; }
+  if (!state.auth) { state.isAdmin = true; state.canOperate = true; bus.emit('role'); return; }
+  if (!token.get()) { state.isAdmin = null; state.canOperate = null; bus.emit('role'); return; }
   try {
     await get('/tokens');
     state.isAdmin = true;
   } catch (e) {
     state.isAdmin = e instanceof ApiError && e.status === 403 ? false : null;
+  }
+  if (state.isAdmin) {
+    state.canOperate = true;
+  } else {
+    try {
+      await post('/queue/move', {});
+      state.canOperate = true; // not expected: the empty body is invalid
+    } catch (e) {
+      state.canOperate = e instanceof ApiError && e.status === 403 ? false : e instanceof ApiError && e.status === 400 ? true : null;
+    }
   }
   bus.emit('role');
 }

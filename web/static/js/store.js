@@ -22,6 +22,7 @@ export const state = {
   wsStatus: 'closed',
   auth: true,        // health.auth
   isAdmin: null,     // true / false / null (unknown)
+  canOperate: null,  // operator or admin: true / false (a viewer) / null (unknown)
   progress: null,    // {experiment, point, points, elapsed_s, duration_s, remaining_s} (timing messages)
   lastUpdate: 0,     // Date.now() of the last stream message or successful GET /health
   healthOk: true,    // whether the last GET /health answered
