@@ -44,10 +44,11 @@ target_compile_definitions(jointrig PRIVATE JOINTRIG_VERSION="${PROJECT_VERSION}
 add_executable(jointrigd service/jointrigd_main.cpp)
 target_link_libraries(jointrigd PRIVATE jointrig::service jointrig::cli jointrig::warnings)
 target_compile_definitions(jointrigd PRIVATE JOINTRIG_WEB_DIR="${PROJECT_SOURCE_DIR}/web"
+                                             JOINTRIG_RECIPES_DIR="${PROJECT_SOURCE_DIR}/rigs/recipes"
                                              JOINTRIG_VERSION="${PROJECT_VERSION}+${JOINTRIG_GIT_REVISION}")
 
 # cmake --install: the two programs, and the profiles and example plans (the builtin profiles are
 # also compiled in; these are the files to copy and edit). The dashboard: web/CMakeLists.txt.
 install(TARGETS jointrig jointrigd RUNTIME DESTINATION bin)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/rigs/profiles ${PROJECT_SOURCE_DIR}/rigs/plans
-        DESTINATION share/jointrig)
+                  ${PROJECT_SOURCE_DIR}/rigs/recipes DESTINATION share/jointrig)

@@ -136,4 +136,62 @@ struct TokenRecord {
   bool operator==(const TokenRecord&) const = default;
 };
 
+// --- joints and their acceptances (issue 14) ------------------------------------------------
+
+/// A joint's record as created or changed; the serial is its key and never changes.
+struct JointFields {
+  std::string variant;
+  std::string profile;  ///< the nominal rig profile's name
+  std::string firmware_version;
+};
+
+struct JointRecord {
+  std::string serial;
+  JointFields fields;
+  std::string created_at;
+  std::string created_by;
+};
+
+/// One calibration of a joint's torque sensor. Dates are "YYYY-MM-DD".
+struct CalibrationFields {
+  std::string sensor_serial;
+  std::string calibrated_on;
+  std::string due_on;
+  double scale = 1.0;      ///< sensor gain [1]
+  double offset_Nm = 0.0;  ///< sensor offset [N m]
+};
+
+/// A stored calibration: version 1..n of its joint, never changed once written.
+struct CalibrationRecord {
+  std::string serial;
+  std::int64_t version = 0;
+  CalibrationFields fields;
+  std::string created_at;
+  std::string created_by;
+};
+
+/// What an acceptance is submitted with (its experiment is written in the same transaction).
+struct NewAcceptance {
+  std::string serial;
+  std::int64_t calibration_version = 0;
+  std::string recipe_name;
+  std::string recipe_version;
+  std::string recipe_hash;  ///< SHA-256 of recipe_text
+  std::string recipe_text;  ///< the recipe file's bytes as submitted
+};
+
+/// A stored acceptance with its experiment's state and times.
+struct AcceptanceRecord {
+  std::int64_t id = 0;
+  std::int64_t experiment_id = 0;
+  NewAcceptance submitted;
+  ExperimentStatus status = ExperimentStatus::queued;  ///< its experiment's
+  std::string message;                                 ///< its experiment's
+  std::string submitted_at, started_at, finished_at;   ///< its experiment's
+  std::string verdict;  ///< "pass", "marginal", "fail", "error"; empty until the verdict record
+  std::int64_t n_pass = 0, n_marginal = 0, n_fail = 0;  ///< measurement records by verdict
+  std::int64_t n_error = 0;                             ///< test_error records
+  std::int64_t records = 0;                             ///< report records stored
+};
+
 }  // namespace jointrig::db

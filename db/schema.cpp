@@ -119,8 +119,65 @@ UPDATE runs SET period_s = (SELECT s.period_s FROM samples AS s WHERE s.run_id =
                             ORDER BY s.channel, s.chunk_index LIMIT 1);
 )sql";
 
+// Joint records and their acceptances (issue 14). A joint is known by its serial number. Each
+// calibration of its torque sensor is a version 1..n that is never changed (a new calibration is
+// a new version). Every acceptance is an experiment of type "acceptance" (the queue runs it) that
+// names its joint, the calibration version it used and the recipe (with its text, so that the
+// battery runs exactly what was submitted); each report record is a row, stored as the battery
+// produces it, and the counters and verdict follow the records in the same transaction. A joint
+// with acceptances cannot be deleted (RESTRICT): evidence is not deleted.
+constexpr std::string_view kVersion5 = R"sql(
+CREATE TABLE joints (
+  serial           TEXT PRIMARY KEY,
+  variant          TEXT NOT NULL,
+  profile          TEXT NOT NULL,
+  firmware_version TEXT NOT NULL DEFAULT '',
+  created_at       TEXT NOT NULL,
+  created_by       TEXT NOT NULL DEFAULT ''
+);
+
+CREATE TABLE calibrations (
+  serial        TEXT    NOT NULL REFERENCES joints(serial) ON DELETE CASCADE,
+  version       INTEGER NOT NULL CHECK (version >= 1),
+  sensor_serial TEXT    NOT NULL,
+  calibrated_on TEXT    NOT NULL,  -- YYYY-MM-DD
+  due_on        TEXT    NOT NULL,  -- YYYY-MM-DD
+  scale         REAL    NOT NULL,
+  offset_Nm     REAL    NOT NULL,
+  created_at    TEXT    NOT NULL,
+  created_by    TEXT    NOT NULL DEFAULT '',
+  PRIMARY KEY (serial, version)
+) WITHOUT ROWID;
+
+CREATE TABLE acceptances (
+  id                  INTEGER PRIMARY KEY AUTOINCREMENT,
+  experiment_id       INTEGER NOT NULL UNIQUE REFERENCES experiments(id),
+  serial              TEXT    NOT NULL REFERENCES joints(serial) ON DELETE RESTRICT,
+  calibration_version INTEGER NOT NULL,
+  recipe_name         TEXT    NOT NULL,
+  recipe_version      TEXT    NOT NULL,
+  recipe_hash         TEXT    NOT NULL,
+  recipe_text         TEXT    NOT NULL,
+  verdict             TEXT CHECK (verdict IN ('pass', 'marginal', 'fail', 'error')),
+  n_pass              INTEGER NOT NULL DEFAULT 0,
+  n_marginal          INTEGER NOT NULL DEFAULT 0,
+  n_fail              INTEGER NOT NULL DEFAULT 0,
+  n_error             INTEGER NOT NULL DEFAULT 0,
+  records             INTEGER NOT NULL DEFAULT 0
+);
+CREATE INDEX acceptances_serial ON acceptances(serial, id);
+
+CREATE TABLE acceptance_records (
+  acceptance_id INTEGER NOT NULL REFERENCES acceptances(id),
+  seq           INTEGER NOT NULL,
+  kind          TEXT    NOT NULL,
+  record        TEXT    NOT NULL,  -- one JSON object of daemon/acceptance/report_schema.json
+  PRIMARY KEY (acceptance_id, seq)
+) WITHOUT ROWID;
+)sql";
+
 constexpr Migration kMigrations[] = {
-    {1, kVersion1}, {2, kVersion2}, {3, kVersion3}, {4, kVersion4}};
+    {1, kVersion1}, {2, kVersion2}, {3, kVersion3}, {4, kVersion4}, {5, kVersion5}};
 
 void ensure_version_table(SQLite::Database& db) {
   db.exec(

@@ -1003,4 +1003,337 @@ std::int64_t Store::count_active_tokens() {
   });
 }
 
+// --- joints, calibrations and acceptances --------------------------------------------------
+
+namespace {
+
+constexpr const char* kJointColumns =
+    "serial, variant, profile, firmware_version, created_at, created_by";
+constexpr const char* kCalibrationColumns =
+    "serial, version, sensor_serial, calibrated_on, due_on, scale, offset_Nm, created_at, "
+    "created_by";
+constexpr const char* kAcceptanceSelect =
+    "SELECT a.id, a.experiment_id, a.serial, a.calibration_version, a.recipe_name, "
+    "a.recipe_version, a.recipe_hash, a.recipe_text, e.status, e.message, e.created_at, "
+    "e.started_at, e.finished_at, a.verdict, a.n_pass, a.n_marginal, a.n_fail, a.n_error, "
+    "a.records FROM acceptances AS a JOIN experiments AS e ON e.id = a.experiment_id ";
+
+JointRecord read_joint(SQLite::Statement& q) {
+  JointRecord r;
+  r.serial = text(q.getColumn(0));
+  r.fields.variant = text(q.getColumn(1));
+  r.fields.profile = text(q.getColumn(2));
+  r.fields.firmware_version = text(q.getColumn(3));
+  r.created_at = text(q.getColumn(4));
+  r.created_by = text(q.getColumn(5));
+  return r;
+}
+
+CalibrationRecord read_calibration(SQLite::Statement& q) {
+  CalibrationRecord r;
+  r.serial = text(q.getColumn(0));
+  r.version = q.getColumn(1).getInt64();
+  r.fields.sensor_serial = text(q.getColumn(2));
+  r.fields.calibrated_on = text(q.getColumn(3));
+  r.fields.due_on = text(q.getColumn(4));
+  r.fields.scale = q.getColumn(5).getDouble();
+  r.fields.offset_Nm = q.getColumn(6).getDouble();
+  r.created_at = text(q.getColumn(7));
+  r.created_by = text(q.getColumn(8));
+  return r;
+}
+
+AcceptanceRecord read_acceptance(SQLite::Statement& q) {
+  AcceptanceRecord r;
+  r.id = q.getColumn(0).getInt64();
+  r.experiment_id = q.getColumn(1).getInt64();
+  r.submitted.serial = text(q.getColumn(2));
+  r.submitted.calibration_version = q.getColumn(3).getInt64();
+  r.submitted.recipe_name = text(q.getColumn(4));
+  r.submitted.recipe_version = text(q.getColumn(5));
+  r.submitted.recipe_hash = text(q.getColumn(6));
+  r.submitted.recipe_text = text(q.getColumn(7));
+  r.status = parse_status(text(q.getColumn(8)));
+  r.message = text(q.getColumn(9));
+  r.submitted_at = text(q.getColumn(10));
+  r.started_at = text(q.getColumn(11));
+  r.finished_at = text(q.getColumn(12));
+  r.verdict = text(q.getColumn(13));
+  r.n_pass = q.getColumn(14).getInt64();
+  r.n_marginal = q.getColumn(15).getInt64();
+  r.n_fail = q.getColumn(16).getInt64();
+  r.n_error = q.getColumn(17).getInt64();
+  r.records = q.getColumn(18).getInt64();
+  return r;
+}
+
+bool joint_exists(SQLite::Database& db, const std::string& serial) {
+  SQLite::Statement q(db, "SELECT 1 FROM joints WHERE serial = ?");
+  q.bind(1, serial);
+  return q.executeStep();
+}
+
+std::string joint_name(const std::string& serial) {
+  return "serial: no joint with serial '" + serial + "'";
+}
+
+}  // namespace
+
+void Store::add_joint(const std::string& serial, const JointFields& f,
+                      const std::string& created_by) {
+  write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    if (joint_exists(c.db, serial)) {
+      throw Conflict("serial: a joint with serial '" + serial + "' exists already");
+    }
+    SQLite::Statement q(c.db, std::string("INSERT INTO joints(") + kJointColumns +
+                                  ") VALUES (?, ?, ?, ?, " + kNow + ", ?)");
+    q.bind(1, serial);
+    q.bind(2, f.variant);
+    q.bind(3, f.profile);
+    q.bind(4, f.firmware_version);
+    q.bind(5, created_by);
+    q.exec();
+    insert_event(c.db, "joint", "joint " + serial + " created by " + created_by, std::nullopt);
+    tx.commit();
+  });
+}
+
+std::optional<JointRecord> Store::find_joint(const std::string& serial) {
+  return read([&](Connection& c) -> std::optional<JointRecord> {
+    SQLite::Statement q(c.db,
+                        std::string("SELECT ") + kJointColumns + " FROM joints WHERE serial = ?");
+    q.bind(1, serial);
+    if (!q.executeStep()) return std::nullopt;
+    return read_joint(q);
+  });
+}
+
+JointRecord Store::joint(const std::string& serial) {
+  auto j = find_joint(serial);
+  if (!j) throw NotFound(joint_name(serial));
+  return *j;
+}
+
+std::vector<JointRecord> Store::joints() {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        std::string("SELECT ") + kJointColumns + " FROM joints ORDER BY serial");
+    std::vector<JointRecord> out;
+    while (q.executeStep()) out.push_back(read_joint(q));
+    return out;
+  });
+}
+
+void Store::update_joint(const std::string& serial, const JointFields& f, const std::string& by) {
+  write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    SQLite::Statement q(c.db,
+                        "UPDATE joints SET variant = ?, profile = ?, firmware_version = ? "
+                        "WHERE serial = ?");
+    q.bind(1, f.variant);
+    q.bind(2, f.profile);
+    q.bind(3, f.firmware_version);
+    q.bind(4, serial);
+    if (q.exec() == 0) throw NotFound(joint_name(serial));
+    insert_event(c.db, "joint", "joint " + serial + " changed by " + by, std::nullopt);
+    tx.commit();
+  });
+}
+
+void Store::delete_joint(const std::string& serial, const std::string& by) {
+  write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    if (!joint_exists(c.db, serial)) throw NotFound(joint_name(serial));
+    SQLite::Statement n(c.db, "SELECT COUNT(*) FROM acceptances WHERE serial = ?");
+    n.bind(1, serial);
+    n.executeStep();
+    if (const std::int64_t runs = n.getColumn(0).getInt64(); runs > 0) {
+      throw Conflict("serial: joint '" + serial + "' has " + std::to_string(runs) +
+                     " acceptance run(s): its evidence is kept, the joint cannot be deleted");
+    }
+    SQLite::Statement cal(c.db, "DELETE FROM calibrations WHERE serial = ?");
+    cal.bind(1, serial);
+    cal.exec();
+    SQLite::Statement q(c.db, "DELETE FROM joints WHERE serial = ?");
+    q.bind(1, serial);
+    q.exec();
+    insert_event(c.db, "joint", "joint " + serial + " deleted by " + by, std::nullopt);
+    tx.commit();
+  });
+}
+
+CalibrationRecord Store::add_calibration(const std::string& serial, const CalibrationFields& f,
+                                         const std::string& created_by) {
+  return write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    if (!joint_exists(c.db, serial)) throw NotFound(joint_name(serial));
+    SQLite::Statement q(c.db, std::string("INSERT INTO calibrations(") + kCalibrationColumns +
+                                  ") VALUES (?1, (SELECT COALESCE(MAX(version), 0) + 1 FROM "
+                                  "calibrations WHERE serial = ?1), ?2, ?3, ?4, ?5, ?6, " +
+                                  kNow + ", ?7)");
+    q.bind(1, serial);
+    q.bind(2, f.sensor_serial);
+    q.bind(3, f.calibrated_on);
+    q.bind(4, f.due_on);
+    q.bind(5, f.scale);
+    q.bind(6, f.offset_Nm);
+    q.bind(7, created_by);
+    q.exec();
+    SQLite::Statement back(c.db, std::string("SELECT ") + kCalibrationColumns +
+                                     " FROM calibrations WHERE serial = ? ORDER BY version DESC "
+                                     "LIMIT 1");
+    back.bind(1, serial);
+    back.executeStep();
+    CalibrationRecord r = read_calibration(back);
+    insert_event(c.db, "joint",
+                 "joint " + serial + ": calibration " + std::to_string(r.version) + " added by " +
+                     created_by,
+                 std::nullopt);
+    tx.commit();
+    return r;
+  });
+}
+
+std::vector<CalibrationRecord> Store::calibrations(const std::string& serial) {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db, std::string("SELECT ") + kCalibrationColumns +
+                                  " FROM calibrations WHERE serial = ? ORDER BY version");
+    q.bind(1, serial);
+    std::vector<CalibrationRecord> out;
+    while (q.executeStep()) out.push_back(read_calibration(q));
+    return out;
+  });
+}
+
+std::optional<CalibrationRecord> Store::latest_calibration(const std::string& serial) {
+  return read([&](Connection& c) -> std::optional<CalibrationRecord> {
+    SQLite::Statement q(c.db, std::string("SELECT ") + kCalibrationColumns +
+                                  " FROM calibrations WHERE serial = ? ORDER BY version DESC "
+                                  "LIMIT 1");
+    q.bind(1, serial);
+    if (!q.executeStep()) return std::nullopt;
+    return read_calibration(q);
+  });
+}
+
+std::int64_t Store::add_acceptance(const NewExperiment& e, const NewAcceptance& a) {
+  return write([&](Connection& c) {
+    SQLite::Database& db = c.db;
+    SQLite::Transaction tx(db);
+    if (!joint_exists(db, a.serial)) throw NotFound(joint_name(a.serial));
+    SQLite::Statement q(db, std::string("INSERT INTO experiments(type, plan, status, "
+                                        "submitted_by, created_at, queue_position) "
+                                        "VALUES (?, ?, 'queued', ?, ") +
+                                kNow +
+                                ", (SELECT COALESCE(MAX(queue_position) + 1, 0) FROM "
+                                "experiments WHERE status = 'queued'))");
+    q.bind(1, e.type);
+    q.bind(2, e.plan_json);
+    q.bind(3, e.submitted_by);
+    q.exec();
+    const std::int64_t experiment = db.getLastInsertRowid();
+    insert_event(db, "submitted", e.type + " of joint " + a.serial, experiment);
+    SQLite::Statement ins(db,
+                          "INSERT INTO acceptances(experiment_id, serial, calibration_version, "
+                          "recipe_name, recipe_version, recipe_hash, recipe_text) "
+                          "VALUES (?, ?, ?, ?, ?, ?, ?)");
+    ins.bind(1, experiment);
+    ins.bind(2, a.serial);
+    ins.bind(3, a.calibration_version);
+    ins.bind(4, a.recipe_name);
+    ins.bind(5, a.recipe_version);
+    ins.bind(6, a.recipe_hash);
+    ins.bind(7, a.recipe_text);
+    ins.exec();
+    const std::int64_t id = db.getLastInsertRowid();
+    tx.commit();
+    return id;
+  });
+}
+
+AcceptanceRecord Store::acceptance(std::int64_t id) {
+  auto r = read([&](Connection& c) -> std::optional<AcceptanceRecord> {
+    SQLite::Statement q(c.db, std::string(kAcceptanceSelect) + "WHERE a.id = ?");
+    q.bind(1, id);
+    if (!q.executeStep()) return std::nullopt;
+    return read_acceptance(q);
+  });
+  if (!r) throw NotFound("acceptance " + std::to_string(id) + " does not exist");
+  return *r;
+}
+
+std::optional<AcceptanceRecord> Store::acceptance_of_experiment(std::int64_t experiment) {
+  return read([&](Connection& c) -> std::optional<AcceptanceRecord> {
+    SQLite::Statement q(c.db, std::string(kAcceptanceSelect) + "WHERE a.experiment_id = ?");
+    q.bind(1, experiment);
+    if (!q.executeStep()) return std::nullopt;
+    return read_acceptance(q);
+  });
+}
+
+std::vector<AcceptanceRecord> Store::acceptances(const std::string& serial, std::int64_t limit) {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db, std::string(kAcceptanceSelect) +
+                                  "WHERE (?1 = '' OR a.serial = ?1) ORDER BY a.id DESC LIMIT ?2");
+    q.bind(1, serial);
+    q.bind(2, limit);
+    std::vector<AcceptanceRecord> out;
+    while (q.executeStep()) out.push_back(read_acceptance(q));
+    return out;
+  });
+}
+
+std::int64_t Store::add_acceptance_record(std::int64_t acceptance_id, const std::string& kind,
+                                          const std::string& verdict,
+                                          const std::string& record_json) {
+  return write([&](Connection& c) {
+    SQLite::Transaction tx(c.db);
+    SQLite::Statement seq(c.db, "SELECT records FROM acceptances WHERE id = ?");
+    seq.bind(1, acceptance_id);
+    if (!seq.executeStep()) {
+      throw NotFound("acceptance " + std::to_string(acceptance_id) + " does not exist");
+    }
+    const std::int64_t n = seq.getColumn(0).getInt64();
+    seq.reset();
+    SQLite::Statement ins(c.db,
+                          "INSERT INTO acceptance_records(acceptance_id, seq, kind, record) "
+                          "VALUES (?, ?, ?, ?)");
+    ins.bind(1, acceptance_id);
+    ins.bind(2, n);
+    ins.bind(3, kind);
+    ins.bind(4, record_json);
+    ins.exec();
+    const bool measurement = kind == "measurement";
+    SQLite::Statement up(c.db,
+                         "UPDATE acceptances SET records = records + 1, "
+                         "n_pass = n_pass + ?2, n_marginal = n_marginal + ?3, "
+                         "n_fail = n_fail + ?4, n_error = n_error + ?5, "
+                         "verdict = CASE WHEN ?6 <> '' THEN ?6 ELSE verdict END WHERE id = ?1");
+    up.bind(1, acceptance_id);
+    up.bind(2, measurement && verdict == "pass" ? 1 : 0);
+    up.bind(3, measurement && verdict == "marginal" ? 1 : 0);
+    up.bind(4, measurement && verdict == "fail" ? 1 : 0);
+    up.bind(5, kind == "test_error" ? 1 : 0);
+    up.bind(6, kind == "verdict" ? verdict : std::string());
+    up.exec();
+    tx.commit();
+    return n;
+  });
+}
+
+std::vector<std::string> Store::acceptance_records(std::int64_t acceptance_id,
+                                                   const std::string& kind) {
+  return read([&](Connection& c) {
+    SQLite::Statement q(c.db,
+                        "SELECT record FROM acceptance_records WHERE acceptance_id = ?1 AND "
+                        "(?2 = '' OR kind = ?2) ORDER BY seq");
+    q.bind(1, acceptance_id);
+    q.bind(2, kind);
+    std::vector<std::string> out;
+    while (q.executeStep()) out.push_back(q.getColumn(0).getString());
+    return out;
+  });
+}
+
 }  // namespace jointrig::db

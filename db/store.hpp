@@ -187,6 +187,48 @@ class Store {
   void revoke_token(const std::string& name);
   [[nodiscard]] std::int64_t count_active_tokens();
 
+  // --- joints, calibrations and acceptances (issue 14) ----------------------------------------
+  // Errors: NotFound naming the serial or the acceptance, Conflict naming what is in the way.
+  /// Adds a joint. Conflict ("serial: ...") when the serial exists.
+  void add_joint(const std::string& serial, const JointFields& fields,
+                 const std::string& created_by);
+  [[nodiscard]] std::optional<JointRecord> find_joint(const std::string& serial);
+  /// Throws NotFound.
+  [[nodiscard]] JointRecord joint(const std::string& serial);
+  /// Every joint, by serial.
+  [[nodiscard]] std::vector<JointRecord> joints();
+  /// Replaces a joint's fields. NotFound.
+  void update_joint(const std::string& serial, const JointFields& fields, const std::string& by);
+  /// Deletes a joint and its calibrations. NotFound; Conflict while it has acceptances (the
+  /// evidence is not deleted).
+  void delete_joint(const std::string& serial, const std::string& by);
+  /// Adds the joint's next calibration version (1 for the first); returns it. NotFound.
+  CalibrationRecord add_calibration(const std::string& serial, const CalibrationFields& fields,
+                                    const std::string& created_by);
+  /// The joint's calibrations, version 1 first (empty for an unknown serial).
+  [[nodiscard]] std::vector<CalibrationRecord> calibrations(const std::string& serial);
+  /// The joint's newest calibration, if any.
+  [[nodiscard]] std::optional<CalibrationRecord> latest_calibration(const std::string& serial);
+
+  /// Inserts a queued experiment and its acceptance in one transaction; returns the
+  /// acceptance's id (the experiment's is in its record). NotFound for an unknown serial.
+  std::int64_t add_acceptance(const NewExperiment& experiment, const NewAcceptance& acceptance);
+  /// Throws NotFound.
+  [[nodiscard]] AcceptanceRecord acceptance(std::int64_t id);
+  [[nodiscard]] std::optional<AcceptanceRecord> acceptance_of_experiment(std::int64_t experiment);
+  /// Acceptances newest first, of one joint or (empty serial) of all, at most `limit`.
+  [[nodiscard]] std::vector<AcceptanceRecord> acceptances(const std::string& serial,
+                                                          std::int64_t limit = 1000);
+  /// Stores the next report record of an acceptance (one transaction): the row, the counters
+  /// (`kind` "measurement" with `verdict` pass/marginal/fail, "test_error"), and for `kind`
+  /// "verdict" the acceptance's verdict. Returns the record's sequence number (0 first).
+  std::int64_t add_acceptance_record(std::int64_t acceptance_id, const std::string& kind,
+                                     const std::string& verdict, const std::string& record_json);
+  /// The acceptance's records as stored (JSON text), in order; of one kind ("measurement", ...)
+  /// when `kind` is not empty.
+  [[nodiscard]] std::vector<std::string> acceptance_records(std::int64_t acceptance_id,
+                                                            const std::string& kind = {});
+
  private:
   struct Connection;
   class ReadLease;

@@ -33,6 +33,16 @@ std::int64_t id_of(const Request& r) {
   return id;
 }
 
+std::int64_t acceptance_id_of(const Request& r) {
+  const std::string& s = r.params.at("id");
+  std::int64_t id = 0;
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), id);
+  if (ec != std::errc() || p != s.data() + s.size() || id <= 0) {
+    throw ApiError::bad_request("acceptance id must be a positive integer, got '" + s + "'", "id");
+  }
+  return id;
+}
+
 // Overriding the pre-run stability check is an admin's decision (issue 13): an operator's plan
 // with "override_stability": true is refused before it is checked or queued, and so is an
 // operator's rerun of an admin's overridden plan.
@@ -265,6 +275,64 @@ void add_api_routes(Router& router, LabApi& lab) {
       [&](const Request& r) { return ok(lab.estop(r.caller)); }, {}, Lane::urgent);
   router.add(verb::post, "/api/v1/reset", Role::admin,
              [&](const Request& r) { return ok(lab.reset(r.caller)); });
+
+  // Joints and their acceptance (issue 14).
+  router.add(verb::get, "/api/v1/joints", Role::viewer,
+             [&](const Request&) { return ok(lab.joints()); });
+  router.add(verb::post, "/api/v1/joints", Role::operator_,
+             [&](const Request& r) { return ok(lab.create_joint(body_object(r), r.caller), 201); });
+  router.add(verb::get, "/api/v1/joints/{serial}", Role::viewer,
+             [&](const Request& r) { return ok(lab.joint(r.params.at("serial"))); });
+  router.add(verb::patch, "/api/v1/joints/{serial}", Role::operator_, [&](const Request& r) {
+    return ok(lab.update_joint(r.params.at("serial"), body_object(r), r.caller));
+  });
+  router.add(verb::delete_, "/api/v1/joints/{serial}", Role::admin, [&](const Request& r) {
+    return ok(lab.delete_joint(r.params.at("serial"), r.caller));
+  });
+  router.add(verb::get, "/api/v1/joints/{serial}/calibrations", Role::viewer,
+             [&](const Request& r) { return ok(lab.calibrations(r.params.at("serial"))); });
+  router.add(verb::post, "/api/v1/joints/{serial}/calibrations", Role::operator_,
+             [&](const Request& r) {
+               return ok(lab.add_calibration(r.params.at("serial"), body_object(r), r.caller), 201);
+             });
+  router.add(verb::get, "/api/v1/joints/{serial}/history", Role::viewer, [&](const Request& r) {
+    std::vector<std::string> golden;
+    if (const auto it = r.query.find("golden"); it != r.query.end()) {
+      golden = split(it->second);
+      if (golden.empty()) {
+        throw ApiError::bad_request("golden must list serials separated by commas", "golden");
+      }
+    }
+    return ok(lab.joint_history(r.params.at("serial"), golden));
+  });
+  router.add(verb::get, "/api/v1/recipes", Role::viewer,
+             [&](const Request&) { return ok(lab.recipes()); });
+  router.add(verb::post, "/api/v1/acceptance", Role::operator_, [&](const Request& r) {
+    return ok(lab.submit_acceptance(body_object(r), r.caller), 202);
+  });
+  router.add(verb::get, "/api/v1/acceptance", Role::viewer, [&](const Request& r) {
+    const auto it = r.query.find("serial");
+    return ok(lab.acceptances(it == r.query.end() ? std::string() : it->second));
+  });
+  router.add(verb::get, "/api/v1/acceptance/{id}", Role::viewer,
+             [&](const Request& r) { return ok(lab.acceptance(acceptance_id_of(r))); });
+  router.add(verb::get, "/api/v1/acceptance/{id}/report", Role::viewer, [&](const Request& r) {
+    const std::int64_t id = acceptance_id_of(r);
+    return Response{200,
+                    "application/x-ndjson",
+                    lab.acceptance_report(id),
+                    {{"Content-Disposition",
+                      "inline; filename=\"acceptance-" + std::to_string(id) + ".ndjson\""}}};
+  });
+  router.add(verb::get, "/api/v1/acceptance/{id}/certificate", Role::viewer, [&](const Request& r) {
+    // Self-contained: inline CSS and SVG, no script, nothing fetched.
+    return Response{200,
+                    "text/html; charset=utf-8",
+                    lab.acceptance_certificate(acceptance_id_of(r)),
+                    {{"Content-Security-Policy",
+                      "default-src 'none'; style-src 'unsafe-inline'; img-src data:; "
+                      "base-uri 'none'; form-action 'none'; frame-ancestors 'none'"}}};
+  });
 
   router.add(verb::get, "/api/v1/tokens", Role::admin,
              [&](const Request&) { return ok(lab.tokens()); });

@@ -143,6 +143,83 @@ class LabApi {
   virtual boost::json::value tokens() = 0;
   virtual boost::json::value create_token(const std::string& name, const std::string& role) = 0;
   virtual boost::json::value revoke_token(const std::string& name) = 0;
+
+  // Joints and their acceptance (issue 14; web/API.md "Joints", "Acceptance"). The defaults
+  // answer 404: a lab without the acceptance side.
+  virtual boost::json::value joints() { return unavailable(); }
+  virtual boost::json::value create_joint(const boost::json::object& body, const std::string& who) {
+    (void)body;
+    (void)who;
+    return unavailable();
+  }
+  virtual boost::json::value joint(const std::string& serial) {
+    (void)serial;
+    return unavailable();
+  }
+  virtual boost::json::value update_joint(const std::string& serial,
+                                          const boost::json::object& body, const std::string& who) {
+    (void)serial;
+    (void)body;
+    (void)who;
+    return unavailable();
+  }
+  virtual boost::json::value delete_joint(const std::string& serial, const std::string& who) {
+    (void)serial;
+    (void)who;
+    return unavailable();
+  }
+  virtual boost::json::value calibrations(const std::string& serial) {
+    (void)serial;
+    return unavailable();
+  }
+  virtual boost::json::value add_calibration(const std::string& serial,
+                                             const boost::json::object& body,
+                                             const std::string& who) {
+    (void)serial;
+    (void)body;
+    (void)who;
+    return unavailable();
+  }
+  /// `golden`: the golden units' serials (empty: no comparison).
+  virtual boost::json::value joint_history(const std::string& serial,
+                                           const std::vector<std::string>& golden) {
+    (void)serial;
+    (void)golden;
+    return unavailable();
+  }
+  virtual boost::json::value recipes() { return unavailable(); }
+  virtual boost::json::value submit_acceptance(const boost::json::object& body,
+                                               const std::string& who) {
+    (void)body;
+    (void)who;
+    return unavailable();
+  }
+  /// `serial`: of one joint (empty: all).
+  virtual boost::json::value acceptances(const std::string& serial) {
+    (void)serial;
+    return unavailable();
+  }
+  virtual boost::json::value acceptance(std::int64_t id) {
+    (void)id;
+    return unavailable();
+  }
+  /// The report as NDJSON text (one record a line), from the stored records.
+  virtual std::string acceptance_report(std::int64_t id) {
+    (void)id;
+    unavailable();
+    return {};
+  }
+  /// The certificate (HTML) rendered from the stored records.
+  virtual std::string acceptance_certificate(std::int64_t id) {
+    (void)id;
+    unavailable();
+    return {};
+  }
+
+ private:
+  [[noreturn]] static boost::json::value unavailable() {
+    throw ApiError::not_found("joints and acceptance are not available here");
+  }
 };
 
 }  // namespace jointrig::web

@@ -155,6 +155,7 @@ DaemonConfig parse_config(const std::string& text, const std::string& source) {
     c.max_queued = static_cast<std::size_t>(
         r.integer_or("queue.max_queued", static_cast<long long>(c.max_queued), 1, 1000000));
     c.control_socket = r.string_or("control.socket", c.control_socket);
+    c.acceptance_recipes = r.string_or("acceptance.recipes", c.acceptance_recipes);
     c.rt_priority = static_cast<int>(r.integer_or("realtime.priority", c.rt_priority, 1, 99));
     c.rt_cpu = static_cast<int>(r.integer_or("realtime.cpu", c.rt_cpu, -1, 1023));
     c.pace = parse_pace(r.string_or("realtime.pace", "realtime"), source + ": realtime.pace");
@@ -196,6 +197,9 @@ void add_daemon_options(CLI::App& app, DaemonOptions& o) {
                  "for hardware rigs) or warn (log and go on; the default for sim)");
   app.add_option("--control-socket", o.control_socket,
                  "Unix socket of the local e-stop (default: <db>.control.sock)");
+  app.add_option("--recipes", o.recipes,
+                 "Folder of the acceptance recipes (*.toml) (default: <exe>/../share/jointrig/"
+                 "recipes when installed, else the source tree's rigs/recipes)");
 }
 
 DaemonConfig resolve_config(const DaemonOptions& o) {
@@ -232,6 +236,10 @@ DaemonConfig resolve_config(const DaemonOptions& o) {
   if (o.control_socket) {
     if (o.control_socket->empty()) throw ConfigError("--control-socket: must not be empty");
     c.control_socket = *o.control_socket;
+  }
+  if (o.recipes) {
+    if (o.recipes->empty()) throw ConfigError("--recipes: must not be empty");
+    c.acceptance_recipes = *o.recipes;
   }
   return c;
 }

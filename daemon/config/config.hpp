@@ -30,6 +30,10 @@
 //   [queue]
 //   max_queued = 1000            # experiments queued at most; a submit beyond is refused 409
 //                                # (queue_full). Running and finished ones do not count.
+//   [acceptance]
+//   recipes = ""                 # the folder of acceptance recipes (*.toml) that POST
+//                                # /api/v1/acceptance names; "" = <exe>/../share/jointrig/recipes
+//                                # when installed, else the source tree's rigs/recipes
 //   [realtime]
 //   priority = 80                # SCHED_FIFO priority 1..99
 //   cpu = -1                     # CPU to pin the loop to; -1 = do not pin
@@ -81,7 +85,8 @@ struct DaemonConfig {
   std::size_t http_analysis_concurrency = 2;
   std::string http_tls_cert, http_tls_key;  ///< empty: plain HTTP
   bool http_insecure_plaintext = false;
-  std::string control_socket;  ///< empty: beside the database (control_socket_path())
+  std::string control_socket;      ///< empty: beside the database (control_socket_path())
+  std::string acceptance_recipes;  ///< [acceptance] recipes; empty: the default folder
   int rt_priority = 80;
   int rt_cpu = -1;
   Pace pace = Pace::realtime;
@@ -114,13 +119,14 @@ struct DaemonOptions {
   std::optional<std::string> rig, profile, database_path, http_address, http_auth, pace, rt_setup,
       control_socket;
   std::optional<int> rt_priority, rt_cpu;
+  std::optional<std::string> recipes;  ///< --recipes DIR
   /// --emulate: with --rig can, the device emulators in this process over a socket pair
   /// (rig kind "can-emulated", rigs/can/can_emulator.hpp).
   bool emulate = false;
 };
 
 /// Registers --config, --rig, --profile, --db, --http, --auth, --rt-priority, --rt-cpu, --pace,
-/// --rt-setup, --emulate, --control-socket.
+/// --rt-setup, --emulate, --control-socket, --recipes.
 void add_daemon_options(CLI::App& app, DaemonOptions& options);
 /// The file (if --config was given) with the options applied. Throws ConfigError, also for
 /// http.auth = "none" on an address that is not loopback.

@@ -502,4 +502,55 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
   return outcome;
 }
 
+RunSetup DaemonRunner::job_setup() const {
+  if (tripped()) throw std::runtime_error("the rig is tripped: reset it before running");
+  RunSetup setup;
+  setup.run.gains_json = "{}";
+  setup.run.profile_snapshot = json_text(profile_json(options_.profile));
+  setup.run.software_version = options_.software_version;
+  setup.channels = recording_channels(rig_->channels());
+  setup.period_s = rig_->period_s();
+  return setup;
+}
+
+ExperimentOutcome DaemonRunner::run_job(const db::ExperimentRecord& e, const RunContext& ctx,
+                                        const Job& job) {
+  run_ticks_per_point_.store(0);  // no progress known ahead
+  run_points_.store(1);
+  running_experiment_.store(e.id);
+  publish(
+      json::object{{"type", "queue"}, {"event", "started"}, {"id", e.id}, {"status", "running"}});
+  thread_->stats().begin_run();
+  spdlog::info("experiment {} ({}): started", e.id, e.type);
+  ExperimentOutcome outcome;
+  try {
+    LoopExecutor executor(*rig_, *loop_, ctx);
+    outcome = job(executor);
+  } catch (...) {
+    running_experiment_.store(0);
+    throw;
+  }
+  const TimingSummary timing = thread_->stats().report().run;
+  outcome.timing = timing_record(timing);
+  {
+    const std::lock_guard lock(mutex_);
+    last_run_timing_ = timing;
+  }
+  running_experiment_.store(0);
+  static constexpr const char* kKinds[] = {"completed", "failed", "tripped", "cancelled"};
+  const char* kind = kKinds[static_cast<int>(outcome.kind)];
+  if (outcome.kind == ExperimentOutcome::Kind::tripped && outcome.trip) {
+    spdlog::warn("experiment {}: tripped ({}) at tick {}, value {}", e.id, outcome.trip->reason,
+                 outcome.trip->tick, outcome.trip->value);
+    publish(json::object{{"type", "supervisor"},
+                         {"state", "tripped"},
+                         {"reason", outcome.trip->reason},
+                         {"tick", outcome.trip->tick}});
+  }
+  spdlog::info("experiment {}: {}{}{}", e.id, kind, outcome.message.empty() ? "" : ": ",
+               outcome.message);
+  publish(json::object{{"type", "queue"}, {"event", "finished"}, {"id", e.id}, {"status", kind}});
+  return outcome;
+}
+
 }  // namespace jointrig

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "daemon/config/config.hpp"
+#include "daemon/engine/experiment_run.hpp"
 #include "daemon/engine/experiment_runner.hpp"
 #include "rigs/profile/profile.hpp"
 #include "rigs/rig_factory.hpp"
@@ -72,6 +73,20 @@ class DaemonRunner : public ExperimentRunner {
 
   RunSetup prepare(const db::ExperimentRecord& experiment) override;
   ExperimentOutcome run(const db::ExperimentRecord& experiment, const RunContext& context) override;
+  /// What runs an experiment that is not a plan (an acceptance battery) on the daemon's loop:
+  /// each run handed to `executor` waits on the loop, beats ctx.alive and is aborted (ramped to
+  /// zero by the loop) when ctx.stop is requested.
+  using Job = std::function<ExperimentOutcome(RunExecutor& executor)>;
+  /// The setup of a job's experiment (what the store keeps of its run): the profile snapshot,
+  /// the software version, the rig's channels and period; no samples expected. Throws
+  /// std::runtime_error while the rig is tripped.
+  [[nodiscard]] RunSetup job_setup() const;
+  /// Runs `job` as experiment `experiment` with what run() gives a plan: the "started" and
+  /// "finished" queue events, the run's timing window, a trip published. The job's runs are not
+  /// recorded in the store's samples (the job keeps its own evidence); their live samples are
+  /// streamed. Exceptions of `job` propagate.
+  ExperimentOutcome run_job(const db::ExperimentRecord& experiment, const RunContext& context,
+                            const Job& job);
 
   /// Supervisor state (API.md "Supervisor"), from the atomics the tick publishes.
   [[nodiscard]] boost::json::object supervisor_json() const;

@@ -121,6 +121,18 @@ std::int64_t Scheduler::submit(const std::string& type, const std::string& plan_
   return id;
 }
 
+std::int64_t Scheduler::submit_with(const std::function<std::int64_t()>& insert) {
+  std::int64_t id = 0;
+  {
+    const std::lock_guard lock(mutex_);
+    if (queued_ >= max_queued_) throw QueueFull(queued_, max_queued_);
+    id = insert();
+    ++queued_;
+  }
+  wake_.notify_all();
+  return id;
+}
+
 std::size_t Scheduler::queued() const {
   const std::lock_guard lock(mutex_);
   return queued_;

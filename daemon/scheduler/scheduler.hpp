@@ -41,6 +41,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <optional>
 #include <stop_token>
@@ -86,6 +87,10 @@ class Scheduler {
   /// Queues a new experiment at the end; returns its id. QueueFull at the cap.
   std::int64_t submit(const std::string& type, const std::string& plan_json,
                       const std::string& submitted_by);
+  /// Queues a new experiment that `insert` writes to the store (one queued experiment, with rows
+  /// of its own in the same transaction: Store::add_acceptance); returns what `insert` returns.
+  /// QueueFull at the cap (then `insert` is not called); what `insert` throws propagates.
+  std::int64_t submit_with(const std::function<std::int64_t()>& insert);
   /// queued -> cancelled.
   void cancel(std::int64_t id);
   /// running -> cancelled, then asks the runner to stop.

@@ -15,6 +15,7 @@
 #include <iostream>
 #include <optional>
 
+#include "daemon/acceptance/acceptance_runner.hpp"
 #include "daemon/access/control_socket.hpp"
 #include "daemon/access/token_store.hpp"
 #include "daemon/cli/cli.hpp"
@@ -33,6 +34,9 @@
 
 #ifndef JOINTRIG_WEB_DIR
 #define JOINTRIG_WEB_DIR "web"
+#endif
+#ifndef JOINTRIG_RECIPES_DIR
+#define JOINTRIG_RECIPES_DIR "rigs/recipes"
 #endif
 #ifndef JOINTRIG_VERSION
 #define JOINTRIG_VERSION "unknown"
@@ -56,6 +60,7 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
             {"tls_key", c.http_tls_key},
             {"insecure_plaintext", c.http_insecure_plaintext}}},
           {"queue", {{"max_queued", c.max_queued}}},
+          {"acceptance", {{"recipes", c.acceptance_recipes}}},
           {"control", {{"socket", c.control_socket_path()}}},
           {"realtime",
            {{"priority", c.rt_priority},
@@ -142,6 +147,22 @@ int run_daemon(int argc, char** argv) {
     }
   }
 
+  // The recipes' folder: configured, else installed beside the binary, else the source tree's.
+  std::filesystem::path recipes_dir = config.acceptance_recipes;
+  if (recipes_dir.empty()) {
+    std::error_code ec;
+    const auto exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    const auto installed = exe.parent_path().parent_path() / "share" / "jointrig" / "recipes";
+    recipes_dir = !ec && std::filesystem::is_directory(installed)
+                      ? installed
+                      : std::filesystem::path(JOINTRIG_RECIPES_DIR);
+  }
+  if (!std::filesystem::is_directory(recipes_dir)) {
+    std::cerr << "jointrigd: the acceptance recipes' folder " << recipes_dir.string()
+              << " is not a directory ([acceptance] recipes or --recipes)\n";
+    return jointrig::cli::kExitBadInput;
+  }
+
   try {
     using namespace jointrig;
     // Before any thread exists: every thread but the loop's stays off the loop's CPU.
@@ -174,10 +195,13 @@ int run_daemon(int argc, char** argv) {
     engine.rig.kind = config.rig;
     engine.rt_setup = config.effective_rt_setup();
     DaemonRunner runner(std::move(engine), safety);
+    // Acceptance batteries run in the queue like any experiment, on the same loop.
+    acceptance::AcceptanceRunner queue_runner(
+        store, runner, {profile_text(config.profile), JOINTRIG_VERSION, publish, {}});
     auto telemetry = std::make_unique<TelemetryQueue>();
     Recorder recorder(store, *telemetry);
     recorder.start();
-    Scheduler scheduler(store, runner, &recorder, &safety.heartbeat, config.max_queued);
+    Scheduler scheduler(store, queue_runner, &recorder, &safety.heartbeat, config.max_queued);
     for (const auto id : scheduler.recovered()) {
       spdlog::warn("jointrigd: experiment {} was running at the last stop: now interrupted", id);
     }
@@ -191,6 +215,9 @@ int run_daemon(int argc, char** argv) {
           config.database_path);
     }
     LabService lab(store, scheduler, runner, auth, JOINTRIG_VERSION, publish);
+    AcceptanceService acceptance(store, scheduler, runner.profile(), recipes_dir);
+    lab.set_acceptance(&acceptance);
+    spdlog::info("jointrigd: acceptance recipes from {}", recipes_dir.string());
     lab.set_token_ops({[&auth] { return boost::json::value(tokens_json(auth.list())); },
                        [&auth](const std::string& name, const std::string& role) {
                          return boost::json::value(to_json(auth.create(name, role)));

@@ -15,6 +15,7 @@
 #include <numbers>
 #include <span>
 
+#include "daemon/acceptance/acceptance_records.hpp"
 #include "daemon/plan/analysis_document.hpp"
 #include "daemon/plan/design_document.hpp"
 #include "daemon/plan/plan.hpp"
@@ -323,6 +324,9 @@ json::value LabService::cancel(std::int64_t id, const std::string& /*who*/) {
   return api([&] {
     scheduler_.cancel(id);
     event("cancelled", id);
+    if (const auto a = publish_ ? store_.acceptance_of_experiment(id) : std::nullopt) {
+      publish_(json_text(acceptance::acceptance_state_event(a->id, "cancelled", nullptr)));
+    }
     return get(id);
   });
 }
@@ -338,6 +342,11 @@ json::value LabService::abort(std::int64_t id, const std::string& /*who*/) {
 json::value LabService::rerun(std::int64_t id, const std::string& who) {
   return api([&] {
     const auto original = store_.experiment(id);
+    if (original.type == acceptance::kAcceptanceType) {
+      throw ApiError::conflict("experiment " + std::to_string(id) +
+                               " is an acceptance: queue a new one with POST /api/v1/acceptance "
+                               "(it checks the joint's calibration again)");
+    }
     const RigProfile& profile = runner_.profile();
     check_stability_of(*for_profile(parse_plan(original.plan_json), profile), who);
     const std::int64_t copy = scheduler_.rerun(id, who);
@@ -730,6 +739,76 @@ json::value LabService::create_token(const std::string& name, const std::string&
 json::value LabService::revoke_token(const std::string& name) {
   if (!token_ops_.revoke) throw ApiError::not_found("token management is not available");
   return api([&] { return token_ops_.revoke(name); });
+}
+
+AcceptanceService& LabService::acceptance_service() const {
+  if (acceptance_ == nullptr) throw ApiError::not_found("joints and acceptance are not wired");
+  return *acceptance_;
+}
+
+json::value LabService::joints() {
+  return acceptance_service().joints();
+}
+
+json::value LabService::create_joint(const json::object& body, const std::string& who) {
+  return acceptance_service().create_joint(body, who);
+}
+
+json::value LabService::joint(const std::string& serial) {
+  return acceptance_service().joint(serial);
+}
+
+json::value LabService::update_joint(const std::string& serial, const json::object& body,
+                                     const std::string& who) {
+  return acceptance_service().update_joint(serial, body, who);
+}
+
+json::value LabService::delete_joint(const std::string& serial, const std::string& who) {
+  return acceptance_service().delete_joint(serial, who);
+}
+
+json::value LabService::calibrations(const std::string& serial) {
+  return acceptance_service().calibrations(serial);
+}
+
+json::value LabService::add_calibration(const std::string& serial, const json::object& body,
+                                        const std::string& who) {
+  return acceptance_service().add_calibration(serial, body, who);
+}
+
+json::value LabService::joint_history(const std::string& serial,
+                                      const std::vector<std::string>& golden) {
+  return acceptance_service().history(serial, golden);
+}
+
+json::value LabService::recipes() {
+  return acceptance_service().recipes();
+}
+
+json::value LabService::submit_acceptance(const json::object& body, const std::string& who) {
+  json::object summary = acceptance_service().submit(body, who);
+  event("submitted", summary.at("experiment_id").as_int64());
+  if (publish_) {
+    publish_(json_text(
+        acceptance::acceptance_state_event(summary.at("id").as_int64(), "queued", nullptr)));
+  }
+  return summary;
+}
+
+json::value LabService::acceptances(const std::string& serial) {
+  return acceptance_service().acceptances(serial);
+}
+
+json::value LabService::acceptance(std::int64_t id) {
+  return acceptance_service().acceptance(id);
+}
+
+std::string LabService::acceptance_report(std::int64_t id) {
+  return acceptance_service().report(id);
+}
+
+std::string LabService::acceptance_certificate(std::int64_t id) {
+  return acceptance_service().certificate(id);
 }
 
 }  // namespace jointrig

@@ -14,6 +14,7 @@
 #include "daemon/engine/daemon_runner.hpp"
 #include "daemon/plan/plan.hpp"
 #include "daemon/scheduler/scheduler.hpp"
+#include "daemon/service/acceptance_service.hpp"
 #include "db/store.hpp"
 #include "web/lab_api.hpp"
 #include "web/server.hpp"
@@ -65,6 +66,28 @@ class LabService : public web::LabApi {
   boost::json::value create_token(const std::string& name, const std::string& role) override;
   boost::json::value revoke_token(const std::string& name) override;
 
+  // Joints and acceptance: forwarded to the AcceptanceService once wired (404 before).
+  boost::json::value joints() override;
+  boost::json::value create_joint(const boost::json::object& body, const std::string& who) override;
+  boost::json::value joint(const std::string& serial) override;
+  boost::json::value update_joint(const std::string& serial, const boost::json::object& body,
+                                  const std::string& who) override;
+  boost::json::value delete_joint(const std::string& serial, const std::string& who) override;
+  boost::json::value calibrations(const std::string& serial) override;
+  boost::json::value add_calibration(const std::string& serial, const boost::json::object& body,
+                                     const std::string& who) override;
+  boost::json::value joint_history(const std::string& serial,
+                                   const std::vector<std::string>& golden) override;
+  boost::json::value recipes() override;
+  /// Queues it; the stream is told (a queue event and the acceptance's state "queued").
+  boost::json::value submit_acceptance(const boost::json::object& body,
+                                       const std::string& who) override;
+  boost::json::value acceptances(const std::string& serial) override;
+  boost::json::value acceptance(std::int64_t id) override;
+  std::string acceptance_report(std::int64_t id) override;
+  std::string acceptance_certificate(std::int64_t id) override;
+  void set_acceptance(AcceptanceService* acceptance) { acceptance_ = acceptance; }
+
   /// Token management, provided by the token store once wired (null: not available).
   struct TokenOps {
     std::function<boost::json::value()> list;
@@ -95,6 +118,9 @@ class LabService : public web::LabApi {
   std::string version_;
   std::function<void(const std::string&)> publish_;
   TokenOps token_ops_;
+  AcceptanceService* acceptance_ = nullptr;
+  /// acceptance_, or 404.
+  AcceptanceService& acceptance_service() const;
 
   static constexpr std::size_t kMaxCachedLists = 16;
   static constexpr std::size_t kMaxCachedDocuments = 4096;

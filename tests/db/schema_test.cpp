@@ -100,7 +100,7 @@ TEST(Schema, UpgradesAVersionThreeDatabaseToRunPeriodsFromTheirChunks) {
       "INSERT INTO runs(experiment_id, started_at) VALUES (1, 'then');"
       "INSERT INTO runs(experiment_id, started_at) VALUES (1, 'then');"
       "INSERT INTO samples VALUES (1, 'iq_A', 0, 0, 0.00025, 1, zeroblob(8))");
-  EXPECT_EQ(migrate(db), 4);
+  EXPECT_EQ(migrate(db, migrations().first(4)), 4);
   EXPECT_EQ(db.execAndGet("SELECT period_s FROM runs WHERE id = 1").getDouble(), 0.00025);
   EXPECT_TRUE(db.execAndGet("SELECT period_s FROM runs WHERE id = 2").isNull());
 }
