@@ -82,8 +82,8 @@ test('the joint and calibration forms are checked with the API\u2019s field name
   const ok = checkJoint(good);
   assert.deepEqual(ok.errors, []);
   assert.deepEqual(ok.value.calibration, { sensor_serial: 'TS-9', calibrated_on: '2026-12-01', due_on: '2027-12-01', scale: 1, offset_Nm: -0.01 });
-  const bad = checkJoint({ ...good, serial: 'a b', firmware_version: ' ', calibration: { ...good.calibration, due_on: '2026-11-30', scale: '0', offset_Nm: 'x' } });
-  assert.deepEqual(bad.errors.map((e) => e.field), ['firmware_version', 'serial', 'calibration.due_on', 'calibration.offset_Nm', 'calibration.scale']);
+  const bad = checkJoint({ ...good, serial: 'a b', variant: ' ', calibration: { ...good.calibration, due_on: '2026-11-30', scale: '0', offset_Nm: 'x' } });
+  assert.deepEqual(bad.errors.map((e) => e.field), ['variant', 'serial', 'calibration.due_on', 'calibration.offset_Nm', 'calibration.scale']);
   assert.match(bad.errors.find((e) => e.field === 'calibration.due_on').message, /before the calibration date/);
   const cal = checkCalibration({ sensor_serial: '', calibrated_on: '2026-13-01', due_on: '', scale: '', offset_Nm: '0' });
   assert.deepEqual(cal.errors.map((e) => e.field), ['sensor_serial', 'calibrated_on', 'due_on', 'scale']);

@@ -149,13 +149,14 @@ export function checkCalibration(v, prefix = '') {
   return { value: out, errors };
 }
 
-/** Checks a new joint's values (with its first calibration under `calibration`). */
+/** Checks a new joint's values (with its first calibration under `calibration`); the firmware
+ *  version may be empty, as the daemon allows. */
 export function checkJoint(v) {
   const errors = [];
   const out = {};
   for (const k of JOINT_FIELDS) {
     out[k] = typeof v[k] === 'string' ? v[k].trim() : '';
-    if (!out[k]) errors.push({ field: k, message: 'required' });
+    if (!out[k] && k !== 'firmware_version') errors.push({ field: k, message: 'required' });
   }
   if (out.serial && !/^[A-Za-z0-9._-]{1,64}$/.test(out.serial)) {
     errors.push({ field: 'serial', message: 'letters, digits, ".", "_" and "-" only, at most 64' });
@@ -274,7 +275,8 @@ export function batteryModel(summary, records = []) {
     }
     if (t.state === 'gate_failed') problems.push(`Gate ${t.name} failed: the battery stopped.`);
   }
-  if (final && Array.isArray(final.reasons)) for (const r of final.reasons) if (!problems.includes(r)) problems.push(r);
+  const norm = (x) => String(x).toLowerCase().replace(/[.\s]+$/, '');
+  if (final && Array.isArray(final.reasons)) for (const r of final.reasons) if (!problems.some((p) => norm(p) === norm(r))) problems.push(r);
   const done = tests.filter((t) => ['done', 'gate_failed', 'error'].includes(t.state)).length;
   const complete = state === 'finished' && Boolean(final);
   let headline;

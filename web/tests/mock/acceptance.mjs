@@ -90,8 +90,9 @@ export function acceptanceRoutes({ need, badRequest, notFound, conflict, broadca
         const b = jsonBody(body);
         const serial = str(b, 'serial');
         if (joints.has(serial)) throw conflict(`joint '${serial}' exists`, 'serial');
-        const j = { serial, variant: str(b, 'variant'), profile: str(b, 'profile'), firmware_version: str(b, 'firmware_version'), created_at: nowIso(), calibrations: [] };
-        if (b.calibration !== undefined && b.calibration !== null) j.calibrations.push({ version: 1, ...calibrationOf(b.calibration, 'calibration.'), created_at: nowIso() });
+        // As the daemon: the record only (its calibrations are POSTed to .../calibrations).
+        for (const k of Object.keys(b)) if (!['serial', 'variant', 'profile', 'firmware_version'].includes(k)) throw badRequest(`${k}: unknown field (allowed: serial, variant, profile, firmware_version)`, k);
+        const j = { serial, variant: str(b, 'variant'), profile: str(b, 'profile'), firmware_version: typeof b.firmware_version === 'string' ? b.firmware_version : '', created_at: nowIso(), calibrations: [] };
         joints.set(serial, j);
         return [201, jointJson(j)];
       }

@@ -115,6 +115,7 @@ export default {
 
     // ---- forms (operator) ----
     let jointForm = null;
+    let pendingCalibration = null; // a joint added whose calibration was refused
     let calForm = null;
     let queueForm = null;
     let renderedFor = null;
@@ -182,19 +183,32 @@ export default {
           { name: 'serial', label: 'Serial', attrs: { autocomplete: 'off', required: true } },
           { name: 'variant', label: 'Variant', value: 'default' },
           { name: 'profile', label: 'Nominal profile', value: state.health?.profile || 'default', hint: 'a rig profile name' },
-          { name: 'firmware_version', label: 'Firmware version' },
+          { name: 'firmware_version', label: 'Firmware version', hint: 'optional' },
           ...calibrationFields('calibration.', 'First calibration of the torque sensor'),
         ],
+        // Two requests (POST /joints takes the record only): the joint, then its calibration.
+        // When the calibration is refused the joint exists without one; submitting again then
+        // adds the calibration only.
         onSubmit: async (f) => {
           const v = nest(f.values());
           const checked = checkJoint(v);
           if (checked.errors.length) { f.showErrors(checked.errors); return; }
+          const { calibration, ...record } = checked.value;
+          if (!record.firmware_version) delete record.firmware_version;
           try {
-            const j = await post('/joints', checked.value);
-            showNotice(`Added joint ${j.serial}${j.calibration ? ` with calibration v${j.calibration.version}` : ''}.`, errors, 'joint-added');
+            if (pendingCalibration !== record.serial) await post('/joints', record);
+            pendingCalibration = record.serial;
+          } catch (e) { f.setError(e); return; }
+          try {
+            const c = await post(`/joints/${encodeURIComponent(record.serial)}/calibrations`, calibration);
+            pendingCalibration = null;
+            showNotice(`Added joint ${record.serial} with calibration v${c.version} (due ${c.due_on}).`, errors, 'joint-added');
             for (const n of ['serial', 'firmware_version', 'calibration.sensor_serial']) f.inputs[n].value = '';
-            load();
-          } catch (e) { f.setError(e); }
+          } catch (e) {
+            f.setError(e);
+            showNotice(`Joint ${record.serial} was added without a calibration: correct the calibration and submit again to add it.`, f.el.firstElementChild, 'joint-without-calibration');
+          }
+          load();
         },
       });
       if (prevJ) for (const [k, v] of Object.entries(prevJ)) jointForm.inputs[k].value = v;
@@ -231,7 +245,13 @@ export default {
           calForm ? calForm.el : h('p', { class: 'empty' }, 'Add a joint first.')));
     }
 
-    get('/recipes').then((r) => { recipes = Array.isArray(r?.recipes) ? r.recipes : []; renderForms(); },
+    get('/recipes').then((r) => {
+      recipes = Array.isArray(r?.recipes) ? r.recipes : [];
+      const bad = Array.isArray(r?.errors) ? r.errors : [];
+      if (bad.length) errors.append(h('div', { class: 'warning-box', role: 'alert', 'data-testid': 'recipe-errors' },
+        h('strong', {}, 'Recipe files the daemon refused: '), bad.map((x, i) => [i ? '; ' : '', h('code', {}, x.file), `: ${x.message}`])));
+      renderForms();
+    },
       (e) => { recipesError = e; recipes = null; renderForms(); });
     await load();
     offs.push(bus.on('acceptance', (m) => { if (m.state) load(); }), bus.on('role', () => renderForms()));

@@ -32,7 +32,7 @@ export default {
       h('section', { class: 'card', style: 'margin-top:1rem', 'aria-labelledby': 'jh-h' },
         h('h2', { id: 'jh-h' }, 'Acceptances'),
         h('div', { class: 'table-wrap' }, h('table', { 'data-testid': 'history-table' },
-          h('thead', {}, h('tr', {}, ['ID', 'Finished', 'Recipe', 'Calibration', 'State', 'Verdict', 'Counts'].map((c) => h('th', { scope: 'col' }, c)))),
+          h('thead', {}, h('tr', {}, ['ID', 'Finished', 'Recipe', 'Calibration', 'State', 'Verdict', 'Counts'].map((c) => h('th', { scope: 'col', class: 'nowrap' }, c)))),
           listBody))),
       h('section', { class: 'card', style: 'margin-top:1rem', 'aria-labelledby': 'jm-h' },
         h('h2', { id: 'jm-h' }, 'Measurements, battery by battery'),
@@ -50,7 +50,7 @@ export default {
     const renderCalibrations = (list) => {
       if (!list.length) { replace(calBox, h('p', { class: 'empty' }, 'None: an acceptance is refused until one is added.')); return; }
       replace(calBox, h('div', { class: 'table-wrap' }, h('table', { class: 'compact', 'data-testid': 'calibrations-table' },
-        h('thead', {}, h('tr', {}, ['Version', 'Sensor', 'Calibrated', 'Due', 'Scale', 'Offset [N·m]', 'Added'].map((c) => h('th', { scope: 'col' }, c)))),
+        h('thead', {}, h('tr', {}, ['Version', 'Sensor', 'Calibrated', 'Due', 'Scale', 'Offset [N·m]', 'Added'].map((c) => h('th', { scope: 'col', class: 'nowrap' }, c)))),
         h('tbody', {}, [...list].sort((a, b) => b.version - a.version).map((c) => h('tr', {},
           h('td', { class: 'num' }, `v${c.version}`), h('td', {}, c.sensor_serial), h('td', {}, c.calibrated_on), h('td', {}, c.due_on),
           h('td', { class: 'num' }, String(c.scale)), h('td', { class: 'num' }, String(c.offset_Nm)), h('td', {}, fmtTime(c.created_at))))))));
