@@ -412,11 +412,13 @@ async function acceptancePages(page, base, tok) {
     await page.waitForSelector(`${rowOf(S.past)}[data-calibration="past_due"]`, { timeout: within(10000) });
     const warning = await page.textContent(tid('calibration-warning'));
     if (!warning.includes(S.past) || !/PAST DUE/.test(warning)) throw new Error(`the calibration warning reads "${warning}"`);
+    // The golden units of the history check, through the API (the form is checked above).
     for (const g of [S.g1, S.g2]) {
-      await fillJoint(g, { calibrated_on: today, due_on: nextYear });
-      await page.click(tid('joint-form-submit'));
-      await page.waitForSelector(rowOf(g), { timeout: within(10000) });
+      await api('POST', '/joints', { serial: g, variant: 'default', profile: (await api('GET', '/health')).profile, firmware_version: '2.4.1' });
+      await api('POST', `/joints/${g}/calibrations`, { sensor_serial: `TS-${g}`, calibrated_on: today, due_on: nextYear, scale: 1, offset_Nm: 0 });
     }
+    await page.reload();
+    await page.waitForSelector(rowOf(S.g2), { timeout: within(10000) });
     await problemsOrShot('acceptance-joints');
   });
 
@@ -509,6 +511,14 @@ async function acceptancePages(page, base, tok) {
     if (!info.plots.length || empty.length) throw new Error(`certificate plots: ${JSON.stringify(info.plots)}`);
   }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
 
+  await check("acceptance: its experiment's result page leads back to the battery", async () => {
+    const server = await api('GET', `/acceptance/${accId}`);
+    await page.goto(`${base}/#/results/${server.experiment_id}`);
+    await page.waitForSelector('main[data-ready="true"]', { timeout: within(15000) });
+    await page.waitForSelector(`${tid('acceptance-of-experiment')} a[href="#/acceptance/${accId}"]`, { timeout: within(10000) });
+    await problemsOrShot('acceptance-experiment');
+  }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
+
   await check('acceptance: the history of a serial, against golden units', async () => {
     // Two golden units with a battery each (queued through the API; the page queued the first).
     const ids = [];
@@ -546,12 +556,12 @@ async function acceptancePages(page, base, tok) {
     } else {
       viewer = 'viewer-secret'; // the mock's
     }
+    // A second tab of the same profile: its token is the origin's localStorage, set before the
+    // page's scripts run, and the first tab's restored after.
     const p = await context.newPage();
     try {
-      await p.goto(`${base}/#/signin`);
-      await p.evaluate((t) => localStorage.setItem('jointrig.token', t), viewer);
+      await p.addInitScript((t) => localStorage.setItem('jointrig.token', t), viewer);
       await p.goto(`${base}/#/acceptance`);
-      await p.reload();
       await p.waitForSelector(rowOf(S.main), { timeout: within(15000) });
       await p.waitForSelector(tid('viewer-note'), { timeout: within(10000) });
       for (const t of ['joint-form', 'calibration-form', 'queue-acceptance']) {

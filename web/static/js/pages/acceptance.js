@@ -31,7 +31,7 @@ export default {
     const jointsBody = h('tbody', {});
     const dueWarning = h('div', { 'data-testid': 'due-warning' });
     const listBody = h('tbody', {});
-    const formsBox = h('div', { class: 'grid grid-3' });
+    const formsBox = h('div', { class: 'grid grid-2', style: 'margin-top:1rem' });
     const queueBox = h('div');
     root.append(
       h('div', { class: 'page-head' }, h('h1', {}, 'Acceptance')),
@@ -45,7 +45,7 @@ export default {
           jointsBody))),
       h('section', { class: 'card', 'aria-labelledby': 'run-h' }, h('h2', { id: 'run-h' }, 'Run an acceptance'), queueBox),
       formsBox,
-      h('section', { class: 'card', 'aria-labelledby': 'a-h' },
+      h('section', { class: 'card', style: 'margin-top:1rem', 'aria-labelledby': 'a-h' },
         h('h2', { id: 'a-h' }, 'Acceptances'),
         h('div', { class: 'table-wrap' }, h('table', { 'data-testid': 'acceptances-table' },
           h('thead', {}, h('tr', {}, ['ID', 'Serial', 'Recipe', 'Calibration', 'State', 'Verdict', 'Counts', 'Submitted', 'Finished']

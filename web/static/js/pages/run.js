@@ -124,6 +124,18 @@ function verdictCard(e) {
       `Timing: ${fmt(t.overruns)} overrun${t.overruns === 1 ? '' : 's'} in ${fmt(t.ticks)} ticks, worst wake-up ${fmt(t.wakeup_latency_us?.max, 3)} µs (p99 ${fmt(t.wakeup_latency_us?.p99, 3)} µs), worst compute ${fmt(t.compute_us?.max, 3)} µs, ${fmt(t.dropped_frames ?? 0)} frames dropped.`) : null);
 }
 
+/** An acceptance battery runs as an experiment of type acceptance: its measurements, verdicts
+ *  (MARGINAL too, which this page's PASS/FAIL cannot say) and certificate are on its page. */
+function acceptanceNote(exp) {
+  const link = h('span', { 'data-testid': 'acceptance-of-experiment' }, 'the acceptance page');
+  get('/acceptance', { serial: exp.plan?.serial }).then((r) => {
+    const a = (r?.acceptances || []).find((x) => x.experiment_id === exp.id);
+    if (a) replace(link, h('a', { href: `#/acceptance/${a.id}` }, `acceptance #${a.id}`), ` (${a.state}${a.verdict ? `, ${a.verdict}` : ''})`);
+  }, () => { /* the plain note stays */ });
+  return h('div', { class: 'notice', role: 'note' }, h('div', { class: 'msg' },
+    `This experiment is the acceptance battery of joint ${exp.plan?.serial ?? '?'} (recipe ${exp.plan?.recipe ?? '?'}): its measurements, their verdicts and the certificate are on `, link, '.'));
+}
+
 export default {
   title: 'Experiment',
   async mount(root, { match, query }, app) {
@@ -188,7 +200,7 @@ export default {
 
     const renderSummary = () => {
       const r = exp.run;
-      replace(verdictBox, verdictCard(exp));
+      replace(verdictBox, exp.type === 'acceptance' ? acceptanceNote(exp) : null, verdictCard(exp));
       replace(summary, kv([
         ['Name', exp.plan?.name || '—'],
         ['Controller', h('code', {}, controllerOf(exp.plan))],
