@@ -511,6 +511,37 @@ async function acceptancePages(page, base, tok) {
     if (!info.plots.length || empty.length) throw new Error(`certificate plots: ${JSON.stringify(info.plots)}`);
   }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
 
+  await check('acceptance: with the stream down the battery page polls, and still shows every row and the verdict', async () => {
+    // A tab whose WebSocket is refused (routeWebSocket closes it): the page must say so and poll.
+    const p = await context.newPage();
+    try {
+      await p.routeWebSocket(/\/api\/v1\/stream/, (ws) => ws.close());
+      if (tok) await p.addInitScript((t) => localStorage.setItem('jointrig.token', t), tok);
+      // Queued behind a paused queue, so that the page is open before the battery starts.
+      const recipe = (await api('GET', '/recipes')).recipes[0].name;
+      await api('POST', '/queue/pause');
+      let a;
+      try {
+        a = await api('POST', '/acceptance', { serial: S.main, recipe });
+        await p.goto(`${base}/#/acceptance/${a.id}`);
+        await p.waitForSelector('main[data-ready="true"]', { timeout: within(15000) });
+        await p.waitForFunction(() => /Stream down: polled/.test(document.querySelector('[data-testid="live-source"]')?.textContent || ''), null, { timeout: within(10000) });
+      } finally {
+        await api('POST', '/queue/resume');
+      }
+      // Then only polling (every 2 s) can bring it to its end.
+      await p.waitForFunction(() => ['finished', 'cancelled', 'interrupted'].includes(document.querySelector('main')?.dataset.state), null, { timeout: within(90000), polling: 200 });
+      const server = await api('GET', `/acceptance/${a.id}`);
+      const rows = await p.$$eval('[data-testid^="measurement-"]', (r) => r.length);
+      const total = server.records.filter((r) => r.record === 'measurement').length;
+      const label = (await p.textContent(tid('battery-verdict'))).trim();
+      if (server.state !== 'finished' || (await p.getAttribute('main', 'data-state')) !== 'finished') throw new Error(`the battery is ${server.state}, the page ${await p.getAttribute('main', 'data-state')}`);
+      if (rows !== total || label !== server.verdict) throw new Error(`${rows} rows of ${total}, verdict "${label}" (daemon ${server.verdict})`);
+    } finally {
+      await p.close();
+    }
+  }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
+
   await check("acceptance: its experiment's result page leads back to the battery", async () => {
     const server = await api('GET', `/acceptance/${accId}`);
     await page.goto(`${base}/#/results/${server.experiment_id}`);

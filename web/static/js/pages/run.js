@@ -182,10 +182,15 @@ export default {
 
     const renderHead = () => {
       const actions = [];
-      actions.push(h('button', { type: 'button', 'data-testid': 'rerun', onclick: async () => {
-        try { const n = await post(`/experiments/${id}/rerun`); app.navigate(`/results/${n.id}`); } catch (e) { errors.append(errorBox(e)); }
-      } }, 'Rerun'));
-      actions.push(h('a', { class: 'button', href: `#/queue?from=${id}`, 'data-testid': 'edit-as-new' }, `Edit as new from #${id}`));
+      if (exp.type === 'acceptance') {
+        // The daemon refuses to rerun a battery (409): a new one checks the calibration again.
+        actions.push(h('a', { class: 'button', href: `#/acceptance?serial=${encodeURIComponent(exp.plan?.serial ?? '')}`, 'data-testid': 'acceptance-again' }, 'New acceptance of this joint'));
+      } else {
+        actions.push(h('button', { type: 'button', 'data-testid': 'rerun', onclick: async () => {
+          try { const n = await post(`/experiments/${id}/rerun`); app.navigate(`/results/${n.id}`); } catch (e) { errors.append(errorBox(e)); }
+        } }, 'Rerun'));
+        actions.push(h('a', { class: 'button', href: `#/queue?from=${id}`, 'data-testid': 'edit-as-new' }, `Edit as new from #${id}`));
+      }
       if (exp.status === 'queued') {
         actions.push(h('button', { type: 'button', class: 'danger', 'data-testid': 'run-cancel', onclick: () => post(`/experiments/${id}/cancel`).then(reload, (e) => errors.append(errorBox(e))) }, 'Cancel'));
       }
@@ -220,7 +225,9 @@ export default {
         h('table', { class: 'kv', 'data-testid': 'run-gains' }, h('tbody', {}, Object.entries(r.gains).map(([k, v]) =>
           h('tr', {}, h('th', { scope: 'row' }, h('code', {}, k), unitOf(k, units) ? h('span', { class: 'unit' }, ` [${unitOf(k, units)}]`) : null), h('td', { class: 'num' }, fmt(v))))))) : null);
       replace(planBox, h('summary', {}, 'Plan (JSON)'), h('pre', { class: 'mono', 'data-testid': 'run-plan' }, JSON.stringify(exp.plan, null, 2)));
-      replace(metricsBox, metricsTable(exp.metrics));
+      replace(metricsBox, exp.type === 'acceptance' && !exp.metrics
+        ? h('p', { class: 'empty', 'data-testid': 'metrics-table' }, 'The battery’s measurements are on its acceptance page (above).')
+        : metricsTable(exp.metrics));
     };
 
     // ---- the result of the experiment's type --------------------------------------------------
