@@ -543,11 +543,13 @@ async function acceptancePages(page, base, tok) {
   }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
 
   await check("acceptance: its experiment's result page leads back to the battery", async () => {
+    if (mock && !process.env.EXAMPLES_URL) return 'skip'; // the mock's batteries are not experiments
     const server = await api('GET', `/acceptance/${accId}`);
     await page.goto(`${base}/#/results/${server.experiment_id}`);
     await page.waitForSelector('main[data-ready="true"]', { timeout: within(15000) });
     await page.waitForSelector(`${tid('acceptance-of-experiment')} a[href="#/acceptance/${accId}"]`, { timeout: within(10000) });
     await problemsOrShot('acceptance-experiment');
+    return undefined;
   }, { needs: ['acceptance: queue a battery; its measurements appear live; the battery verdict'] });
 
   await check('acceptance: the history of a serial, against golden units', async () => {
@@ -602,7 +604,9 @@ async function acceptancePages(page, base, tok) {
       await p.waitForSelector(tid('battery-verdict'), { timeout: within(10000) });
       if (await p.$(tid('acceptance-abort')) || await p.$(tid('acceptance-cancel'))) throw new Error('a viewer is shown abort or cancel');
       if (!(await p.$(tid('open-certificate')))) throw new Error('a viewer has no certificate');
+      const problems = await pageProblems(p);
       await shot(p, 'acceptance-viewer');
+      if (problems.length) throw new Error(problems.join(' | '));
     } finally {
       await p.close();
       await page.evaluate((t) => localStorage.setItem('jointrig.token', t), tok || '').catch(() => {});

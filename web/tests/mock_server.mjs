@@ -390,7 +390,7 @@ export function startMock(options = {}) {
     try { return JSON.parse(text); } catch (err) { throw badRequest(`body is not valid JSON: ${err.message}`, 'body'); }
   };
 
-  const acceptance = acceptanceRoutes({ need, badRequest, notFound, conflict, broadcast, nowIso });
+  const acceptance = acceptanceRoutes({ need, badRequest, notFound, conflict, broadcast, nowIso, paused: () => queue.paused });
 
   async function api(req, url, who) {
     const m = req.method;

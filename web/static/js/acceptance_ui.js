@@ -103,7 +103,9 @@ export function simpleForm({ id, fields, submitLabel, onSubmit, testid, legend, 
     showErrors,
     setError(err) {
       top.append(errorBox(err));
-      if (err instanceof ApiError && err.field) showErrors([{ field: err.field, message: err.message }]);
+      // The daemon's messages begin with the field ("serial: ..."): said once, by the field.
+      const message = err instanceof ApiError && err.field && err.message.startsWith(`${err.field}: `) ? err.message.slice(err.field.length + 2) : err?.message;
+      if (err instanceof ApiError && err.field) showErrors([{ field: err.field, message }]);
     },
   };
   return api;

@@ -12,7 +12,7 @@ const FIXTURES = join(dirname(fileURLToPath(import.meta.url)), '..', 'fixtures')
 const report = (name) => readFileSync(join(FIXTURES, `acceptance_${name}.ndjson`), 'utf8').split('\n').filter(Boolean).map((l) => JSON.parse(l));
 const DATE = /^\d{4}-\d{2}-\d{2}$/;
 
-export function acceptanceRoutes({ need, badRequest, notFound, conflict, broadcast, nowIso, stepMs = 120 }) {
+export function acceptanceRoutes({ need, badRequest, notFound, conflict, broadcast, nowIso, paused = () => false, stepMs = 120 }) {
   const joints = new Map();
   const acceptances = [];
   const nominal = report('nominal');
@@ -60,6 +60,7 @@ export function acceptanceRoutes({ need, badRequest, notFound, conflict, broadca
   const measurementsOf = (a) => a.records.filter((r) => r.record === 'measurement').map((m) => ({ name: m.name, unit: m.unit, value: m.value, verdict: m.verdict }));
 
   function run(a) {
+    if (paused()) { a.timer = setTimeout(() => run(a), 200); return; } // as the queue: held while paused
     const src = /FRIC/i.test(a.serial) ? report('friction') : /ZERO/i.test(a.serial) ? report('gate') : nominal;
     a.state = 'running';
     a.started_at = nowIso();
