@@ -1,5 +1,7 @@
 #include "daemon/acceptance/acceptance_runner.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <stdexcept>
 
@@ -111,27 +113,29 @@ ExperimentOutcome AcceptanceRunner::run(const db::ExperimentRecord& e, const Run
     return o;
   });
   // An abort or a stop has written its own state already; else the scheduler writes this one.
-  const db::AcceptanceRecord now = store_.acceptance(a.id);
-  db::ExperimentStatus status = now.status;
-  if (status == db::ExperimentStatus::running) {
-    switch (outcome.kind) {
-      case ExperimentOutcome::Kind::completed:
-        status = db::ExperimentStatus::completed;
-        break;
-      case ExperimentOutcome::Kind::failed:
-        status = db::ExperimentStatus::failed;
-        break;
-      case ExperimentOutcome::Kind::tripped:
-        status = db::ExperimentStatus::tripped;
-        break;
-      case ExperimentOutcome::Kind::cancelled:
-        status = db::ExperimentStatus::cancelled;
-        break;
+  // Telling the stream never changes the outcome.
+  try {
+    db::AcceptanceRecord now = store_.acceptance(a.id);
+    if (now.status == db::ExperimentStatus::running) {
+      switch (outcome.kind) {
+        case ExperimentOutcome::Kind::completed:
+          now.status = db::ExperimentStatus::completed;
+          break;
+        case ExperimentOutcome::Kind::failed:
+          now.status = db::ExperimentStatus::failed;
+          break;
+        case ExperimentOutcome::Kind::tripped:
+          now.status = db::ExperimentStatus::tripped;
+          break;
+        case ExperimentOutcome::Kind::cancelled:
+          now.status = db::ExperimentStatus::cancelled;
+          break;
+      }
     }
+    publish(acceptance_state_event(a.id, acceptance_state(now.status), acceptance_verdict(now)));
+  } catch (const std::exception& ex) {
+    spdlog::error("acceptance {}: cannot tell the stream its end: {}", a.id, ex.what());
   }
-  db::AcceptanceRecord final_record = now;
-  final_record.status = status;
-  publish(acceptance_state_event(a.id, acceptance_state(status), acceptance_verdict(final_record)));
   return outcome;
 }
 

@@ -136,6 +136,27 @@ TEST(Config, QueueCap) {
   EXPECT_EQ(parse_config("[queue]\nmax_queued = 25\n", "lab.toml").max_queued, 25u);
 }
 
+// The acceptance recipes' folder: [acceptance] recipes, --recipes over it; "" is the default.
+TEST(Config, AcceptanceRecipesFolder) {
+  EXPECT_EQ(resolve_config({}).acceptance_recipes, "");
+  EXPECT_EQ(
+      parse_config("[acceptance]\nrecipes = \"/srv/recipes\"\n", "lab.toml").acceptance_recipes,
+      "/srv/recipes");
+  EXPECT_NE(error_of([] {
+              (void)parse_config("[acceptance]\nrecipes = 3\n", "lab.toml");
+            }).find("acceptance.recipes"),
+            std::string::npos);
+  EXPECT_NE(error_of([] {
+              (void)parse_config("[acceptance]\nrecipe = \"x\"\n", "lab.toml");
+            }).find("acceptance.recipe"),
+            std::string::npos);
+  DaemonOptions o;
+  o.recipes = "/opt/r";
+  EXPECT_EQ(resolve_config(o).acceptance_recipes, "/opt/r");
+  o.recipes = "";
+  EXPECT_NE(error_of([&] { resolve_config(o); }).find("--recipes"), std::string::npos);
+}
+
 TEST(Config, HttpSecurityKeys) {
   EXPECT_EQ(resolve_config({}).http_auth, web::AuthMode::tokens);  // secure by default
   const DaemonConfig c = parse_config(R"(

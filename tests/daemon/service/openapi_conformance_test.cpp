@@ -248,6 +248,78 @@ TEST_F(OpenApiConformance, EveryAnswerIsDeclaredAndMatchesItsSchema) {
   check("DELETE", "/api/v1/tokens/{name}", "/api/v1/tokens/ci", adm);
   check("GET", "/api/v1/tokens", "/api/v1/tokens", adm);
 
+  // Joints, calibrations, recipes and acceptance (issue 14).
+  const std::string j = "/api/v1/joints";
+  const std::string one = "/api/v1/joints/{serial}";
+  const std::string cals = "/api/v1/joints/{serial}/calibrations";
+  const std::string hist = "/api/v1/joints/{serial}/history";
+  const std::string cal =
+      R"({"sensor_serial":"TS-1","calibrated_on":"2026-01-01","due_on":"2099-01-01",)"
+      R"("scale":1.0,"offset_Nm":0.0})";
+  check("GET", j, j, v);
+  check("POST", j, j, op, R"({"serial":"C-1","variant":"default"})");
+  check("POST", j, j, op, R"({"serial":"C-2","variant":"default"})");
+  check("POST", j, j, op, R"({"serial":"C-1","variant":"default"})");
+  check("POST", j, j, op, R"({"serial":"C 1","variant":"default"})");
+  check("GET", j, j, v);
+  check("GET", one, j + "/C-1", v);
+  check("GET", one, j + "/C-9", v);
+  check("PATCH", one, j + "/C-1", op, R"({"firmware_version":"2.0"})");
+  check("PATCH", one, j + "/C-1", op, R"({"colour":"red"})");
+  check("PATCH", one, j + "/C-9", op, R"({"variant":"x"})");
+  check("POST", cals, j + "/C-1/calibrations", op, cal);
+  check("POST", cals, j + "/C-1/calibrations", op, R"({"sensor_serial":"TS-1"})");
+  check("POST", cals, j + "/C-9/calibrations", op, cal);
+  check("GET", cals, j + "/C-1/calibrations", v);
+  check("GET", cals, j + "/C-9/calibrations", v);
+  check("GET", one, j + "/C-1", v);
+  check("GET", "/api/v1/recipes", "/api/v1/recipes", v);
+  const std::string acc = "/api/v1/acceptance";
+  const json::value queued = check("POST", acc, acc, op, R"({"serial":"C-1","recipe":"default"})");
+  check("POST", acc, acc, op, R"({"serial":"C-9","recipe":"default"})");
+  check("POST", acc, acc, op, R"({"serial":"C-1"})");
+  check("POST", acc, acc, op, R"({"serial":"C-2","recipe":"default"})");  // no calibration
+  ASSERT_TRUE(queued.is_object());
+  const std::string aid = std::to_string(queued.at("id").as_int64());
+  check("GET", acc + "/{id}", acc + "/" + aid, v);  // queued or running
+  for (int i = 0; i < 1200; ++i) {
+    const HttpResult r = test::http_request(daemon_->port(), "GET", acc + "/" + aid);
+    const std::string state(json::parse(r.body).at("state").as_string());
+    if (state != "queued" && state != "running") break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  check("GET", acc, acc, v);
+  check("GET", acc, acc + "?serial=C-1", v);
+  check("GET", acc, acc + "?serial=C-9", v);
+  check("GET", acc + "/{id}", acc + "/" + aid, v);
+  check("GET", acc + "/{id}", acc + "/999", v);
+  check("GET", acc + "/{id}", acc + "/abc", v);
+  check("GET", acc + "/{id}/report", acc + "/" + aid + "/report", v);
+  check("GET", acc + "/{id}/report", acc + "/999/report", v);
+  check("GET", acc + "/{id}/certificate", acc + "/" + aid + "/certificate", v);
+  check("GET", acc + "/{id}/certificate", acc + "/999/certificate", v);
+  check("GET", one, j + "/C-1", v);  // with its last acceptance
+  check("GET", hist, j + "/C-1/history", v);
+  check("GET", hist, j + "/C-1/history?golden=C-1", v);
+  check("GET", hist, j + "/C-1/history?golden=C-9", v);
+  check("GET", hist, j + "/C-1/history?golden=C-2", v);
+  check("GET", hist, j + "/C-1/history?golden=,", v);
+  check("GET", hist, j + "/C-9/history", v);
+  // One that waits in a paused queue has no report yet: its certificate is 409.
+  check("POST", "/api/v1/queue/pause", "/api/v1/queue/pause", op);
+  const json::value waiting = check("POST", acc, acc, op, R"({"serial":"C-1","recipe":"default"})");
+  ASSERT_TRUE(waiting.is_object());
+  const std::string wid = std::to_string(waiting.at("id").as_int64());
+  check("GET", acc + "/{id}/certificate", acc + "/" + wid + "/certificate", v);
+  check("GET", acc + "/{id}/report", acc + "/" + wid + "/report", v);
+  check("POST", "/api/v1/experiments/{id}/cancel",
+        e + std::to_string(waiting.at("experiment_id").as_int64()) + "/cancel", op);
+  check("GET", acc + "/{id}", acc + "/" + wid, v);
+  check("POST", "/api/v1/queue/resume", "/api/v1/queue/resume", op);
+  check("DELETE", one, j + "/C-1", adm);  // has acceptance runs: 409
+  check("DELETE", one, j + "/C-2", adm);
+  check("DELETE", one, j + "/C-9", adm);
+
   // E-stop and reset, last (an e-stop pauses the queue).
   check("POST", "/api/v1/reset", "/api/v1/reset", adm);
   check("POST", "/api/v1/estop", "/api/v1/estop", v);
