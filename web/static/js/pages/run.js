@@ -124,6 +124,18 @@ function verdictCard(e) {
       `Timing: ${fmt(t.overruns)} overrun${t.overruns === 1 ? '' : 's'} in ${fmt(t.ticks)} ticks, worst wake-up ${fmt(t.wakeup_latency_us?.max, 3)} µs (p99 ${fmt(t.wakeup_latency_us?.p99, 3)} µs), worst compute ${fmt(t.compute_us?.max, 3)} µs, ${fmt(t.dropped_frames ?? 0)} frames dropped.`) : null);
 }
 
+/** An acceptance battery runs as an experiment of type acceptance: its measurements, verdicts
+ *  (MARGINAL too, which this page's PASS/FAIL cannot say) and certificate are on its page. */
+function acceptanceNote(exp) {
+  const link = h('span', { 'data-testid': 'acceptance-of-experiment' }, 'the acceptance page');
+  get('/acceptance', { serial: exp.plan?.serial }).then((r) => {
+    const a = (r?.acceptances || []).find((x) => x.experiment_id === exp.id);
+    if (a) replace(link, h('a', { href: `#/acceptance/${a.id}` }, `acceptance #${a.id}`), ` (${a.state}${a.verdict ? `, ${a.verdict}` : ''})`);
+  }, () => { /* the plain note stays */ });
+  return h('div', { class: 'notice', role: 'note' }, h('div', { class: 'msg' },
+    `This experiment is the acceptance battery of joint ${exp.plan?.serial ?? '?'} (recipe ${exp.plan?.recipe ?? '?'}): its measurements, their verdicts and the certificate are on `, link, '.'));
+}
+
 export default {
   title: 'Experiment',
   async mount(root, { match, query }, app) {
@@ -170,10 +182,15 @@ export default {
 
     const renderHead = () => {
       const actions = [];
-      actions.push(h('button', { type: 'button', 'data-testid': 'rerun', onclick: async () => {
-        try { const n = await post(`/experiments/${id}/rerun`); app.navigate(`/results/${n.id}`); } catch (e) { errors.append(errorBox(e)); }
-      } }, 'Rerun'));
-      actions.push(h('a', { class: 'button', href: `#/queue?from=${id}`, 'data-testid': 'edit-as-new' }, `Edit as new from #${id}`));
+      if (exp.type === 'acceptance') {
+        // The daemon refuses to rerun a battery (409): a new one checks the calibration again.
+        actions.push(h('a', { class: 'button', href: `#/acceptance?serial=${encodeURIComponent(exp.plan?.serial ?? '')}`, 'data-testid': 'acceptance-again' }, 'New acceptance of this joint'));
+      } else {
+        actions.push(h('button', { type: 'button', 'data-testid': 'rerun', onclick: async () => {
+          try { const n = await post(`/experiments/${id}/rerun`); app.navigate(`/results/${n.id}`); } catch (e) { errors.append(errorBox(e)); }
+        } }, 'Rerun'));
+        actions.push(h('a', { class: 'button', href: `#/queue?from=${id}`, 'data-testid': 'edit-as-new' }, `Edit as new from #${id}`));
+      }
       if (exp.status === 'queued') {
         actions.push(h('button', { type: 'button', class: 'danger', 'data-testid': 'run-cancel', onclick: () => post(`/experiments/${id}/cancel`).then(reload, (e) => errors.append(errorBox(e))) }, 'Cancel'));
       }
@@ -188,7 +205,7 @@ export default {
 
     const renderSummary = () => {
       const r = exp.run;
-      replace(verdictBox, verdictCard(exp));
+      replace(verdictBox, exp.type === 'acceptance' ? acceptanceNote(exp) : null, verdictCard(exp));
       replace(summary, kv([
         ['Name', exp.plan?.name || '—'],
         ['Controller', h('code', {}, controllerOf(exp.plan))],
@@ -208,7 +225,9 @@ export default {
         h('table', { class: 'kv', 'data-testid': 'run-gains' }, h('tbody', {}, Object.entries(r.gains).map(([k, v]) =>
           h('tr', {}, h('th', { scope: 'row' }, h('code', {}, k), unitOf(k, units) ? h('span', { class: 'unit' }, ` [${unitOf(k, units)}]`) : null), h('td', { class: 'num' }, fmt(v))))))) : null);
       replace(planBox, h('summary', {}, 'Plan (JSON)'), h('pre', { class: 'mono', 'data-testid': 'run-plan' }, JSON.stringify(exp.plan, null, 2)));
-      replace(metricsBox, metricsTable(exp.metrics));
+      replace(metricsBox, exp.type === 'acceptance' && !exp.metrics
+        ? h('p', { class: 'empty', 'data-testid': 'metrics-table' }, 'The battery’s measurements are on its acceptance page (above).')
+        : metricsTable(exp.metrics));
     };
 
     // ---- the result of the experiment's type --------------------------------------------------
