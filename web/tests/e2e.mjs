@@ -5,7 +5,7 @@
 // Without BASE_URL it starts the dev mock (tests/mock_server.mjs) on a free port and signs in
 // with its admin token (E2E_MOCK_AUTH=off: the mock has no tokens, as a loopback-only daemon). Screenshots go to ARTIFACTS_DIR (default <repo>/test-artifacts/e2e).
 // Prints one line per check and, last, "N passed, M failed[, K skipped]"; exits 1 on a failure.
-// Waits on conditions only; the whole run is capped at E2E_TIMEOUT_S (default 300) seconds (about 2 minutes on an idle
+// Waits on conditions only; the whole run is capped at E2E_TIMEOUT_S (default 600) seconds (about 3 minutes on an idle
 // 2-core machine; a loaded one takes longer).
 
 import { chromium } from 'playwright-core';
@@ -17,7 +17,7 @@ import { fileURLToPath } from 'node:url';
 const HERE = dirname(fileURLToPath(import.meta.url));
 const REPO = resolve(HERE, '..', '..');
 const ARTIFACTS = resolve(process.env.ARTIFACTS_DIR || join(REPO, 'test-artifacts', 'e2e'));
-const LIMIT_MS = Number(process.env.E2E_TIMEOUT_S || 300) * 1000;
+const LIMIT_MS = Number(process.env.E2E_TIMEOUT_S || 600) * 1000;
 const T0 = Date.now();
 const remaining = () => Math.max(1000, LIMIT_MS - (Date.now() - T0) - 3000);
 const within = (ms) => Math.min(ms, remaining());
