@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <deque>
 #include <numbers>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -87,15 +88,24 @@ struct CanEmulator::Impl {
         std::llround(s * angle_rad * d.cfg->gear_ratio / kTwoPi * d.cfg->counts_per_turn));
   }
 
+  [[nodiscard]] double torque_sensor_value() const {
+    return owner->faults().flip_torque_sensor.load() ? -sample.tau_s_Nm : sample.tau_s_Nm;
+  }
+
+  // A segmented SDO upload in progress (0x1008 device name, 0x100A software version).
+  std::string upload_text;
+  std::size_t upload_pos = 0;
+  std::uint8_t upload_node = 0;
+
   // The feedback of one period, sampled now.
   void feedback(std::vector<CanFrame>& out) {
     const CanFaults& fl = owner->faults();
-    const bool flip = fl.flip_joint_encoder.load();
     for (Device* d : {&joint, &dist}) {
       const CanDeviceConfig& c = *d->cfg;
       const double angle = d->is_joint ? sample.theta_m_rad : sample.theta_l_rad;
       const double vel = d->is_joint ? sample.omega_m_rad_s : sample.omega_l_rad_s;
-      const double s = c.sign * ((flip && d->is_joint) ? -1.0 : 1.0);
+      const bool flip = d->is_joint ? fl.flip_joint_encoder.load() : fl.flip_load_encoder.load();
+      const double s = c.sign * (flip ? -1.0 : 1.0);
       if (c.codec == Codec::cia402) {
         if (d->nmt != cia402::NmtState::operational) continue;
         // Torque actual: the joint's K_t i_q, the disturbance actuator's tau_d at its shaft.
@@ -103,7 +113,7 @@ struct CanEmulator::Impl {
                                           : c.sign * sample.tau_d_Nm / c.gear_ratio;
         cia402::Tpdo1 t;
         t.statusword = cia402::statusword_of(d->state);
-        t.position_counts = counts(angle, *d, flip && d->is_joint);
+        t.position_counts = counts(angle, *d, flip);
         t.torque_permille = static_cast<std::int16_t>(
             std::clamp(std::nearbyint(1000.0 * torque / c.rated_torque_Nm), -32768.0, 32767.0));
         out.push_back(cia402::tpdo1(c.node_id, t));
@@ -125,7 +135,7 @@ struct CanEmulator::Impl {
       }
     }
     if (!fl.drop_torque_sensor.load() && !cfg.torque_sensor.on_request) {
-      out.push_back(encode_sensor(cfg.torque_sensor, sample.tau_s_Nm));
+      out.push_back(encode_sensor(cfg.torque_sensor, torque_sensor_value()));
     }
     if (cfg.accelerometer && !cfg.accelerometer->on_request) {
       out.push_back(encode_sensor(*cfg.accelerometer, sample.a_l_rad_s2));
@@ -226,7 +236,7 @@ struct CanEmulator::Impl {
     }
     if (f.rtr() && f.can_id() == cfg.torque_sensor.id && cfg.torque_sensor.on_request) {
       if (!owner->faults().drop_torque_sensor.load() && !owner->faults().drop_feedback.load()) {
-        send(encode_sensor(cfg.torque_sensor, sample.tau_s_Nm));
+        send(encode_sensor(cfg.torque_sensor, torque_sensor_value()));
       }
       return;
     }
@@ -246,6 +256,20 @@ struct CanEmulator::Impl {
           d->target_permille = r->torque_permille;
           return;
         }
+        if (auto toggle = cia402::decode_sdo_segment_request(f, n)) {
+          if (upload_node != n || upload_pos >= upload_text.size()) {
+            send(cia402::sdo_abort(n, 0, 0, 0x05040001));  // command specifier not valid
+            return;
+          }
+          const std::size_t len = std::min<std::size_t>(7, upload_text.size() - upload_pos);
+          const bool last = upload_pos + len >= upload_text.size();
+          send(cia402::sdo_upload_segment(
+              n, *toggle, reinterpret_cast<const std::uint8_t*>(upload_text.data() + upload_pos),
+              static_cast<std::uint8_t>(len), last));
+          upload_pos += len;
+          if (last) upload_node = 0;
+          return;
+        }
         if (auto q = cia402::decode_sdo_request(f, n)) {
           if (q->download) {
             if (q->index == 0x1016 && q->subindex == 1) {
@@ -258,6 +282,14 @@ struct CanEmulator::Impl {
             const std::uint32_t v[] = {4, 0x4A520000u, 0x402, 0x00010000u, 1000u + n};
             send(cia402::sdo_upload_reply(n, q->index, q->subindex,
                                           q->subindex < 5 ? v[q->subindex] : 0, 4));
+          } else if (q->index == 0x1008 || q->index == 0x100A) {
+            // Device name and software version: visible strings, longer than 4 bytes.
+            upload_text = q->index == 0x1008 ? std::string("jointrig emulated CiA 402 drive")
+                                             : std::string("emu-402 1.0.0");
+            upload_pos = 0;
+            upload_node = n;
+            send(cia402::sdo_upload_segmented(n, q->index, q->subindex,
+                                              static_cast<std::uint32_t>(upload_text.size())));
           } else if (q->index == 0x6076) {
             send(cia402::sdo_upload_reply(
                 n, q->index, 0,

@@ -9,7 +9,7 @@
 // Heartbeat consumption and production run on the wall clock, as on real devices.
 //
 // Fault injection (any thread): drop or delay the feedback, corrupt it, reorder it, put the bus
-// off, raise a drive's fault bit, flip an encoder's sign.
+// off, raise a drive's fault bit, flip an encoder's or the torque sensor's sign.
 
 #include <atomic>
 #include <cstdint>
@@ -33,6 +33,8 @@ struct CanFaults {
   std::atomic<bool> bus_off{false};             ///< send an error frame: controller bus-off
   std::atomic<bool> joint_fault{false};         ///< the joint drive faults (statusword bit 3)
   std::atomic<bool> flip_joint_encoder{false};  ///< the joint encoder counts the other way
+  std::atomic<bool> flip_load_encoder{false};   ///< the disturbance drive's (load) encoder too
+  std::atomic<bool> flip_torque_sensor{false};  ///< the torque sensor reports -tau_s
   std::atomic<bool> frozen{false};              ///< the emulator ignores everything (a dead node)
 };
 

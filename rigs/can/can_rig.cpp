@@ -89,6 +89,12 @@ void CanRig::publish_health() noexcept {
 }
 
 void CanRig::dispatch(const CanFrame& f) noexcept {
+  if (capture_armed_ && !captured_ && f.can_id() == capture_id_ && !f.extended() && !f.rtr() &&
+      (f.can_id() & ~0x7FFu) == 0) {
+    capture_ = f;
+    captured_ = true;
+    return;
+  }
   for (Drive* d : {&joint_, &disturbance_}) {
     const CanDeviceConfig& c = *d->cfg;
     const std::uint8_t n = c.node_id;
@@ -109,6 +115,8 @@ void CanRig::dispatch(const CanFrame& f) noexcept {
       }
       if (auto h = cia402::decode_heartbeat(f, n)) {
         d->heartbeat_seen = true;
+        d->heartbeats.fetch_add(1, std::memory_order_relaxed);
+        d->last_heartbeat_ns.store(monotonic_ns(), std::memory_order_relaxed);
         return;
       }
     } else {
@@ -125,6 +133,8 @@ void CanRig::dispatch(const CanFrame& f) noexcept {
       }
       if (auto h = odrive::decode_heartbeat(f, n)) {
         d->heartbeat_seen = true;
+        d->heartbeats.fetch_add(1, std::memory_order_relaxed);
+        d->last_heartbeat_ns.store(monotonic_ns(), std::memory_order_relaxed);
         d->odrive_error = h->axis_error;
         d->odrive_state = static_cast<std::uint8_t>(h->axis_state);
         return;
@@ -469,6 +479,83 @@ void CanRig::sample_channels(std::span<double> out) const noexcept {
                                             static_cast<double>(health_.bus_state.load(r)),
                                             health_.last_wait_ns.load(r) / 1e3};
   for (std::size_t i = 0; i < out.size() && i < kHealthChannels.size(); ++i) out[i] = v[i];
+}
+
+CanRig::HeartbeatCount CanRig::heartbeats(bool joint) const noexcept {
+  const Drive& d = joint ? joint_ : disturbance_;
+  return {d.heartbeats.load(std::memory_order_relaxed),
+          d.last_heartbeat_ns.load(std::memory_order_relaxed)};
+}
+
+void CanRig::idle_for(double seconds) {
+  if (!transport_) throw std::runtime_error("can: the rig is not configured");
+  (void)cycle_until(seconds, active_, [] { return false; });
+}
+
+template <typename Request>
+std::optional<CanFrame> CanRig::exchange(std::uint32_t reply_id, double timeout_s,
+                                         Request send_request) {
+  if (!transport_) throw std::runtime_error("can: the rig is not configured");
+  capture_id_ = reply_id;
+  captured_ = false;
+  capture_armed_ = true;
+  send_request();
+  const bool got = cycle_until(timeout_s, active_, [&] { return captured_; });
+  capture_armed_ = false;
+  if (!got) return std::nullopt;
+  return capture_;
+}
+
+CanRig::SdoRead CanRig::sdo_read(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
+                                 double timeout_s) {
+  SdoRead out;
+  const std::uint32_t reply_id = cia402::kSdoResponse + node;
+  auto first =
+      exchange(reply_id, timeout_s, [&] { send(cia402::sdo_upload(node, index, subindex)); });
+  if (!first) return out;
+  const auto r = cia402::decode_sdo_reply(*first, node);
+  if (!r) return out;
+  if (r->kind == cia402::SdoReply::Kind::abort) {
+    out.kind = SdoRead::Kind::abort;
+    out.value = r->value;
+    return out;
+  }
+  if (r->kind == cia402::SdoReply::Kind::upload_data) {
+    out.kind = SdoRead::Kind::value;
+    out.value = r->value;
+    return out;
+  }
+  if (r->kind != cia402::SdoReply::Kind::upload_segmented) return out;
+  // At most 64 segments (448 bytes): more is not a name or a version string.
+  bool toggle = false;
+  for (int i = 0; i < 64; ++i) {
+    auto f = exchange(reply_id, timeout_s,
+                      [&] { send(cia402::sdo_upload_segment_request(node, toggle)); });
+    if (!f) return out;
+    if (auto a = cia402::decode_sdo_reply(*f, node);
+        a && a->kind == cia402::SdoReply::Kind::abort) {
+      out.kind = SdoRead::Kind::abort;
+      out.value = a->value;
+      return out;
+    }
+    const auto seg = cia402::decode_sdo_segment(*f, node);
+    if (!seg || seg->toggle != toggle) return out;
+    out.text.append(reinterpret_cast<const char*>(seg->data), seg->length);
+    if (seg->last) {
+      while (!out.text.empty() && out.text.back() == '\0') out.text.pop_back();
+      out.kind = SdoRead::Kind::text;
+      return out;
+    }
+    toggle = !toggle;
+  }
+  return out;
+}
+
+std::optional<odrive::Version> CanRig::odrive_version(std::uint8_t node, double timeout_s) {
+  auto f = exchange(odrive::frame_id(node, odrive::Cmd::get_version), timeout_s,
+                    [&] { send(odrive::request(node, odrive::Cmd::get_version)); });
+  if (!f) return std::nullopt;
+  return odrive::decode_version(*f, node);
 }
 
 void CanRig::attach(std::shared_ptr<CanEmulator> emulator) {

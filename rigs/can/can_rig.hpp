@@ -33,11 +33,13 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "rigs/can/can_config.hpp"
 #include "rigs/can/can_transport.hpp"
 #include "rigs/can/cia402.hpp"
+#include "rigs/can/odrive_can.hpp"
 #include "rigs/profile/profile.hpp"
 #include "rt_core/core/rig.hpp"
 #include "rt_core/loop/recording.hpp"
@@ -98,6 +100,32 @@ class CanRig final : public Rig, public ChannelSource {
   /// plan's rig settings ("environment.mode") configure the plant behind the devices, as on the
   /// simulated rig: prepare_run() builds a fresh plant, begin_run() hands it to the emulators.
   void attach(std::shared_ptr<CanEmulator> emulator);
+  /// The in-process emulators, or null on a real bus.
+  [[nodiscard]] CanEmulator* emulator() const noexcept { return emulator_.get(); }
+
+  // --- Bring-up (`jointrig rig check`): off the loop only, with the rig to itself (before the
+  // loop runs, or while it is parked). Each waits by running bus periods at zero torque (the
+  // drives stay fed: heartbeat, SYNC, commands; enabled if the rig is active). ---
+  /// The answer to one SDO upload (an object read) from a CiA 402 node.
+  struct SdoRead {
+    enum class Kind : std::uint8_t { value, text, abort, timeout } kind = Kind::timeout;
+    std::uint32_t value = 0;  ///< value: the object; abort: the abort code
+    std::string text;         ///< text: a segmented upload's bytes (a visible string)
+  };
+  /// Reads object index:subindex of CiA 402 node `node`, expedited or segmented, waiting at most
+  /// `timeout_s` for each answer.
+  SdoRead sdo_read(std::uint8_t node, std::uint16_t index, std::uint8_t subindex, double timeout_s);
+  /// Asks ODrive node `node` for its Get_Version message (a remote frame); nothing when it does
+  /// not answer within `timeout_s`.
+  std::optional<odrive::Version> odrive_version(std::uint8_t node, double timeout_s);
+  /// Runs bus periods at zero torque for `seconds`.
+  void idle_for(double seconds);
+  /// The heartbeats received from a drive (any thread: relaxed atomics, written by read()).
+  struct HeartbeatCount {
+    std::uint64_t count = 0;
+    std::int64_t last_ns = 0;  ///< monotonic time of the last one
+  };
+  [[nodiscard]] HeartbeatCount heartbeats(bool joint) const noexcept;
   [[nodiscard]] std::unique_ptr<RigRunState> prepare_run(
       std::span<const RigSetting> settings) const override;
   void begin_run(std::unique_ptr<RigRunState>& state) noexcept override;
@@ -111,6 +139,8 @@ class CanRig final : public Rig, public ChannelSource {
     std::uint32_t odrive_error = 0;
     std::uint8_t odrive_state = 0;
     bool heartbeat_seen = false;
+    std::atomic<std::uint64_t> heartbeats{0};
+    std::atomic<std::int64_t> last_heartbeat_ns{0};
     // The period's raw feedback.
     double angle_rad = 0.0, velocity_rad_s = 0.0, torque_or_current = 0.0;
   };
@@ -146,6 +176,13 @@ class CanRig final : public Rig, public ChannelSource {
   std::uint64_t tick_ = 0;
   std::uint64_t heartbeat_every_ = 1;
   CanRigHealth health_;
+  // bring-up: the next frame with this id is kept for sdo_read() / odrive_version()
+  bool capture_armed_ = false;
+  std::uint32_t capture_id_ = 0;
+  bool captured_ = false;
+  CanFrame capture_;
+  template <typename Request>
+  std::optional<CanFrame> exchange(std::uint32_t reply_id, double timeout_s, Request send_request);
 };
 
 /// The rig of kind "can": the bus of the profile's can.interface; an interface "unix:PATH" is

@@ -59,10 +59,57 @@ std::optional<SdoReply> decode_sdo_reply(const CanFrame& f, std::uint8_t node) n
     r.size = (cmd & 0x01) != 0 ? static_cast<std::uint8_t>(4 - ((cmd >> 2) & 0x03)) : 0;
     r.value = get_u32le(&f.data[4]);
     if (r.size != 0 && r.size < 4) r.value &= (1u << (8 * r.size)) - 1;
+  } else if ((cmd & 0xE2) == 0x40) {  // scs = 2, e = 0: a segmented upload follows
+    r.kind = SdoReply::Kind::upload_segmented;
+    r.value = (cmd & 0x01) != 0 ? get_u32le(&f.data[4]) : 0;
+    r.size = 0;
   } else {
-    return {};  // segmented transfers are not used
+    return {};
   }
   return r;
+}
+
+CanFrame sdo_upload_segment_request(std::uint8_t node, bool toggle) noexcept {
+  CanFrame f = CanFrame::classic(kSdoRequest + node, 8);
+  f.data[0] = static_cast<std::uint8_t>(0x60 | (toggle ? 0x10 : 0x00));  // ccs = 3
+  return f;
+}
+
+std::optional<SdoSegment> decode_sdo_segment(const CanFrame& f, std::uint8_t node) noexcept {
+  if (f.rtr() || f.extended() || f.can_id() != kSdoResponse + node || f.len != 8) return {};
+  const std::uint8_t cmd = f.data[0];
+  if ((cmd & 0xE0) != 0x00) return {};  // scs = 0
+  SdoSegment s;
+  s.toggle = (cmd & 0x10) != 0;
+  s.last = (cmd & 0x01) != 0;
+  s.length = static_cast<std::uint8_t>(7 - ((cmd >> 1) & 0x07));
+  for (int i = 0; i < 7; ++i) s.data[i] = f.data[1 + i];
+  return s;
+}
+
+std::optional<bool> decode_sdo_segment_request(const CanFrame& f, std::uint8_t node) noexcept {
+  if (f.rtr() || f.extended() || f.can_id() != kSdoRequest + node || f.len != 8) return {};
+  if ((f.data[0] & 0xEF) != 0x60) return {};
+  return (f.data[0] & 0x10) != 0;
+}
+
+CanFrame sdo_upload_segmented(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
+                              std::uint32_t size) noexcept {
+  CanFrame f = CanFrame::classic(kSdoResponse + node, 8);
+  f.data[0] = 0x41;  // scs = 2, e = 0, s = 1
+  put_u16le(&f.data[1], index);
+  f.data[3] = subindex;
+  put_u32le(&f.data[4], size);
+  return f;
+}
+
+CanFrame sdo_upload_segment(std::uint8_t node, bool toggle, const std::uint8_t* data,
+                            std::uint8_t length, bool last) noexcept {
+  CanFrame f = CanFrame::classic(kSdoResponse + node, 8);
+  const auto n = static_cast<std::uint8_t>(length > 7 ? 0 : 7 - length);
+  f.data[0] = static_cast<std::uint8_t>((toggle ? 0x10 : 0x00) | (n << 1) | (last ? 0x01 : 0x00));
+  for (std::uint8_t i = 0; i < length && i < 7; ++i) f.data[1 + i] = data[i];
+  return f;
 }
 
 std::optional<SdoRequest> decode_sdo_request(const CanFrame& f, std::uint8_t node) noexcept {

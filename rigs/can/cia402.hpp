@@ -67,7 +67,12 @@ CanFrame sdo_download(std::uint8_t node, const SdoWrite& w) noexcept;
 CanFrame sdo_upload(std::uint8_t node, std::uint16_t index, std::uint8_t subindex) noexcept;
 
 struct SdoReply {
-  enum class Kind : std::uint8_t { download_ok, upload_data, abort } kind = Kind::abort;
+  enum class Kind : std::uint8_t {
+    download_ok,
+    upload_data,
+    abort,
+    upload_segmented,  ///< segments follow; size: the length when indicated
+  } kind = Kind::abort;
   std::uint16_t index = 0;
   std::uint8_t subindex = 0;
   std::uint32_t value = 0;  ///< upload_data: the value; abort: the abort code
@@ -75,6 +80,29 @@ struct SdoReply {
 };
 /// A reply of `node`'s SDO server, or nothing when `f` is not one.
 std::optional<SdoReply> decode_sdo_reply(const CanFrame& f, std::uint8_t node) noexcept;
+
+// Segmented SDO upload (CiA 301 7.2.4.3.6-7), for objects longer than 4 bytes (0x1008 device
+// name, 0x100A software version): the server answers the initiate request with scs = 2, e = 0
+// (SdoReply::Kind::upload_segmented, size = the object's length when indicated), then the client
+// asks for each segment of up to 7 bytes with a toggle bit that alternates from 0.
+/// Upload segment request (ccs = 3) with toggle bit `toggle`.
+CanFrame sdo_upload_segment_request(std::uint8_t node, bool toggle) noexcept;
+struct SdoSegment {
+  bool toggle = false;
+  bool last = false;  ///< c: no more segments
+  std::uint8_t length = 0;
+  std::uint8_t data[7] = {};
+};
+/// An upload segment response (scs = 0) of `node`'s SDO server, or nothing.
+std::optional<SdoSegment> decode_sdo_segment(const CanFrame& f, std::uint8_t node) noexcept;
+/// The server side: the toggle bit of an upload segment request to `node`, or nothing.
+std::optional<bool> decode_sdo_segment_request(const CanFrame& f, std::uint8_t node) noexcept;
+/// The server's initiate response of a segmented upload of `size` bytes.
+CanFrame sdo_upload_segmented(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
+                              std::uint32_t size) noexcept;
+/// The server's segment response: up to 7 bytes of `data`.
+CanFrame sdo_upload_segment(std::uint8_t node, bool toggle, const std::uint8_t* data,
+                            std::uint8_t length, bool last) noexcept;
 /// The server side (emulators): a request to `node`, or nothing.
 struct SdoRequest {
   bool download = false;  ///< true: write (value, size); false: read
