@@ -73,6 +73,7 @@ int run(int argc, char** argv, const std::string& software_version) {
   add(add_fetch);
   add(add_emulate);
   add(add_estop);
+  add(add_rig);
 
   try {
     app.parse(argc, argv);

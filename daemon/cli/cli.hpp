@@ -52,6 +52,7 @@ Verb add_abort(CLI::App& app, const Common& common);
 Verb add_fetch(CLI::App& app, const Common& common);
 Verb add_emulate(CLI::App& app, const Common& common);
 Verb add_estop(CLI::App& app, const Common& common);
+Verb add_rig(CLI::App& app, const Common& common);
 
 /// Prints a JSON value, pretty-printed, to stdout.
 void print_json(const boost::json::value& v);

@@ -1,0 +1,29 @@
+#include "daemon/engine/rig_check_json.hpp"
+
+namespace jointrig {
+
+boost::json::object rig_check_json(const RigCheckReport& report) {
+  boost::json::array rows;
+  for (const auto& r : report.rows) {
+    rows.push_back(boost::json::object{{"check", r.check},
+                                       {"channel", r.channel},
+                                       {"result", to_string(r.result)},
+                                       {"value", r.value},
+                                       {"unit", r.unit},
+                                       {"expected", r.expected},
+                                       {"detail", r.detail}});
+  }
+  const double fraction =
+      report.rated_torque_Nm > 0.0 ? report.pulse_torque_Nm / report.rated_torque_Nm : 0.0;
+  return {{"passed", report.passed()},
+          {"profile", report.profile},
+          {"pulse",
+           {{"iq_A", report.pulse_iq_A},
+            {"torque_Nm", report.pulse_torque_Nm},
+            {"rated_torque_Nm", report.rated_torque_Nm},
+            {"fraction", fraction},
+            {"half_s", report.pulse_s}}},
+          {"rows", std::move(rows)}};
+}
+
+}  // namespace jointrig
