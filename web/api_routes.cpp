@@ -266,6 +266,11 @@ void add_api_routes(Router& router, LabApi& lab) {
   router.add(verb::post, "/api/v1/reset", Role::admin,
              [&](const Request& r) { return ok(lab.reset(r.caller)); });
 
+  // The bring-up check of a CAN rig (API.md "Rig check"): between experiments only.
+  router.add(verb::post, "/api/v1/rig/check", Role::operator_, [&](const Request& r) {
+    return ok(lab.rig_check(r.body.empty() ? json::object{} : body_object(r), r.caller));
+  });
+
   router.add(verb::get, "/api/v1/tokens", Role::admin,
              [&](const Request&) { return ok(lab.tokens()); });
   router.add(verb::post, "/api/v1/tokens", Role::admin, [&](const Request& r) {

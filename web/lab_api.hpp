@@ -139,6 +139,13 @@ class LabApi {
 
   virtual boost::json::value estop(const std::string& who) = 0;
   virtual boost::json::value reset(const std::string& who) = 0;
+  /// The bring-up check of a CAN rig (API.md "Rig check"); params: the request body
+  /// ({pulse_fraction, pulse_s}, both optional). Not every lab has one.
+  virtual boost::json::value rig_check(const boost::json::object& params, const std::string& who) {
+    (void)params;
+    (void)who;
+    throw ApiError::not_found("the rig check is not available here");
+  }
 
   virtual boost::json::value tokens() = 0;
   virtual boost::json::value create_token(const std::string& name, const std::string& role) = 0;

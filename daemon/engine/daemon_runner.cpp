@@ -11,6 +11,7 @@
 #include "daemon/plan/plan.hpp"
 #include "daemon/results/run_records.hpp"
 #include "db/errors.hpp"
+#include "rigs/can/can_rig.hpp"
 #include "rigs/rig_factory.hpp"
 #include "web/json_text.hpp"
 
@@ -302,6 +303,60 @@ void DaemonRunner::reset() {
   publish(json::object{{"type", "supervisor"}, {"state", "ok"}, {"reason", nullptr}});
 }
 
+RigCheckReport DaemonRunner::rig_check(const RigCheckOptions& options) {
+  auto* can = dynamic_cast<CanRig*>(rig_.get());
+  if (can == nullptr) {
+    throw db::Conflict("the rig check is for CAN rigs; this daemon runs the " +
+                       std::string(rig_->name()) + " rig");
+  }
+  bool idle = false;
+  if (!checking_.compare_exchange_strong(idle, true)) throw db::Conflict("a rig check is running");
+  struct Clear {
+    std::atomic<bool>& flag;
+    ~Clear() { flag.store(false); }
+  } clear{checking_};
+  // With run(): checking_ is set before running_experiment_ is read, running_experiment_ before
+  // checking_ (sequentially consistent), so at most one of the two goes on.
+  if (running_experiment_.load() != 0 || loop_->state() == RtLoop::State::running) {
+    throw db::Conflict("an experiment is running; check the rig between experiments");
+  }
+  if (tripped()) throw db::Conflict("the rig is tripped: reset it before the check");
+  RigCheck check(*can, options_.profile, options);
+  check.begin_heartbeats();
+  spdlog::info("rig check: identity and firmware (loop parked)");
+  if (!loop_->park(1.0)) throw std::runtime_error("the real-time loop does not answer");
+  try {
+    check.identify();
+  } catch (...) {
+    loop_->unpark();
+    throw;
+  }
+  loop_->unpark();
+  Recording recording = check.make_recording();
+  auto run = check.pulse_run(recording);
+  spdlog::info("rig check: current pulse of +-{} A for {} ms each way", check.report().pulse_iq_A,
+               options.pulse_s * 1e3);
+  if (!loop_->submit(run.get())) throw std::logic_error("the real-time loop has a run pending");
+  while (loop_->take_finished() != run.get()) {
+    signals_.heartbeat.fetch_add(1, std::memory_order_release);  // this thread is alive
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  check.analyze(*run, recording);
+  while (check.heartbeat_time_left() > 0.0) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  check.end_heartbeats();
+  const RigCheckReport& report = check.report();
+  spdlog::info("rig check: {}", report.passed() ? "passed" : "FAILED");
+  if (run->outcome.end == LoopOutcome::End::tripped) {
+    publish(json::object{{"type", "supervisor"},
+                         {"state", "tripped"},
+                         {"reason", to_string(run->outcome.trip.reason)},
+                         {"tick", run->outcome.trip.tick}});
+  }
+  return report;
+}
+
 RunSetup DaemonRunner::prepare(const db::ExperimentRecord& e) {
   if (tripped()) throw std::runtime_error("the rig is tripped: reset it before running");
   const auto plan = for_profile(parse_plan(e.plan_json), options_.profile);
@@ -412,6 +467,11 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
       static_cast<std::uint64_t>(std::llround(plan->duration_s / rig_->period_s())));
   run_points_.store(std::max<std::size_t>(1, plan->points.size()));
   running_experiment_.store(e.id);
+  // A rig check that began before this experiment ends first (rig_check(): its pulse is short).
+  while (checking_.load()) {
+    ctx.alive();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   sink_->telemetry.store(ctx.telemetry, std::memory_order_release);
   publish(
       json::object{{"type", "queue"}, {"event", "started"}, {"id", e.id}, {"status", "running"}});

@@ -29,6 +29,7 @@
 
 #include "daemon/config/config.hpp"
 #include "daemon/engine/experiment_runner.hpp"
+#include "rigs/can/rig_check.hpp"
 #include "rigs/profile/profile.hpp"
 #include "rigs/rig_factory.hpp"
 #include "rt_core/core/types.hpp"
@@ -88,6 +89,14 @@ class DaemonRunner : public ExperimentRunner {
   /// Clears the e-stop and the latch, re-activating the rig. Throws db::Conflict when nothing is
   /// tripped or while an experiment runs.
   void reset();
+  /// The bring-up check of a CAN rig (rigs/can/rig_check.hpp), between experiments. Identity,
+  /// firmware and SDO reads are request/response exchanges the tick cannot make, so they run in
+  /// a parked-loop window on this thread (no motion: zero-torque bus periods keep the drives fed);
+  /// the current pulse is motion, so it is a run of the one loop, under the supervisor like any
+  /// experiment (limits, stale sensors, e-stop within one tick). Throws db::Conflict while an
+  /// experiment runs (and the experiment waits for a check that runs), when the rig is tripped or
+  /// not a CAN rig; FieldError for options out of their bounds.
+  RigCheckReport rig_check(const RigCheckOptions& options);
   [[nodiscard]] const RigProfile& profile() const { return options_.profile; }
   /// The supervisor's atomics (for status lines).
   [[nodiscard]] const SafetySignals& safety() const { return signals_; }
@@ -118,6 +127,7 @@ class DaemonRunner : public ExperimentRunner {
   std::atomic<std::uint64_t> run_ticks_per_point_{0};
   std::atomic<std::uint64_t> run_points_{1};
   std::atomic<bool> stopping_{false};
+  std::atomic<bool> checking_{false};  // rig_check() runs: run() waits for it
   std::thread service_;
 
   mutable std::mutex mutex_;  // guards the fields below; never taken by the tick

@@ -15,6 +15,7 @@
 #include <numbers>
 #include <span>
 
+#include "daemon/engine/rig_check_json.hpp"
 #include "daemon/plan/analysis_document.hpp"
 #include "daemon/plan/design_document.hpp"
 #include "daemon/plan/plan.hpp"
@@ -714,6 +715,45 @@ json::value LabService::reset(const std::string& /*who*/) {
   return api([&] {
     runner_.reset();
     return health();
+  });
+}
+
+json::value LabService::rig_check(const json::object& params, const std::string& who) {
+  RigCheckOptions options;
+  for (const auto& [key, value] : params) {
+    double* field = nullptr;
+    if (key == "pulse_fraction") {
+      field = &options.pulse_fraction;
+    } else if (key == "pulse_s") {
+      field = &options.pulse_s;
+    } else {
+      throw ApiError::bad_request(
+          std::string(key) + ": unknown field (known: pulse_fraction, pulse_s)", std::string(key));
+    }
+    if (!value.is_number()) {
+      throw ApiError::bad_request(std::string(key) + ": must be a number", std::string(key));
+    }
+    *field = value.to_number<double>();
+  }
+  try {
+    options.validate(runner_.profile().period_s);
+  } catch (const FieldError& e) {
+    throw ApiError::bad_request(e.what(), e.field());
+  }
+  if (scheduler_.current()) {
+    throw ApiError::conflict("an experiment is running; check the rig between experiments");
+  }
+  return api([&]() -> json::value {
+    try {
+      spdlog::info("rig check by {}", who);
+      return rig_check_json(runner_.rig_check(options));
+    } catch (const FieldError& e) {
+      throw ApiError::bad_request(e.what(), e.field());
+    } catch (const db::Conflict&) {
+      throw;  // api(): 409 with its message
+    } catch (const std::runtime_error& e) {
+      throw ApiError::conflict(std::string("the rig check could not run: ") + e.what());
+    }
   });
 }
 

@@ -61,6 +61,8 @@ class LabService : public web::LabApi {
   /// which answers once the latch is confirmed and then calls this.
   void after_estop(const std::string& who);
   boost::json::value reset(const std::string& who) override;
+  /// DaemonRunner::rig_check(); 409 while an experiment runs or the queue is about to start one.
+  boost::json::value rig_check(const boost::json::object& params, const std::string& who) override;
   boost::json::value tokens() override;
   boost::json::value create_token(const std::string& name, const std::string& role) override;
   boost::json::value revoke_token(const std::string& name) override;

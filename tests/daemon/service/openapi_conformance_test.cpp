@@ -248,6 +248,11 @@ TEST_F(OpenApiConformance, EveryAnswerIsDeclaredAndMatchesItsSchema) {
   check("DELETE", "/api/v1/tokens/{name}", "/api/v1/tokens/ci", adm);
   check("GET", "/api/v1/tokens", "/api/v1/tokens", adm);
 
+  // The rig check: 400 for options out of bounds, 409 on this simulated rig (200:
+  // tests/daemon/rig_check_daemon_test.cpp, on the emulated CAN rig).
+  check("POST", "/api/v1/rig/check", "/api/v1/rig/check", op, R"({"pulse_fraction":0.5})");
+  check("POST", "/api/v1/rig/check", "/api/v1/rig/check", op, "{}");
+
   // E-stop and reset, last (an e-stop pauses the queue).
   check("POST", "/api/v1/reset", "/api/v1/reset", adm);
   check("POST", "/api/v1/estop", "/api/v1/estop", v);
