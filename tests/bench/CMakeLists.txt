@@ -16,3 +16,9 @@ target_link_libraries(jointrig_store_read_latency PRIVATE jointrig::db jointrig:
 # The CAN rig's per-tick I/O time over the socket pair (rigs/README.md, "Bus budget").
 add_executable(jointrig_can_io can_io_main.cpp)
 target_link_libraries(jointrig_can_io PRIVATE jointrig::rigs jointrig::warnings)
+
+# The CAN rig's loop (RtLoop on a paced RtThread, the emulated CAN rig): wake-up latency and tick
+# time, run by scripts/bench-can-latency next to cyclictest.
+add_executable(jointrig_can_latency can_latency_main.cpp)
+target_link_libraries(jointrig_can_latency PRIVATE jointrig::rigs jointrig::rt_core CLI11::CLI11
+                                                   jointrig::warnings)
