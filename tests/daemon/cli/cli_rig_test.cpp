@@ -41,8 +41,11 @@ TEST(CliRigCheck, FlippedEncoderFailsNamingTheChannel) {
   EXPECT_EQ(r.status, 1) << r.out;
   // The table: the failed row names the channel, and the verdict counts it.
   EXPECT_NE(r.out.find("motor encoder sign"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("theta_m_rad, joint drive (CiA 402, node 1)  fail"), std::string::npos)
-      << r.out;
+  const std::size_t at = r.out.find("\nmotor encoder sign ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const std::string line = r.out.substr(at + 1, r.out.find('\n', at + 1) - at - 1);
+  EXPECT_NE(line.find("theta_m_rad, joint drive (CiA 402, node 1)"), std::string::npos) << line;
+  EXPECT_NE(line.find(" fail "), std::string::npos) << line;
   EXPECT_NE(r.out.find("FAIL (2 of"), std::string::npos) << r.out;
 
   const auto s =
