@@ -426,15 +426,18 @@ void RigCheck::analyze(const PreparedRun& run, const Recording& rec) {
 RigCheckReport run_rig_check(CanRig& rig, const RigProfile& profile,
                              const RigCheckOptions& options) {
   RigCheck check(rig, profile, options);
-  check.begin_heartbeats();
-  rig.activate();
-  check.identify();
+  // Everything the pulse needs is made first: between identify()'s bus periods and the loop's
+  // first tick nothing may keep the rig silent, or the drives' heartbeat consumer (50 ms on the
+  // example profiles) stops them.
   SafetySignals signals;
   SupervisorParams sp = SupervisorParams::for_limits(profile.limits, rig.period_s());
   sp.watchdog_timeout_s = 0.0;
   Supervisor supervisor(sp, signals);
   Recording recording = check.make_recording();
   auto run = check.pulse_run(recording);
+  check.begin_heartbeats();
+  rig.activate();
+  check.identify();
   {
     RtLoop loop(rig, supervisor, nullptr, false);
     if (!loop.submit(run.get())) throw std::logic_error("rig check: the loop has a run pending");
