@@ -333,6 +333,10 @@ void add_api_routes(Router& router, LabApi& lab) {
                       "default-src 'none'; style-src 'unsafe-inline'; img-src data:; "
                       "base-uri 'none'; form-action 'none'; frame-ancestors 'none'"}}};
   });
+  // The bring-up check of a CAN rig (API.md "Rig check"): between experiments only.
+  router.add(verb::post, "/api/v1/rig/check", Role::operator_, [&](const Request& r) {
+    return ok(lab.rig_check(r.body.empty() ? json::object{} : body_object(r), r.caller));
+  });
 
   router.add(verb::get, "/api/v1/tokens", Role::admin,
              [&](const Request&) { return ok(lab.tokens()); });
