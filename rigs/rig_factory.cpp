@@ -1,5 +1,6 @@
 #include "rigs/rig_factory.hpp"
 
+#include <functional>
 #include <map>
 #include <stdexcept>
 
@@ -11,14 +12,18 @@ namespace jointrig {
 
 namespace {
 
-std::map<std::string, RigMaker>& makers() {
-  static std::map<std::string, RigMaker> m = {
+using Maker = std::function<std::unique_ptr<Rig>(const RigProfile&, const RigOptions&)>;
+
+std::map<std::string, Maker>& makers() {
+  static std::map<std::string, Maker> m = {
       {"sim",
-       [](const RigProfile& p) -> std::unique_ptr<Rig> {
+       [](const RigProfile& p, const RigOptions&) -> std::unique_ptr<Rig> {
          return std::make_unique<SimBench>(p.sim, p.period_s);
        }},
-      {"can", [](const RigProfile& p) { return make_can_rig(p); }},
-      {"can-emulated", [](const RigProfile& p) { return make_emulated_can_rig(p); }}};
+      {"can", [](const RigProfile& p, const RigOptions&) { return make_can_rig(p); }},
+      {"can-emulated", [](const RigProfile& p, const RigOptions& o) {
+         return make_emulated_can_rig(p, o.emulator_priority);
+       }}};
   return m;
 }
 
@@ -32,11 +37,13 @@ std::unique_ptr<Rig> make_rig(const RigProfile& profile, const RigOptions& optio
     throw std::invalid_argument("rig: unknown rig kind '" + options.kind + "' (known: " + known +
                                 ")");
   }
-  return it->second(profile);
+  return it->second(profile, options);
 }
 
 void register_rig_kind(const std::string& kind, RigMaker maker) {
-  makers()[kind] = std::move(maker);
+  makers()[kind] = [maker = std::move(maker)](const RigProfile& p, const RigOptions&) {
+    return maker(p);
+  };
 }
 
 std::vector<std::string> rig_kinds() {

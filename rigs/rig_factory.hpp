@@ -22,6 +22,10 @@ namespace jointrig {
 
 struct RigOptions {
   std::string kind = "sim";  ///< "sim", or a kind given to register_rig_kind()
+  /// SCHED_FIFO priority (1..99) of the rig's own threads: the in-process device emulators of
+  /// kind "can-emulated", which must not starve behind normal threads while the loop waits for
+  /// their frames (the daemon gives them the loop's priority less one); 0: normal priority.
+  int emulator_priority = 0;
 };
 
 using RigMaker = std::function<std::unique_ptr<Rig>(const RigProfile&)>;

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <boost/json.hpp>
 #include <filesystem>
 #include <iostream>
@@ -172,6 +173,11 @@ int run_daemon(int argc, char** argv) {
     engine.software_version = JOINTRIG_VERSION;
     engine.publish = publish;
     engine.rig.kind = config.rig;
+    // The in-process CAN emulators answer the loop's SYNC within its period: just below the
+    // loop's SCHED_FIFO priority when paced (normal threads starved them under load: the idle
+    // emulated rig tripped rig_lost); a fast loop runs at normal priority, and so do they.
+    if (config.pace == Pace::realtime)
+      engine.rig.emulator_priority = std::max(1, config.rt_priority - 1);
     engine.rt_setup = config.effective_rt_setup();
     DaemonRunner runner(std::move(engine), safety);
     auto telemetry = std::make_unique<TelemetryQueue>();

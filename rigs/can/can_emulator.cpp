@@ -1,6 +1,8 @@
 #include "rigs/can/can_emulator.hpp"
 
 #include <linux/can/error.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <algorithm>
 #include <chrono>
@@ -56,7 +58,7 @@ struct CanEmulator::Impl {
       : profile(p),
         cfg(p.can),
         bus(std::move(b)),
-        plant(std::make_unique<SimRig>(p.sim, p.period_s)) {
+        plant(std::make_unique<SimRig>(emulated_plant_config(p.sim), p.period_s)) {
     joint.cfg = &cfg.joint;
     joint.is_joint = true;
     dist.cfg = &cfg.disturbance;
@@ -135,6 +137,15 @@ struct CanEmulator::Impl {
   // One period: sample, send the feedback, apply the commands, advance the plant.
   void period() {
     CanFaults& fl = owner->faults();
+    if (SimRig* fresh = owner->pending_plant_.exchange(nullptr)) {
+      // A run's plant, sampled from this period on: its initial state is the feedback of this
+      // SYNC, as the simulated rig's first sample is the fresh plant's.
+      plant.reset(fresh);
+      (void)plant->read(sample);
+      owner->plant_generation_.fetch_add(1);
+      if (owner->event_)
+        event("plant of a run from period " + std::to_string(owner->periods_.load()));
+    }
     if (fl.joint_fault.load() && joint.cfg->codec == Codec::cia402) {
       joint.state = cia402::DriveState::fault;
     } else if (fl.joint_fault.load()) {
@@ -163,9 +174,6 @@ struct CanEmulator::Impl {
     owner->joint_enabled_.store(joint.enabled());
     owner->dist_enabled_.store(dist.enabled());
     owner->joint_torque_.store(joint.torque_Nm());
-    if (SimRig* fresh = owner->pending_plant_.exchange(nullptr)) {
-      plant.reset(fresh);  // a run's plant, from its first period on
-    }
     (void)plant->write(a);
     (void)plant->read(sample);
     owner->periods_.fetch_add(1);
@@ -173,6 +181,15 @@ struct CanEmulator::Impl {
 
   void event(const std::string& text) {
     if (owner->event_) owner->event_(text);
+  }
+
+  void stop_event(const Device& d, const char* what) {
+    if (!owner->event_) return;
+    char line[160];
+    std::snprintf(line, sizeof line, "%s drive (node %u): %s received after period %llu",
+                  d.is_joint ? "joint" : "disturbance", d.cfg->node_id, what,
+                  static_cast<unsigned long long>(owner->periods_.load()));
+    event(line);
   }
 
   void stop_drive(Device& d, bool timeout) {
@@ -241,6 +258,7 @@ struct CanEmulator::Impl {
           if (r->controlword == cia402::kCwQuickStop &&
               before == cia402::DriveState::operation_enabled) {
             owner->stops_.fetch_add(1);
+            stop_event(*d, "quick stop");
           }
           d->last_cw = r->controlword;
           d->target_permille = r->torque_permille;
@@ -282,7 +300,10 @@ struct CanEmulator::Impl {
         }
         switch (odrive::cmd_of(f.can_id())) {
           case odrive::Cmd::estop:
-            if (d->axis == odrive::AxisState::closed_loop_control) owner->stops_.fetch_add(1);
+            if (d->axis == odrive::AxisState::closed_loop_control) {
+              owner->stops_.fetch_add(1);
+              stop_event(*d, "Estop");
+            }
             d->axis_error |= odrive::kErrorEstopRequested;
             d->axis = odrive::AxisState::idle;
             return;
@@ -366,6 +387,11 @@ struct CanEmulator::Impl {
   }
 };
 
+SimConfig emulated_plant_config(SimConfig sim) {
+  sim.command_delay_periods = 0;
+  return sim;
+}
+
 CanEmulator::CanEmulator(const RigProfile& profile, std::unique_ptr<CanTransport> bus)
     : impl_(std::make_unique<Impl>(profile, std::move(bus))) {
   impl_->owner = this;
@@ -381,9 +407,20 @@ bool CanEmulator::hand_plant(SimRig* plant) noexcept {
   return pending_plant_.compare_exchange_strong(expected, plant);
 }
 
-void CanEmulator::start() {
+void CanEmulator::start(int fifo_priority) {
   stop_.store(false);
-  thread_ = std::thread([this] { impl_->loop(stop_, false); });
+  std::atomic<bool> started{false};
+  thread_ = std::thread([this, fifo_priority, &started] {
+    ::pthread_setname_np(::pthread_self(), "can-emulator");
+    if (fifo_priority > 0) {
+      const sched_param p{std::clamp(fifo_priority, 1, 99)};
+      const int rc = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &p);
+      fifo_priority_.store(rc == 0 ? p.sched_priority : -rc);
+    }
+    started.store(true, std::memory_order_release);
+    impl_->loop(stop_, false);
+  });
+  while (!started.load(std::memory_order_acquire)) std::this_thread::yield();
 }
 
 void CanEmulator::stop() {

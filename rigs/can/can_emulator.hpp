@@ -44,8 +44,14 @@ class CanEmulator {
   CanEmulator(const CanEmulator&) = delete;
   CanEmulator& operator=(const CanEmulator&) = delete;
 
-  /// Runs the devices on a thread of their own until stop() or destruction.
-  void start();
+  /// Runs the devices on a thread of their own until stop() or destruction. `fifo_priority`
+  /// 1..99: the thread runs at that SCHED_FIFO priority where permitted (below the loop's, so that
+  /// the devices answer a SYNC within the period however loaded the machine; it sleeps in the
+  /// bus's wait between frames), else at normal priority (fifo_priority() says which); 0: normal.
+  void start(int fifo_priority = 0);
+  /// The SCHED_FIFO priority the emulator's thread got, 0 at normal priority, -errno when the
+  /// requested one was refused. Valid once the thread runs (start() waits for it).
+  [[nodiscard]] int fifo_priority() const noexcept { return fifo_priority_.load(); }
   void stop();
   /// Runs on the calling thread until `stop_flag` is set, or until the peer has gone and every
   /// drive has stopped (`jointrig emulate`): a bus whose master died keeps its devices running
@@ -60,6 +66,9 @@ class CanEmulator {
   /// configured and activated). Takes ownership and returns true, unless another plant is still
   /// waiting (false: the caller keeps it). Lock-free, allocation-free.
   bool hand_plant(SimRig* plant) noexcept;
+  /// Plants handed over and put behind the devices so far (hand_plant()); incremented before
+  /// the first feedback sampled from the new plant is sent.
+  [[nodiscard]] std::uint64_t plant_generation() const noexcept { return plant_generation_.load(); }
   /// Periods the plant has advanced.
   [[nodiscard]] std::uint64_t periods() const noexcept { return periods_.load(); }
   /// Whether each drive is producing torque (enabled and not stopped).
@@ -87,6 +96,15 @@ class CanEmulator {
   std::atomic<std::uint64_t> stops_{0};
   std::atomic<std::uint64_t> hb_timeouts_{0};
   std::atomic<SimRig*> pending_plant_{nullptr};
+  std::atomic<std::uint64_t> plant_generation_{0};
+  std::atomic<int> fifo_priority_{0};
 };
+
+/// The plant behind the emulated devices: the profile's [sim] without its command delay. The
+/// bus itself delays every command by one period (a drive applies at the next SYNC, an ODrive at
+/// the next period's Set_Input_Torque), which is what the profile's [rig] delay_periods
+/// describes; the simulated rig's command FIFO models that same delay for `--rig sim`, so
+/// keeping it here too would delay the emulated rig's commands twice.
+SimConfig emulated_plant_config(SimConfig sim);
 
 }  // namespace jointrig

@@ -51,7 +51,7 @@ CanRig::CanRig(const RigProfile& profile, Opener open)
     throw FieldError("can", profile.source + ": the CAN rig needs a [can] section in the profile");
   }
   cfg_ = profile.can;
-  sim_ = profile.sim;
+  sim_ = emulated_plant_config(profile.sim);
   bus_load_ = bus_budget(cfg_, period_s_).load;
   joint_.cfg = &cfg_.joint;
   joint_.is_joint = true;
@@ -189,7 +189,14 @@ RigStatus CanRig::read(Sensors& out) noexcept {
     } else if (d.codec == Codec::odrive) {
       s.omega_l_rad_s = disturbance_.velocity_rad_s;
     } else {
-      // No velocity PDO: the backward difference of the load angle over one period.
+      // No velocity PDO: the backward difference of the load angle over one period. The first
+      // sample of an emulated run's fresh plant has none (as the simulated rig's first sample):
+      // the angle before it was another plant's.
+      if (emulator_) {
+        const std::uint64_t g = emulator_->plant_generation();
+        if (g != plant_generation_) have_prev_theta_l_ = false;
+        plant_generation_ = g;
+      }
       s.omega_l_rad_s =
           have_prev_theta_l_ ? (disturbance_.angle_rad - prev_theta_l_) / period_s_ : 0.0;
     }
@@ -447,6 +454,11 @@ void CanRig::activate() {
   }
   active_ = true;
   stop_sent_ = false;
+  // The loop's first write() sends the daemon's heartbeat: the drives' consumer time runs from
+  // the last one of the enabling cycles above, and the loop may start tens of milliseconds later
+  // (the real-time setup, mlockall); a heartbeat only every heartbeat_every_ ticks from an
+  // arbitrary phase let the emulated drives time out at the loop's tick 17 (rig_fault at start).
+  tick_ = 0;
 }
 
 namespace {
@@ -515,14 +527,15 @@ std::unique_ptr<Rig> make_can_rig(const RigProfile& profile) {
   });
 }
 
-std::unique_ptr<Rig> make_emulated_can_rig(const RigProfile& profile) {
-  return std::make_unique<CanRig>(profile, [profile](CanRig& rig) -> std::unique_ptr<CanTransport> {
-    auto [rig_end, device_end] = seqpacket_pair(profile.can.fd);
-    auto emulator = std::make_shared<CanEmulator>(profile, std::move(device_end));
-    emulator->start();
-    rig.attach(std::move(emulator));
-    return std::move(rig_end);
-  });
+std::unique_ptr<Rig> make_emulated_can_rig(const RigProfile& profile, int emulator_priority) {
+  return std::make_unique<CanRig>(
+      profile, [profile, emulator_priority](CanRig& rig) -> std::unique_ptr<CanTransport> {
+        auto [rig_end, device_end] = seqpacket_pair(profile.can.fd);
+        auto emulator = std::make_shared<CanEmulator>(profile, std::move(device_end));
+        emulator->start(emulator_priority);
+        rig.attach(std::move(emulator));
+        return std::move(rig_end);
+      });
 }
 
 }  // namespace jointrig

@@ -142,6 +142,7 @@ class CanRig final : public Rig, public ChannelSource {
   double a_l_ = 0.0;
   double prev_theta_l_ = 0.0;
   bool have_prev_theta_l_ = false;
+  std::uint64_t plant_generation_ = 0;  // the emulator's, at the last complete read()
   Sensors last_;
   std::uint64_t tick_ = 0;
   std::uint64_t heartbeat_every_ = 1;
@@ -152,7 +153,8 @@ class CanRig final : public Rig, public ChannelSource {
 /// the named SeqPacket socket of `jointrig emulate --socket PATH`.
 std::unique_ptr<Rig> make_can_rig(const RigProfile& profile);
 /// The rig of kind "can-emulated": the CAN rig over a socket pair, with the device emulators of
-/// rigs/can/can_emulator.hpp on the other end, in this process.
-std::unique_ptr<Rig> make_emulated_can_rig(const RigProfile& profile);
+/// rigs/can/can_emulator.hpp on the other end, in this process; their thread runs at SCHED_FIFO
+/// `emulator_priority` where permitted (CanEmulator::start()), 0: normal priority.
+std::unique_ptr<Rig> make_emulated_can_rig(const RigProfile& profile, int emulator_priority = 0);
 
 }  // namespace jointrig
