@@ -4,8 +4,16 @@
 // profile says can.interface = "unix:PATH" drives them as it would a real bus. When the daemon
 // dies the devices run on until their heartbeat consumer or watchdog stops them, print that,
 // and the process exits 0. One line on stdout per event.
+//
+// Fault injection for the tests that drive a daemon through it (rigs/can/can_emulator.hpp's
+// CanFaults), one command a line on stdin, each acknowledged on stdout ("fault: <command>"):
+//   drop_feedback on|off   no feedback frames at all
+//   joint_fault on|off     the joint drive faults (statusword bit 3 / ODrive axis error)
+//   bus_off                an error frame: the controller went bus-off
+// An unknown command is answered "fault: unknown command: <line>" and changes nothing.
 #include <csignal>
 #include <iostream>
+#include <thread>
 
 #include "daemon/cli/cli.hpp"
 #include "rigs/can/can_emulator.hpp"
@@ -50,6 +58,25 @@ Verb add_emulate(CLI::App& app, const Common& /*common*/) {
     std::cout << "connected" << std::endl;
     CanEmulator emulator(profile, std::move(bus));
     emulator.on_event([](const std::string& line) { std::cout << line << std::endl; });
+    // Detached: it may be blocked in a read of stdin when the devices stop and the process ends.
+    std::thread([&emulator, &faults = emulator.faults()] {
+      std::string line;
+      while (std::getline(std::cin, line)) {
+        bool known = true;
+        if (line == "drop_feedback on" || line == "drop_feedback off") {
+          faults.drop_feedback.store(line.ends_with("on"));
+        } else if (line == "joint_fault on" || line == "joint_fault off") {
+          faults.joint_fault.store(line.ends_with("on"));
+        } else if (line == "bus_off") {
+          faults.bus_off.store(true);
+        } else {
+          known = false;
+        }
+        std::cout << (known ? "fault: " : "fault: unknown command: ") << line;
+        if (known) std::cout << " at period " << emulator.periods();
+        std::cout << std::endl;
+      }
+    }).detach();
     emulator.run(g_stop);
     std::cout << "exiting after " << emulator.periods() << " periods, "
               << emulator.heartbeat_timeouts() << " heartbeat timeouts" << std::endl;
