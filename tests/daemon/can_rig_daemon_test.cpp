@@ -7,11 +7,15 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/json.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <map>
 #include <regex>
+#include <sstream>
 #include <thread>
 
 #include "tests/support/daemon_fixture.hpp"
@@ -31,27 +35,263 @@ class CanDaemonPacedTest : public test::DaemonTest {
   CanDaemonPacedTest() : DaemonTest("jointrig-can") {}
 };
 
-// The contact plan (force impulse control, 1 kHz) runs to completion on the emulated CAN rig:
-// every tick over the socket pair, the plan's environment configuring the plant behind the
-// emulated devices.
-// DISABLED: it does not pass yet. Measured 2026-12-18: the run trips at tick 18 on
-// torsion_torque_limit (the i16 sensor saturated at -32.768 N m): the seed's force impulse gains
-// at 1 kHz with the drives' one period of delay (not yet designed for, issue 13's `delay` part),
-// or the plant hand-over at the run's first period; on this loaded machine the idle rig also
-// tripped rig_lost (8 periods without feedback: the emulator thread starved). Enable it with
-// the profile's design options for 1 kHz.
-TEST_F(CanDaemonPacedTest, DISABLED_ContactPlanCompletesOnTheEmulatedBus) {
-  daemon_ = std::make_unique<test::DaemonProcess>(
-      JOINTRIGD_PATH, dir_ / "lab.db",
-      std::vector<std::string>{"--rig", "can", "--emulate", "--profile", "can_cia402", "--pace",
-                               "realtime", "--rt-setup", "warn"});
-  const std::string plan = test::read_file(source_dir() / "rigs/plans/contact.json");
-  const auto r = call("POST", "/api/v1/experiments", plan);
-  ASSERT_TRUE(r.is_object() && r.as_object().contains("id")) << r << "\n" << daemon_->log();
-  const std::int64_t id = r.at("id").as_int64();
-  const std::string final = wait_final(id, 60.0);
+// The example plans over REST on the emulated bus, against the same plans on the simulated rig
+// with the same profile (its [sim] plant, period and delay): every metric within 2 %.
+//
+// The plans are rigs/plans/1khz/: the four example plans at the CAN profiles' 1 kHz with one
+// period of delay. step and backdrive run velocity_pi (the seed's ttc_mnc is refused by the
+// profiles' stability check at 1 kHz, and errc_ltc, force_impulse and force_impulse_ltc, though
+// allowed, trip on the realistic [sim] plant: see the report of issue 13, can-rest), contact runs
+// the passive joint (controller none) into the block, frf uses 1024-sample segments.
+//
+// Compared: every number of the metrics, recursively (arrays element by element), at 2 % of the
+// simulated rig's value; a simulated value of zero is compared absolutely, |CAN| <= 1e-6 in the
+// metric's unit. Two kinds of metric hover about zero by nature, where 2 % of the value means
+// nothing: the frf's phase_deg, compared absolutely at 2 % of a turn (7.2 deg; the two rigs'
+// sensor noise is the same sequence one sample apart, and at the higher frequencies the phase
+// estimates differ by their noise, up to 4 deg measured, while every magnitude agrees within
+// 2 %), and the step's steady_state_error (target - final value), compared at 2 % of the
+// target. Booleans, strings and nulls must be equal. Not compared: the metrics computed
+// from the load acceleration a_l, which neither CAN profile measures (no accelerometer on the
+// bus: its frame does not fit the 70 % budget), so that the CAN rig's a_l is not a measurement
+// (kNoAccelerometer below).
+struct PlanRun {
+  std::string status;
+  json::value metrics;
+  std::string log;
+};
+
+constexpr double kRelTol = 0.02;
+constexpr double kZeroTol = 1e-6;
+const std::vector<std::string> kPlans = {"step", "backdrive", "contact", "frf"};
+const std::vector<std::string> kNoAccelerometer = {"backdrive.gbf_low_db",
+                                                   "backdrive.gbf_low_kgm2_inv",
+                                                   "backdrive.resonance_peak_db",
+                                                   "backdrive.resonance_frequency_rad_s",
+                                                   "backdrive.residual_rms_rad_s2",
+                                                   "backdrive.residual_vibration_rms_rad_s2",
+                                                   "backdrive.residual_frequency_rad_s",
+                                                   "backdrive.noise_rms_rad_s2",
+                                                   "contact.impact_external_torque_Nm"};
+
+bool is_number(const json::value& v) {
+  return v.is_double() || v.is_int64() || v.is_uint64();
+}
+
+void compare(const std::string& where, const json::value& can, const json::value& sim,
+             std::vector<std::string>& diffs, double step_target) {
+  if (std::find(kNoAccelerometer.begin(), kNoAccelerometer.end(), where) != kNoAccelerometer.end())
+    return;
+  std::ostringstream d;
+  if (is_number(can) && is_number(sim)) {
+    const double a = json::value_to<double>(can);
+    const double b = json::value_to<double>(sim);
+    double tol = b == 0.0 ? kZeroTol : kRelTol * std::abs(b);
+    if (where.starts_with("frf.phase_deg[")) tol = kRelTol * 360.0;
+    if (where == "step.steady_state_error") tol = kRelTol * std::abs(step_target);
+    const bool ok = std::abs(a - b) <= tol;
+    if (!ok) {
+      d << where << ": CAN " << a << ", sim " << b;
+      if (b != 0.0) d << " (" << 100.0 * std::abs(a - b) / std::abs(b) << " %)";
+      diffs.push_back(d.str());
+    }
+  } else if (can.is_object() && sim.is_object()) {
+    for (const auto& [k, v] : sim.as_object()) {
+      const auto* c = can.as_object().if_contains(k);
+      if (c == nullptr) {
+        diffs.push_back(where + "." + std::string(k) + ": missing on the CAN rig");
+      } else {
+        compare(where + "." + std::string(k), *c, v, diffs, step_target);
+      }
+    }
+    for (const auto& [k, v] : can.as_object()) {
+      if (!sim.as_object().contains(k))
+        diffs.push_back(where + "." + std::string(k) + ": CAN only");
+    }
+  } else if (can.is_array() && sim.is_array()) {
+    if (can.as_array().size() != sim.as_array().size()) {
+      d << where << ": " << can.as_array().size() << " values on the CAN rig, "
+        << sim.as_array().size() << " on the simulated rig";
+      diffs.push_back(d.str());
+      return;
+    }
+    for (std::size_t i = 0; i < sim.as_array().size(); ++i) {
+      compare(where + "[" + std::to_string(i) + "]", can.as_array()[i], sim.as_array()[i], diffs,
+              step_target);
+    }
+  } else if (can != sim) {
+    d << where << ": CAN " << can << ", sim " << sim;
+    diffs.push_back(d.str());
+  }
+}
+
+class CanPlansAgreeTest : public CanDaemonPacedTest,
+                          public ::testing::WithParamInterface<std::string> {
+ protected:
+  std::map<std::string, PlanRun> run_plans(const std::vector<std::string>& args) {
+    start(args);
+    std::map<std::string, PlanRun> runs;
+    for (const auto& name : kPlans) {
+      const std::string plan =
+          test::read_file(source_dir() / ("rigs/plans/1khz/" + name + ".json"));
+      const auto r = call("POST", "/api/v1/experiments", plan);
+      if (!r.is_object() || !r.as_object().contains("id")) {
+        runs[name] = {"not accepted: " + json::serialize(r), nullptr, daemon_->log()};
+        continue;
+      }
+      const std::int64_t id = r.at("id").as_int64();
+      const std::string final = wait_final(id, 60.0);
+      const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+      runs[name] = {final, e.is_object() ? e.at("metrics") : json::value(), json::serialize(e)};
+    }
+    daemon_.reset();
+    return runs;
+  }
+};
+
+TEST_P(CanPlansAgreeTest, ExamplePlansCompleteOverRestAndMatchTheSimulatedRig) {
+  const std::string profile = GetParam();
+  const auto can = run_plans({"--rig", "can", "--emulate", "--profile", profile, "--pace",
+                              "realtime", "--rt-setup", "warn"});
+  const auto sim =
+      run_plans({"--rig", "sim", "--profile", profile, "--pace", "fast", "--rt-setup", "warn"});
+  for (const auto& name : kPlans) {
+    SCOPED_TRACE(profile + ", plan rigs/plans/1khz/" + name + ".json");
+    ASSERT_EQ(can.at(name).status, "completed") << can.at(name).log;
+    ASSERT_EQ(sim.at(name).status, "completed") << sim.at(name).log;
+    std::vector<std::string> diffs;
+    const auto* target = sim.at(name).metrics.is_object()
+                             ? sim.at(name).metrics.as_object().if_contains("target")
+                             : nullptr;
+    compare(name, can.at(name).metrics, sim.at(name).metrics, diffs,
+            target != nullptr && is_number(*target) ? json::value_to<double>(*target) : 0.0);
+    std::string text;
+    for (const auto& d : diffs) text += "  " + d + "\n";
+    EXPECT_TRUE(diffs.empty()) << diffs.size() << " metrics differ by more than 2 %:\n" << text;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Profiles, CanPlansAgreeTest, ::testing::Values("can_cia402", "can_odrive"),
+                         [](const auto& info) { return info.param; });
+
+// The fault tests: a daemon on the CAN rig of a separate `jointrig emulate` process, whose
+// faults the test injects through the emulator's stdin, during the 1 kHz frf plan (8.7 s).
+// The emulator's events say after which of its periods (SYNCs, one per tick) each happened.
+class CanFaultTest : public CanDaemonPacedTest {
+ protected:
+  void SetUp() override {
+    CanDaemonPacedTest::SetUp();
+    const fs::path sock = dir_ / "bus.sock";
+    std::string profile = test::read_file(source_dir() / "rigs/profiles/can_cia402.toml");
+    profile.replace(profile.find("interface = \"can0\""),
+                    std::string("interface = \"can0\"").size(),
+                    "interface = \"unix:" + sock.string() + "\"");
+    profile_ = dir_ / "can.toml";
+    std::ofstream(profile_) << profile;
+    out_ = dir_ / "emulate.out";
+    const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " emulate --profile " +
+                            profile_.string() + " --socket " + sock.string() + " > " +
+                            out_.string() + " 2>&1";
+    emulator_ = ::popen(cmd.c_str(), "w");
+    ASSERT_NE(emulator_, nullptr);
+    for (int i = 0; i < 250 && !fs::exists(sock); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_TRUE(fs::exists(sock)) << test::read_file(out_);
+    start({"--rig", "can", "--profile", profile_.string(), "--pace", "realtime", "--rt-setup",
+           "warn"});
+  }
+  void TearDown() override {
+    daemon_.reset();  // the emulator exits once its drives have stopped
+    if (emulator_ != nullptr) ::pclose(emulator_);
+    CanDaemonPacedTest::TearDown();
+  }
+  void inject(const std::string& command) {
+    std::fputs((command + "\n").c_str(), emulator_);
+    std::fflush(emulator_);
+  }
+  /// The emulator's output once it has a line matching `re` (up to 5 s), with the match.
+  bool wait_line(const std::regex& re, std::smatch& m, std::string& text) {
+    for (int i = 0; i < 250; ++i) {
+      text = test::read_file(out_);
+      if (std::regex_search(text, m, re)) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+  /// Starts the 1 kHz frf plan; its id once it runs (0 on failure).
+  std::int64_t start_frf() {
+    // Without its "rig" settings: a CAN rig on a bus (hardware, or a separate emulator) refuses
+    // every rig setting; the emulated plant is the profile's [sim] as it is.
+    json::object plan =
+        json::parse(test::read_file(source_dir() / "rigs/plans/1khz/frf.json")).as_object();
+    plan.erase("rig");
+    const auto r = call("POST", "/api/v1/experiments", json::serialize(plan));
+    if (!r.is_object() || !r.as_object().contains("id")) {
+      ADD_FAILURE() << r << "\n" << daemon_->log();
+      return 0;
+    }
+    const std::int64_t id = r.at("id").as_int64();
+    for (int i = 0; i < 200 && status(id) == "queued"; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // well into the run
+    return id;
+  }
+  fs::path profile_, out_;
+  FILE* emulator_ = nullptr;
+};
+
+// Dropped feedback: rig_lost after the supervisor's stale_ticks (8) periods without a sample, and
+// in that tick's deactivate() the quick stop (zero torque, disabled) reaches both drives.
+TEST_F(CanFaultTest, DroppedFeedbackTripsRigLostAndStopsTheDrives) {
+  const std::int64_t id = start_frf();
+  ASSERT_NE(id, 0);
+  inject("drop_feedback on");
+  std::smatch m;
+  std::string text;
+  ASSERT_TRUE(wait_line(std::regex(R"(fault: drop_feedback on at period (\d+))"), m, text)) << text;
+  const long long fault_period = std::stoll(m[1]);
+  EXPECT_EQ(wait_final(id, 20.0), "tripped");
   const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-  EXPECT_EQ(final, "completed") << e << "\n" << daemon_->log();
+  ASSERT_TRUE(e.at("trip").is_object()) << e;
+  EXPECT_EQ(e.at("trip").at("reason"), "rig_lost") << e;
+  // The first period without feedback is read (stale) in the next tick, the eighth stale read
+  // trips (stale_ticks = 8), and that tick's deactivate() puts the quick stop on the bus: between
+  // 8 and 9 of the emulator's periods after the fault, +1 because its period is read off the
+  // emulator while it runs.
+  for (const char* who : {"joint", "disturbance"}) {
+    const std::regex re(std::string(who) +
+                        R"( drive \(node \d\): quick stop received after period (\d+))");
+    ASSERT_TRUE(wait_line(re, m, text)) << who << ":\n" << text;
+    const long long after = std::stoll(m[1]) - fault_period;
+    EXPECT_GE(after, 7) << who << ": stopped before the timeout\n" << text;
+    EXPECT_LE(after, 10) << who << ": stopped " << after << " periods after the fault\n" << text;
+  }
+}
+
+// Bus-off (an error frame from the controller): the run ends tripped, rig_fault.
+TEST_F(CanFaultTest, BusOffTripsTheRun) {
+  const std::int64_t id = start_frf();
+  ASSERT_NE(id, 0);
+  inject("bus_off");
+  EXPECT_EQ(wait_final(id, 20.0), "tripped");
+  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+  ASSERT_TRUE(e.at("trip").is_object()) << e;
+  EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
+  const auto rig = call("GET", "/api/v1/rig");
+  EXPECT_EQ(rig.at("supervisor").at("reason"), "rig_fault") << rig;
+}
+
+// The joint drive's fault bit (statusword bit 3): rig_fault.
+TEST_F(CanFaultTest, DriveFaultBitTripsRigFault) {
+  const std::int64_t id = start_frf();
+  ASSERT_NE(id, 0);
+  inject("joint_fault on");
+  EXPECT_EQ(wait_final(id, 20.0), "tripped");
+  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+  ASSERT_TRUE(e.at("trip").is_object()) << e;
+  EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
 }
 
 // kill -9 of jointrigd: the drives of a separate `jointrig emulate` process stop by their
