@@ -67,6 +67,7 @@ TEST(StabilityCheck, EveryExamplePlanPassesOnTheDefaultProfile) {
   const RigProfile profile = load_profile("default");
   int plans = 0;
   for (const auto& entry : fs::directory_iterator(source_dir() / "rigs" / "plans")) {
+    if (entry.path().extension() != ".json") continue;  // rigs/plans/1khz: the CAN profiles'
     const StabilityReport r = check(test::read_file(entry.path()), profile);
     EXPECT_FALSE(r.refuses()) << entry.path() << ": " << r.summary;
     ++plans;
