@@ -40,7 +40,9 @@ RunRecord run_one(const ExperimentPlan& plan, const KeSweepPoint* point, const P
   const double ts = rig.period_s();
   const auto ticks = static_cast<std::uint64_t>(std::llround(plan.duration_s / ts));
   PreparedRun run(std::make_unique<Controller>(make_controller(plan.controller, nominal, ts)),
-                  ExperimentSignals{plan.reference, plan.disturbance_Nm, plan.excitation_A}, ticks);
+                  ExperimentSignals{plan.reference.tabulated(ts), plan.disturbance_Nm.tabulated(ts),
+                                    plan.excitation_A.tabulated(ts)},
+                  ticks);
   run.first_sample = first_sample;
   run.tag = tag;
   run.instability_trip = plan.instability_trip;

@@ -180,7 +180,29 @@ Signal Signal::multisine_schroeder(double peak, double f_min_hz, double f_max_hz
   for (const auto& x : spectrum) max_abs = std::max(max_abs, std::abs(x.imag()));
   for (auto& t : tones) t.amplitude = peak / max_abs;
   Signal s = multisine(std::move(tones), start_s, duration_s, offset);
+  s.period_s_ = period_s;
   s.peak_abs_ = std::abs(offset) + peak * 1.01;  // the sampled peak; between samples a little more
+  return s;
+}
+
+Signal Signal::tabulated(double sample_period_s) const {
+  Signal s = *this;
+  for (auto& c : s.children_) c = c.tabulated(sample_period_s);
+  if (kind_ != Kind::multisine || !(period_s_ > 0.0) || !(sample_period_s > 0.0)) return s;
+  const double samples = period_s_ / sample_period_s;
+  const double n = std::nearbyint(samples);
+  if (n < 1.0 || n > 1e6 || std::abs(samples - n) > 1e-9 * n) return s;
+  auto table = std::make_shared<std::vector<double>>(static_cast<std::size_t>(n));
+  for (std::size_t k = 0; k < table->size(); ++k) {
+    const double tau = static_cast<double>(k) * sample_period_s;
+    double y = 0.0;
+    for (const auto& tone : tones_) {
+      y += tone.amplitude * std::sin(kTwoPi * tone.frequency_hz * tau + tone.phase_rad);
+    }
+    (*table)[k] = y;
+  }
+  s.table_ = std::move(table);
+  s.table_step_s_ = sample_period_s;
   return s;
 }
 
@@ -255,6 +277,14 @@ double Signal::shape(double t) const noexcept {
     }
     case Kind::multisine: {
       if (tau < 0.0 || (b_ > 0.0 && tau >= b_)) return 0.0;
+      if (table_) {
+        const double x = tau / table_step_s_;
+        const double k = std::nearbyint(x);
+        if (std::abs(x - k) < 1e-6) {
+          const auto n = table_->size();
+          return (*table_)[static_cast<std::size_t>(k) % n];
+        }
+      }
       double y = 0.0;
       for (const auto& tone : tones_) {
         y += tone.amplitude * std::sin(kTwoPi * tone.frequency_hz * tau + tone.phase_rad);

@@ -20,6 +20,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -66,6 +67,15 @@ class Signal {
   /// The value at time t [s]. Real-time safe.
   [[nodiscard]] double operator()(double t) const noexcept;
 
+  /// A copy for a loop sampling at `sample_period_s` (built before the tick; it allocates): a
+  /// Schroeder multisine whose period is a whole number of samples (rigs/plans/frf.json's 1.024 s
+  /// at 8 kHz: 8192) gets one period's samples as a table, so that a tick on the sample grid
+  /// (t - start_s = k sample_period_s) reads a value instead of summing a sine per tone; any other
+  /// t is computed as before. Sequences and sums tabulate their parts; other signals are copied.
+  /// The table's sample k of a later period is sample k mod N of the first: equal to the sum of
+  /// sines there up to their rounding (~1e-16 relative), not bit for bit.
+  [[nodiscard]] Signal tabulated(double sample_period_s) const;
+
   [[nodiscard]] Kind kind() const { return kind_; }
   /// An upper bound of |value| over all t (exact for all but sums and sequences).
   [[nodiscard]] double peak_abs() const { return peak_abs_; }
@@ -90,6 +100,9 @@ class Signal {
   std::vector<Tone> tones_;
   std::vector<Signal> children_;
   std::vector<double> child_start_s_;
+  double period_s_ = 0.0;  // a Schroeder multisine's period, 0: not known to be periodic
+  std::shared_ptr<const std::vector<double>> table_;  // one period of samples (tabulated())
+  double table_step_s_ = 0.0;                         // the sample period of table_
   double peak_abs_ = 0.0;
   double end_s_ = 0.0;
 };

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -106,6 +107,40 @@ TEST(Signals, EvaluationDoesNotAllocate) {
   for (int k = 0; k < 1000; ++k) acc += s(k * 1e-3);
   EXPECT_EQ(guard.allocations(), 0u);
   EXPECT_TRUE(std::isfinite(acc));
+}
+
+// The one-period table of a periodic multisine (tabulated()): on the sample grid it is the sum of
+// sines up to rounding, in every period; off the grid, and for a period that is not a whole
+// number of samples, it is the sum itself; sums and sequences tabulate their parts; reading the
+// table does not allocate.
+TEST(Signals, ATabulatedMultisineIsTheSumOfItsSines) {
+  const double ts = 1.25e-4;  // 8 kHz; 0.064 s is 512 samples
+  const Signal m = Signal::multisine_schroeder(0.3, 2.0, 250.0, 0.064, 0.0, 0.0, 0.1);
+  const Signal t = m.tabulated(ts);
+  double worst = 0.0;
+  int differing = 0;
+  for (int k = 0; k < 5 * 512; ++k) {
+    const double x = static_cast<double>(k) * ts;
+    worst = std::max(worst, std::abs(t(x) - m(x)));
+    differing += t(x) != m(x) ? 1 : 0;
+  }
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_GT(differing, 0);  // later periods do read the table (it is not the same arithmetic)
+  EXPECT_EQ(t(0.5 * ts), m(0.5 * ts));  // off the grid: computed
+  EXPECT_EQ(t(-ts), m(-ts));
+  // 0.0641 s is 512.8 samples: no table, bit for bit the sum.
+  const Signal odd = Signal::multisine_schroeder(0.3, 20.0, 250.0, 0.0641, 0.0, 0.0);
+  const Signal odd_t = odd.tabulated(ts);
+  for (int k = 0; k < 2000; ++k) EXPECT_EQ(odd_t(k * ts), odd(k * ts));
+  const Signal sum = Signal::sum({m, Signal::ramp(1.0, 0.0, 0.3)}).tabulated(ts);
+  test::AllocationGuard guard;
+  double acc = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    const double x = static_cast<double>(k) * ts;
+    acc += sum(x) - m(x) - std::min(x, 0.3);
+  }
+  EXPECT_EQ(guard.allocations(), 0u);
+  EXPECT_LT(std::abs(acc), 1e-9);
 }
 
 TEST(Signals, BadParametersAreNamed) {
