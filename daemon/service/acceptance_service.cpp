@@ -60,8 +60,8 @@ void check_serial(const std::string& serial, const std::string& field) {
 }
 
 void only_fields(const json::object& body, std::initializer_list<const char*> allowed) {
-  for (const auto& [k, v] : body) {
-    (void)v;
+  for (const auto& member : body) {
+    const std::string_view k = member.key();
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; })) {
       std::string list;
       for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
@@ -99,7 +99,7 @@ double number_field(const json::object& body, const char* field) {
 
 // "YYYY-MM-DD", a real calendar date.
 std::string date_field(const json::object& body, const char* field) {
-  const std::string s = *text_field(body, field, true, true);
+  std::string s = *text_field(body, field, true, true);
   const auto digits = [&](std::size_t from, std::size_t n) {
     for (std::size_t i = from; i < from + n; ++i) {
       if (std::isdigit(static_cast<unsigned char>(s[i])) == 0) return false;
