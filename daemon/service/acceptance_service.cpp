@@ -338,10 +338,16 @@ json::object AcceptanceService::submit(const json::object& body, const std::stri
                                                     {"recipe", recipe.recipe.name},
                                                     {"recipe_sha256", recipe.recipe.sha256},
                                                     {"calibration_version", cal->version}});
-    const std::int64_t id = scheduler_.submit_with([&] {
-      return store_.add_acceptance({std::string(acceptance::kAcceptanceType), plan, who, {}}, a);
+    // Read under the scheduler's lock, before the worker can start it: the answer is the
+    // acceptance as queued.
+    std::optional<db::AcceptanceRecord> queued;
+    (void)scheduler_.submit_with([&] {
+      const std::int64_t id =
+          store_.add_acceptance({std::string(acceptance::kAcceptanceType), plan, who, {}}, a);
+      queued = store_.acceptance(id);
+      return queued->experiment_id;
     });
-    return acceptance::acceptance_summary(store_.acceptance(id));
+    return acceptance::acceptance_summary(*queued);
   });
 }
 
