@@ -60,8 +60,8 @@ void check_serial(const std::string& serial, const std::string& field) {
 }
 
 void only_fields(const json::object& body, std::initializer_list<const char*> allowed) {
-  for (const auto& [k, v] : body) {
-    (void)v;
+  for (const auto& member : body) {
+    const std::string_view k = member.key();
     if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return k == a; })) {
       std::string list;
       for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
@@ -99,7 +99,7 @@ double number_field(const json::object& body, const char* field) {
 
 // "YYYY-MM-DD", a real calendar date.
 std::string date_field(const json::object& body, const char* field) {
-  const std::string s = *text_field(body, field, true, true);
+  std::string s = *text_field(body, field, true, true);
   const auto digits = [&](std::size_t from, std::size_t n) {
     for (std::size_t i = from; i < from + n; ++i) {
       if (std::isdigit(static_cast<unsigned char>(s[i])) == 0) return false;
@@ -338,10 +338,16 @@ json::object AcceptanceService::submit(const json::object& body, const std::stri
                                                     {"recipe", recipe.recipe.name},
                                                     {"recipe_sha256", recipe.recipe.sha256},
                                                     {"calibration_version", cal->version}});
-    const std::int64_t id = scheduler_.submit_with([&] {
-      return store_.add_acceptance({std::string(acceptance::kAcceptanceType), plan, who, {}}, a);
+    // Read under the scheduler's lock, before the worker can start it: the answer is the
+    // acceptance as queued.
+    std::optional<db::AcceptanceRecord> queued;
+    (void)scheduler_.submit_with([&] {
+      const std::int64_t id =
+          store_.add_acceptance({std::string(acceptance::kAcceptanceType), plan, who, {}}, a);
+      queued = store_.acceptance(id);
+      return queued->experiment_id;
     });
-    return acceptance::acceptance_summary(store_.acceptance(id));
+    return acceptance::acceptance_summary(*queued);
   });
 }
 
