@@ -146,6 +146,11 @@ enum class Priority {
   normal,  ///< SCHED_OTHER, nice 0: the work threads
   raised,  ///< nice kRaisedNice where permitted (CAP_SYS_NICE or RLIMIT_NICE), else normal
   idle,    ///< SCHED_IDLE (allowed unprivileged), else nice 19: runs on what the others leave
+  /// SCHED_FIFO 1 where permitted (below any loop priority, 1..99), else raised: the e-stop's
+  /// thread, which sleeps until an e-stop comes and then only latches and answers. It is what
+  /// the control socket's thread runs at; at nice -10 the e-stop's own wake-ups under the
+  /// analysis flood took up to 10 ms (scripts/bench-estop, 2026-12-22).
+  realtime,
 };
 
 constexpr int kRaisedNice = -10;
@@ -154,6 +159,11 @@ constexpr int kRaisedNice = -10;
 // normal priority: the lanes still hold, only the e-stop's latency under load grows).
 void apply_priority(const char* group, Priority p) {
   const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  if (p == Priority::realtime) {
+    const sched_param fifo{1};
+    if (::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &fifo) == 0) return;
+    p = Priority::raised;
+  }
   if (p == Priority::idle) {
     const sched_param param{};
     if (::sched_setscheduler(static_cast<pid_t>(tid), SCHED_IDLE, &param) == 0) return;
@@ -273,7 +283,7 @@ struct HttpServer::Impl {
             {},           {}, {}, {}, {},          &analysis_in_flight},
         io("I/O", "http-io", ctx.options.threads, Priority::raised),
         work("work", "http-work", ctx.options.work_threads, Priority::normal),
-        estop("e-stop", "http-estop", 1, Priority::raised),
+        estop("e-stop", "http-estop", 1, Priority::realtime),
         urgent("urgent", "http-urgent", ctx.options.urgent_threads, Priority::raised),
         analysis("analysis", "http-analysis",
                  static_cast<int>(std::max<std::size_t>(1, ctx.options.analysis_concurrency)),

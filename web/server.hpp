@@ -16,8 +16,9 @@
 // has a thread of its own, abort and health another, analysis a bounded pool that answers 503
 // with Retry-After when full, everything else the work threads. So no request a caller can send
 // (eight parallel 5000-point analyses, a large download) delays an e-stop. The CPU is shared the
-// same way: the analysis threads run SCHED_IDLE (nice 19 where that is refused), the e-stop, urgent
-// and I/O threads at nice -10 where permitted (CAP_SYS_NICE or RLIMIT_NICE, else nice 0 with a
+// same way: the analysis threads run SCHED_IDLE (nice 19 where that is refused), the e-stop's
+// thread SCHED_FIFO 1 (below any loop priority, as the control socket's), the urgent and I/O
+// threads at nice -10 where permitted (CAP_SYS_NICE or RLIMIT_NICE, else nice 0 with a
 // warning), the work threads at nice 0. Threads are named http-io, http-work, http-estop,
 // http-urgent and http-analysis.
 

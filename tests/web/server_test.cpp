@@ -804,9 +804,10 @@ bool may_raise_priority() {
   return ok;
 }
 
-// The CPU stands in the lanes' order: analysis SCHED_IDLE (or nice 19), the e-stop's urgent
-// thread and the I/O threads above the work threads where permitted. Without it the analysis
-// pool shares the cores with the e-stop as an equal (bench-estop: p99 61 ms under the flood).
+// The CPU stands in the lanes' order: analysis SCHED_IDLE (or nice 19), the e-stop's thread
+// SCHED_FIFO 1, the urgent and I/O threads above the work threads where permitted. Without it the
+// analysis pool shares the cores with the e-stop as an equal (bench-estop: p99 61 ms under the
+// flood).
 TEST_F(LaneServerTest, AnalysisThreadsAreIdlePriorityAndTheUrgentThreadIsAboveTheWork) {
   const auto analysis = wait_for_threads("http-analysis", 2);
   const auto urgent = wait_for_threads("http-urgent", 1);
@@ -828,7 +829,15 @@ TEST_F(LaneServerTest, AnalysisThreadsAreIdlePriorityAndTheUrgentThreadIsAboveTh
   const int base = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)));
   EXPECT_EQ(::sched_getscheduler(work[0]), SCHED_OTHER);
   EXPECT_EQ(::getpriority(PRIO_PROCESS, static_cast<id_t>(work[0])), base);
-  for (const pid_t tid : {estop[0], urgent[0], io[0], io[1]}) {
+  // The e-stop's thread: SCHED_FIFO 1 where permitted (root or CAP_SYS_NICE), as the control
+  // socket's.
+  if (may_raise_priority()) {
+    EXPECT_EQ(::sched_getscheduler(estop[0]), SCHED_FIFO);
+    sched_param param{};
+    ASSERT_EQ(::sched_getparam(estop[0], &param), 0);
+    EXPECT_EQ(param.sched_priority, 1);
+  }
+  for (const pid_t tid : {urgent[0], io[0], io[1]}) {
     const int nice = ::getpriority(PRIO_PROCESS, static_cast<id_t>(tid));
     if (may_raise_priority()) {
       EXPECT_EQ(nice, -10) << "thread " << tid;
