@@ -153,6 +153,9 @@ class CanPlansAgreeTest : public CanDaemonPacedTest,
 // 10-15 it failed intermittently. Causes seen: the idle emulated rig trips rig_fault at loop
 // tick 2-48 in about 1 of 4 starts (cause not found; issue 13), and ODrive's step
 // peak_torsion_torque_Nm sits at 2.02 % because the two rigs' sensor noise is one sample apart.
+// And can_cia402's joint rated_torque_Nm is 1.0 again (1 mN m steps): at 0.2 the step's overshoot
+// agreed exactly (30.628 %), but the bring-up check's pulse (5 % of it) then no longer moved the
+// joint past its Coulomb friction. The pulse's basis needs to change before the profile can.
 TEST_P(CanPlansAgreeTest, DISABLED_ExamplePlansCompleteOverRestAndMatchTheSimulatedRig) {
   const std::string profile = GetParam();
   const auto can = run_plans({"--rig", "can", "--emulate", "--profile", profile, "--pace",
