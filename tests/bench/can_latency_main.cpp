@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <iostream>
 
 #include "rigs/can/can_rig.hpp"
@@ -18,7 +19,9 @@
 #include "rt_core/loop/rt_thread.hpp"
 #include "rt_core/loop/supervisor.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   CLI::App app{"jointrig_can_latency: the CAN rig's loop, wake-up latency and tick time"};
   std::string profile_name = "can_cia402";
   double duration_s = 30.0;
@@ -99,4 +102,15 @@ int main(int argc, char** argv) {
                 static_cast<unsigned long long>(missing), static_cast<unsigned long long>(late));
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "jointrig_can_latency: %s\n", e.what());
+    return 1;
+  }
 }

@@ -163,7 +163,11 @@ TEST_P(CanPlansAgreeTest, DISABLED_ExamplePlansCompleteOverRestAndMatchTheSimula
   const auto sim =
       run_plans({"--rig", "sim", "--profile", profile, "--pace", "fast", "--rt-setup", "warn"});
   for (const auto& name : kPlans) {
-    SCOPED_TRACE(profile + ", plan rigs/plans/1khz/" + name + ".json");
+    std::string where = profile;
+    where += ", plan rigs/plans/1khz/";
+    where += name;
+    where += ".json";
+    SCOPED_TRACE(where);
     ASSERT_EQ(can.at(name).status, "completed") << can.at(name).log;
     ASSERT_EQ(sim.at(name).status, "completed") << sim.at(name).log;
     std::vector<std::string> diffs;

@@ -354,7 +354,7 @@ class AcceptancePacedTest : public test::DaemonTest {
   std::string wait_state(std::int64_t id) {
     const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
     while (std::chrono::steady_clock::now() < end) {
-      const std::string s(acceptance(id).at("state").as_string());
+      std::string s(acceptance(id).at("state").as_string());
       if (s != "queued" && s != "running") return s;
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }

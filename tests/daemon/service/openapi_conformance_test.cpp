@@ -281,9 +281,10 @@ TEST_F(OpenApiConformance, EveryAnswerIsDeclaredAndMatchesItsSchema) {
   check("POST", acc, acc, op, R"({"serial":"C-2","recipe":"default"})");  // no calibration
   ASSERT_TRUE(queued.is_object());
   const std::string aid = std::to_string(queued.at("id").as_int64());
-  check("GET", acc + "/{id}", acc + "/" + aid, v);  // queued or running
+  const std::string one_acc = acc + "/" + aid;
+  check("GET", acc + "/{id}", one_acc, v);  // queued or running
   for (int i = 0; i < 1200; ++i) {
-    const HttpResult r = test::http_request(daemon_->port(), "GET", acc + "/" + aid);
+    const HttpResult r = test::http_request(daemon_->port(), "GET", one_acc);
     const std::string state(json::parse(r.body).at("state").as_string());
     if (state != "queued" && state != "running") break;
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
