@@ -64,7 +64,8 @@ json::value acceptance_verdict(const db::AcceptanceRecord& a) {
   return nullptr;
 }
 
-json::object acceptance_summary(const db::AcceptanceRecord& a) {
+json::object acceptance_summary(const db::AcceptanceRecord& a, bool still_running) {
+  const bool ending = still_running && db::is_final(a.status);
   return {
       {"id", a.id},
       {"experiment_id", a.experiment_id},
@@ -74,12 +75,12 @@ json::object acceptance_summary(const db::AcceptanceRecord& a) {
         {"version", a.submitted.recipe_version},
         {"hash", a.submitted.recipe_hash}}},
       {"calibration_version", a.submitted.calibration_version},
-      {"state", acceptance_state(a.status)},
-      {"verdict", acceptance_verdict(a)},
+      {"state", ending ? std::string_view("running") : acceptance_state(a.status)},
+      {"verdict", ending ? json::value(nullptr) : acceptance_verdict(a)},
       {"message", text_or_null(a.message)},
       {"submitted_at", text_or_null(a.submitted_at)},
       {"started_at", text_or_null(a.started_at)},
-      {"finished_at", text_or_null(a.finished_at)},
+      {"finished_at", ending ? json::value(nullptr) : text_or_null(a.finished_at)},
       {"counts",
        {{"pass", a.n_pass}, {"marginal", a.n_marginal}, {"fail", a.n_fail}, {"error", a.n_error}}}};
 }

@@ -35,7 +35,12 @@ boost::json::value acceptance_verdict(const db::AcceptanceRecord& a);
 /// web/API.md's AcceptanceSummary: {id, experiment_id, serial, recipe: {name, version, hash},
 /// calibration_version, state, verdict, submitted_at, started_at, finished_at, counts: {pass,
 /// marginal, fail, error}}.
-boost::json::object acceptance_summary(const db::AcceptanceRecord& a);
+///
+/// `still_running`: the scheduler still runs the battery although its experiment is final (an
+/// abort writes `cancelled` at once; the battery writes its last records and its verdict after).
+/// Such an acceptance reads `running`, with no verdict and no finished_at, until the battery has
+/// returned: a final state always comes with the whole report.
+boost::json::object acceptance_summary(const db::AcceptanceRecord& a, bool still_running = false);
 /// The stream's state event {"type": "acceptance", "id", "state", "verdict"}.
 boost::json::object acceptance_state_event(std::int64_t id, std::string_view state,
                                            const boost::json::value& verdict);

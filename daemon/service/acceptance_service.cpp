@@ -160,13 +160,19 @@ AcceptanceService::AcceptanceService(db::Store& store, Scheduler& scheduler,
       profile_(profile),
       recipes_dir_(std::move(recipes_dir)) {}
 
+json::object AcceptanceService::summary(const db::AcceptanceRecord& a,
+                                        std::optional<std::int64_t> running) {
+  return acceptance::acceptance_summary(a, running == a.experiment_id);
+}
+
 json::object AcceptanceService::joint_document(const db::JointRecord& j) {
+  const auto running = scheduler_.current();  // before the store: see summary()
   json::object o = acceptance::joint_json(j, store_.latest_calibration(j.serial));
   const auto last = store_.acceptances(j.serial, 1);
   if (last.empty()) {
     o["last_acceptance"] = nullptr;
   } else {
-    const json::object s = acceptance::acceptance_summary(last.front());
+    const json::object s = summary(last.front(), running);
     o["last_acceptance"] = {{"id", s.at("id")},
                             {"state", s.at("state")},
                             {"verdict", s.at("verdict")},
@@ -354,9 +360,9 @@ json::object AcceptanceService::submit(const json::object& body, const std::stri
 json::value AcceptanceService::acceptances(const std::string& serial) {
   return api([&] {
     if (!serial.empty()) (void)store_.joint(serial);
+    const auto running = scheduler_.current();
     json::array out;
-    for (const auto& a : store_.acceptances(serial))
-      out.push_back(acceptance::acceptance_summary(a));
+    for (const auto& a : store_.acceptances(serial)) out.push_back(summary(a, running));
     return json::value{{"acceptances", std::move(out)}};
   });
 }
@@ -371,7 +377,8 @@ std::vector<json::object> AcceptanceService::records(std::int64_t id, const std:
 
 json::value AcceptanceService::acceptance(std::int64_t id) {
   return api([&] {
-    json::object o = acceptance::acceptance_summary(store_.acceptance(id));
+    const auto running = scheduler_.current();
+    json::object o = summary(store_.acceptance(id), running);
     json::array rs;
     for (auto& r : records(id)) rs.emplace_back(std::move(r));
     o["records"] = std::move(rs);
@@ -469,9 +476,10 @@ json::value AcceptanceService::history(const std::string& serial,
                                 {"acceptances", std::move(ids)},
                                 {"measurements", stats}};
     }
+    const auto running = scheduler_.current();
     json::array out;
     for (const auto& a : store_.acceptances(serial)) {
-      json::object s = acceptance::acceptance_summary(a);
+      json::object s = summary(a, running);
       json::array ms = measurements(a.id);
       if (!golden.empty()) {
         for (auto& m : ms) {

@@ -57,6 +57,11 @@ class AcceptanceService {
   };
   /// The recipe named `name` in the folder; 400 naming "recipe" when there is none.
   RecipeFile find_recipe(const std::string& name) const;
+  /// The acceptance's summary; `running` is the scheduler's current experiment, read before the
+  /// store so that a battery ending meanwhile is seen with its whole report (an abort writes the
+  /// experiment `cancelled` before the battery has written its verdict).
+  static boost::json::object summary(const db::AcceptanceRecord& a,
+                                     std::optional<std::int64_t> running);
   boost::json::object joint_document(const db::JointRecord& j);
   std::vector<boost::json::object> records(std::int64_t id, const std::string& kind = {});
 

@@ -373,15 +373,15 @@ TEST_F(AcceptancePacedTest, AnAbortHalfwayEndsErrorWithTheFinishedMeasurements) 
        {}, 200);
   ASSERT_EQ(wait_state(id), "cancelled");
   const json::value a = acceptance(id);
-  EXPECT_EQ(a.at("verdict").as_string(), "ERROR");
+  EXPECT_EQ(a.at("verdict"), "ERROR") << a;
   const auto records = records_of(a);
   EXPECT_NO_THROW(acceptance::validate_report(records, true));
   std::int64_t measurements = 0;
-  for (const auto& r : records) measurements += r.at("record").as_string() == "measurement";
+  for (const auto& r : records) measurements += r.at("record") == "measurement";
   EXPECT_GE(measurements, 4);
   EXPECT_LT(measurements, 24);  // it did not run to the end
-  ASSERT_EQ(records.back().at("record").as_string(), "verdict");
-  EXPECT_EQ(records.back().at("verdict").as_string(), "error");
+  ASSERT_EQ(records.back().at("record"), "verdict") << records.back();
+  EXPECT_EQ(records.back().at("verdict"), "error") << records.back();
   EXPECT_FALSE(records.back().at("reasons").as_array().empty());
   const json::value cert =
       call("GET", "/api/v1/acceptance/" + std::to_string(id) + "/certificate", {}, 200);
