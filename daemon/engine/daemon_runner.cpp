@@ -167,7 +167,6 @@ DaemonRunner::DaemonRunner(Options options, SafetySignals& signals)
   if (!(options_.live_rate_hz > 0.0)) throw std::invalid_argument("live_rate_hz must be positive");
   rig_ = make_rig(options_.profile, options_.rig);
   rig_->configure();
-  rig_->activate();
   const double ts = rig_->period_s();
   SupervisorParams sp = SupervisorParams::for_limits(options_.profile.limits, ts);
   sp.watchdog_timeout_s = options_.watchdog_timeout_s;
@@ -178,17 +177,38 @@ DaemonRunner::DaemonRunner(Options options, SafetySignals& signals)
   LoopConfig config = options_.loop;
   config.period_s = ts;
   loop_ = std::make_unique<RtLoop>(*rig_, *supervisor_, sink_.get(), !config.paced);
+  // The loop's thread and its real-time setup first, the rig's enabling after, so that the
+  // first tick follows the enabling within a period (RtLoop::start_parked()).
+  loop_->start_parked();
   thread_ = std::make_unique<RtThread>(config);
   const std::vector<std::string> warnings = thread_->start(*loop_);
-  if (!warnings.empty() && options_.rt_setup == RtSetup::enforce) {
+  const auto stop_loop = [this] {
     loop_->request_stop();
     thread_->join();
     rig_->deactivate();
+  };
+  if (!warnings.empty() && options_.rt_setup == RtSetup::enforce) {
+    stop_loop();
     std::string all;
     for (const auto& w : warnings) all += (all.empty() ? "" : "; ") + w;
     throw std::runtime_error("real-time setup failed and realtime.setup is \"enforce\": " + all);
   }
   for (const auto& w : warnings) spdlog::warn("real-time setup: {}", w);
+  {
+    // Until the loop has the rig again: the enabling's last heartbeat and the loop's first one
+    // must not be further apart than the drives' consumer time.
+    const auto rt = control_priority();
+    try {
+      rig_->activate();
+    } catch (...) {
+      stop_loop();
+      throw;
+    }
+    loop_->unpark();
+  }
+  for (int i = 0; i < 1000 && loop_->state() == RtLoop::State::parked; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
   spdlog::info("rig {}: active, the loop ticks every {} s ({})", rig_->name(), ts,
                config.paced ? "paced" : "fast runs, paced idle");
   service_ = std::thread([this] { service(); });
@@ -200,6 +220,11 @@ DaemonRunner::~DaemonRunner() {
   loop_->request_stop();
   thread_->join();
   rig_->deactivate();
+}
+
+std::optional<ScopedRealtimePriority> DaemonRunner::control_priority() const {
+  if (!options_.loop.paced) return std::nullopt;  // fast mode: a simulated rig, no deadline
+  return std::make_optional<ScopedRealtimePriority>(std::max(1, options_.loop.priority - 2));
 }
 
 void DaemonRunner::publish(const json::value& v) const {
@@ -288,13 +313,16 @@ void DaemonRunner::reset() {
   signals_.estop.store(false, std::memory_order_release);
   // The loop stops touching the rig while it is brought up again on this thread.
   if (!loop_->park(1.0)) throw std::runtime_error("the real-time loop does not answer");
-  try {
-    rig_->activate();
-  } catch (...) {
-    loop_->unpark();
-    throw;
+  {
+    const auto rt = control_priority();  // until the loop has the rig again
+    try {
+      rig_->activate();
+    } catch (...) {
+      loop_->unpark();
+      throw;
+    }
+    loop_->rearm();
   }
-  loop_->rearm();
   for (int i = 0; i < 200 && (loop_->state() == RtLoop::State::parked ||
                               signals_.trip_reason.load() != TripReason::none);
        ++i) {
@@ -325,13 +353,16 @@ RigCheckReport DaemonRunner::rig_check(const RigCheckOptions& options) {
   check.begin_heartbeats();
   spdlog::info("rig check: identity and firmware (loop parked)");
   if (!loop_->park(1.0)) throw std::runtime_error("the real-time loop does not answer");
-  try {
-    check.identify();
-  } catch (...) {
+  {
+    const auto rt = control_priority();  // until the loop has the rig again
+    try {
+      check.identify();
+    } catch (...) {
+      loop_->unpark();
+      throw;
+    }
     loop_->unpark();
-    throw;
   }
-  loop_->unpark();
   Recording recording = check.make_recording();
   auto run = check.pulse_run(recording);
   spdlog::info("rig check: current pulse of +-{} A for {} ms each way", check.report().pulse_iq_A,

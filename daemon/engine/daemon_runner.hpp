@@ -122,6 +122,10 @@ class DaemonRunner : public ExperimentRunner {
  private:
   class Sink;
   void publish(const boost::json::value& v) const;
+  /// For the control thread's own bus periods while the loop is parked (enabling, reset, the
+  /// check's identification): SCHED_FIFO just below the loop's and the in-process emulator's, so
+  /// that the daemon's heartbeat keeps its period on a loaded machine. None in fast mode.
+  [[nodiscard]] std::optional<ScopedRealtimePriority> control_priority() const;
   void service();  // the non-real-time side of the loop: live samples, timing messages
   void drain_live();
   /// The running experiment's progress from the latest live sample (API.md "Progress"); null

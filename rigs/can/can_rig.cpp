@@ -4,6 +4,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <stdexcept>
 #include <thread>
@@ -619,6 +620,11 @@ std::unique_ptr<Rig> make_emulated_can_rig(const RigProfile& profile, int emulat
       profile, [profile, emulator_priority](CanRig& rig) -> std::unique_ptr<CanTransport> {
         auto [rig_end, device_end] = seqpacket_pair(profile.can.fd);
         auto emulator = std::make_shared<CanEmulator>(profile, std::move(device_end));
+        // What the emulated devices do (a heartbeat timeout, a quick stop) goes to the daemon's
+        // standard error, as `jointrig emulate` prints it: the emulator's thread, not the tick.
+        emulator->on_event([](const std::string& line) {
+          std::fprintf(stderr, "can emulator: %s\n", line.c_str());
+        });
         emulator->start(emulator_priority);
         rig.attach(std::move(emulator));
         return std::move(rig_end);

@@ -66,6 +66,12 @@ void RtLoop::unpark() noexcept {
   park_requested_.store(false, std::memory_order_release);
 }
 
+void RtLoop::start_parked() noexcept {
+  park_requested_.store(true, std::memory_order_release);
+  parked_ = true;  // no tick has run: the thread that will run them starts after this
+  state_.store(State::parked, std::memory_order_release);
+}
+
 TickNext RtLoop::operator()(const TickInfo& info) noexcept {
   if (stop_.load(std::memory_order_acquire)) return TickNext::stop;
   return tick(info.wake_ns);

@@ -124,7 +124,8 @@ class RtLoop {
   /// The loop's state, as the control thread sees it.
   enum class State : std::uint8_t { idle, running, tripped, parked };
 
-  /// The rig must be configured and activated; all three must outlive the loop. `sink` may be
+  /// The rig must be configured and activated (or activated before unpark(), see start_parked());
+  /// all three must outlive the loop. `sink` may be
   /// null. `fast`: runs tick as fast as possible (simulated rigs), idle ticks keep the pace.
   RtLoop(Rig& rig, Supervisor& supervisor, TickSink* sink, bool fast);
 
@@ -150,6 +151,12 @@ class RtLoop {
   void rearm() noexcept;
   /// Resumes a parked loop without a reset (the rig was not re-activated).
   void unpark() noexcept;
+  /// Before the loop's thread starts: the loop begins parked, touching the rig only after
+  /// unpark(). The control thread then activates the rig once the thread's real-time setup
+  /// (mlockall, scheduling) is done, so that the first tick follows the enabling within a period:
+  /// a CAN drive's heartbeat consumer (50 ms) otherwise timed out in the gap under load, and the
+  /// idle rig tripped rig_fault at its second tick.
+  void start_parked() noexcept;
   /// Makes operator() return TickNext::stop at the next tick.
   void request_stop() noexcept { stop_.store(true, std::memory_order_release); }
 

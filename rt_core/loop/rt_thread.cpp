@@ -93,6 +93,21 @@ std::vector<std::string> apply_realtime_setup(const LoopConfig& config) {
   return warnings;
 }
 
+ScopedRealtimePriority::ScopedRealtimePriority(int priority) noexcept {
+  sched_param old{};
+  if (pthread_getschedparam(pthread_self(), &old_policy_, &old) != 0) return;
+  old_priority_ = old.sched_priority;
+  if (old_policy_ == SCHED_FIFO && old_priority_ >= priority) return;  // high enough already
+  const sched_param p{std::clamp(priority, 1, 99)};
+  engaged_ = pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) == 0;
+}
+
+ScopedRealtimePriority::~ScopedRealtimePriority() {
+  if (!engaged_) return;
+  const sched_param p{old_priority_};
+  (void)pthread_setschedparam(pthread_self(), old_policy_, &p);
+}
+
 std::optional<std::string> keep_off_cpu(int rt_cpu) {
   if (rt_cpu < 0) return std::nullopt;
   cpu_set_t set;
@@ -148,6 +163,7 @@ std::vector<std::string> RtThread::start(TickFn tick) {
   // The thread owns the promise: start() may return (and its frame vanish) as soon as the
   // warnings are set.
   thread_ = std::thread([this, tick, done = std::move(setup_done)]() mutable {
+    ::pthread_setname_np(::pthread_self(), kRtThreadName);
     done.set_value(apply_realtime_setup(config_));
     MonotonicClock clock;
     ticks_.store(run_loop(clock, config_, tick, stats_, stop_), std::memory_order_release);

@@ -133,6 +133,9 @@ std::uint64_t run_loop(Clock& clock, const LoopConfig& config, TickFn tick, Timi
   return k;
 }
 
+/// The loop thread's name (ps -L, top -H, /proc/PID/task/TID/comm).
+inline constexpr const char* kRtThreadName = "jointrig-loop";
+
 /// Owns the loop thread and its timing statistics.
 class RtThread {
  public:
@@ -175,6 +178,26 @@ class RtThread {
 /// Applies the real-time setup of `config` to the calling thread; returns what could not be
 /// done, one message each. Used by RtThread; exposed for the latency benchmark.
 std::vector<std::string> apply_realtime_setup(const LoopConfig& config);
+
+/// Runs the calling thread at SCHED_FIFO `priority` for its lifetime, then restores the thread's
+/// policy and priority. For the control thread's work on the bus while the loop is parked
+/// (enabling the drives, an operator's reset, the bring-up check): that work runs bus periods
+/// itself, the daemon's heartbeat among them, and at normal priority on a loaded machine it fell
+/// silent for 56 to 103 ms, past the CAN drives' 50 ms heartbeat consumer time. Where the
+/// process may not (no CAP_SYS_NICE), the thread stays as it was: engaged() says so.
+class ScopedRealtimePriority {
+ public:
+  explicit ScopedRealtimePriority(int priority) noexcept;
+  ~ScopedRealtimePriority();
+  ScopedRealtimePriority(const ScopedRealtimePriority&) = delete;
+  ScopedRealtimePriority& operator=(const ScopedRealtimePriority&) = delete;
+  [[nodiscard]] bool engaged() const noexcept { return engaged_; }
+
+ private:
+  int old_policy_ = 0;
+  int old_priority_ = 0;
+  bool engaged_ = false;
+};
 
 /// Moves the calling thread, and so every thread it creates afterwards, off the loop's CPU
 /// `rt_cpu` onto the other CPUs it may use: the HTTP, recorder and scheduler threads, and the

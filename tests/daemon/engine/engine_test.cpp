@@ -36,7 +36,21 @@ struct RigLog {
   std::atomic<std::uint64_t> nonzero_idle_writes{0};   // nonzero commands while no run
   std::atomic<std::uint64_t> max_tick_allocations{0};  // between two writes, on the loop thread
   std::atomic<bool> in_run{false};
+  // At each instance's first activate(): was the loop's thread up (its real-time setup done),
+  // and had the loop touched the rig (read or write) yet?
+  std::atomic<int> first_activation_with_loop_up{-1};
+  std::atomic<std::int64_t> touches_before_first_activation{-1};
 };
+
+// Whether this process has a thread named `name` (/proc/self/task/*/comm).
+bool has_thread_named(const std::string& name) {
+  for (const auto& task : fs::directory_iterator("/proc/self/task")) {
+    std::string comm = test::read_file(task.path() / "comm");
+    while (!comm.empty() && comm.back() == '\n') comm.pop_back();
+    if (comm == name) return true;
+  }
+  return false;
+}
 
 // A rig of its own kind, made by the factory: the simulated rig underneath, and a log of every
 // call. write() runs on the loop's thread in every tick, so the allocations it sees between two
@@ -48,6 +62,11 @@ class CountingRig final : public Rig {
   [[nodiscard]] std::string_view name() const override { return "counting"; }
   void configure() override { inner_->configure(); }
   void activate() override {
+    if (!activated_) {
+      log_.first_activation_with_loop_up.store(has_thread_named(kRtThreadName) ? 1 : 0);
+      log_.touches_before_first_activation.store(touches_.load());
+      activated_ = true;
+    }
     inner_->activate();
     ++log_.activations;
     have_count_ = false;
@@ -56,8 +75,12 @@ class CountingRig final : public Rig {
     inner_->deactivate();
     ++log_.deactivations;
   }
-  RigStatus read(Sensors& out) noexcept override { return inner_->read(out); }
+  RigStatus read(Sensors& out) noexcept override {
+    touches_.fetch_add(1, std::memory_order_relaxed);
+    return inner_->read(out);
+  }
   RigStatus write(const Actuation& c) noexcept override {
+    touches_.fetch_add(1, std::memory_order_relaxed);
     const std::size_t count = test::thread_allocation_count();
     if (have_count_ && count - last_count_ > log_.max_tick_allocations.load()) {
       log_.max_tick_allocations.store(count - last_count_);
@@ -86,6 +109,8 @@ class CountingRig final : public Rig {
   RigLog& log_;
   bool have_count_ = false;
   std::size_t last_count_ = 0;
+  bool activated_ = false;
+  std::atomic<std::int64_t> touches_{0};
 };
 
 fs::path source(const std::string& rel) {
@@ -195,6 +220,21 @@ TEST(Engine, AFactoryRigRunsAPlanThroughTheDaemonAndOwnsItsLifecycle) {
     EXPECT_EQ(log.max_tick_allocations.load(), 0u);
   }
   EXPECT_EQ(log.deactivations.load(), deactivations + 2) << "and once more at stop";
+}
+
+// The rig is enabled after the loop's thread is up and before the loop first touches it, so that
+// the first tick follows the enabling within a period. Before, activate() ran first and the
+// thread's real-time setup (mlockall, SCHED_FIFO) after: under load the gap outlasted the CAN
+// drives' 50 ms heartbeat consumer time, and the idle emulated CAN rig tripped rig_fault at its
+// second tick in about 1 of 4 starts.
+TEST(Engine, TheRigIsEnabledOnceTheLoopsThreadIsUpAndBeforeTheLoopTouchesIt) {
+  RigLog& log = counting_rig_log();
+  Lab lab("counting");
+  EXPECT_EQ(log.first_activation_with_loop_up.load(), 1);
+  EXPECT_EQ(log.touches_before_first_activation.load(), 0);
+  EXPECT_EQ(lab.runner.loop().state(), RtLoop::State::idle);
+  const auto writes = log.writes.load();
+  ASSERT_TRUE(eventually([&] { return log.writes.load() > writes + 10; })) << "it ticks";
 }
 
 // The daemon's stored samples of every example plan equal `jointrig run`'s, bit for bit.

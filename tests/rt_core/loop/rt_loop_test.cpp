@@ -258,6 +258,29 @@ TEST(RtLoop, EveryTripDeactivatesTheRigAndAResetReArmsIt) {
   EXPECT_EQ(rig.activations, 3);
 }
 
+// The daemon's start: the loop's thread ticks parked while the rig is enabled, then unparks.
+TEST(RtLoop, ALoopStartedParkedLeavesTheRigAloneUntilUnparked) {
+  CountingRig rig;
+  rig.active = false;
+  SafetySignals safety;
+  Supervisor supervisor(params_for(wide_limits(), rig.period_s()), safety);
+  RtLoop loop(rig, supervisor, nullptr, false);
+  loop.start_parked();
+  EXPECT_EQ(loop.state(), RtLoop::State::parked);
+  for (int k = 0; k < 20; ++k) (void)loop.tick(0);
+  EXPECT_EQ(rig.reads, 0);
+  EXPECT_EQ(rig.writes, 0);
+  EXPECT_EQ(loop.state(), RtLoop::State::parked);
+  EXPECT_EQ(safety.trip().reason, TripReason::none) << "an inactive rig is not a lost one";
+  rig.activate();
+  loop.unpark();
+  (void)loop.tick(0);
+  EXPECT_EQ(loop.state(), RtLoop::State::idle);
+  EXPECT_EQ(rig.reads, 1);
+  EXPECT_EQ(rig.writes, 1);
+  EXPECT_EQ(safety.trip().reason, TripReason::none);
+}
+
 TEST(RtLoop, ARunSubmittedOnATrippedRigEndsWithoutATick) {
   CountingRig rig;
   SafetySignals safety;
