@@ -84,8 +84,47 @@ void CanRig::publish_health() noexcept {
   health_.error_frames.store(c.error_frames, std::memory_order_relaxed);
   health_.tx_error_counter.store(c.tx_error_counter, std::memory_order_relaxed);
   health_.rx_error_counter.store(c.rx_error_counter, std::memory_order_relaxed);
-  health_.bus_state.store(static_cast<std::uint8_t>(transport_->bus_state()),
-                          std::memory_order_relaxed);
+  const auto state = static_cast<std::uint8_t>(transport_->bus_state());
+  health_.bus_state.store(state, std::memory_order_relaxed);
+  const auto raise = [](std::atomic<std::uint8_t>& peak, std::uint8_t v) noexcept {
+    if (v > peak.load(std::memory_order_relaxed)) peak.store(v, std::memory_order_relaxed);
+  };
+  raise(health_.worst_bus_state, state);
+  raise(health_.tx_error_counter_max, c.tx_error_counter);
+  raise(health_.rx_error_counter_max, c.rx_error_counter);
+}
+
+bool CanRig::bus_health(RigBusHealth& out) const noexcept {
+  constexpr auto r = std::memory_order_relaxed;
+  const auto state_name = [](std::uint8_t s) noexcept -> std::string_view {
+    return to_string(static_cast<CanBusState>(std::min<std::uint8_t>(s, 3)));
+  };
+  out.periods = health_.periods.load(r);
+  out.complete_periods = health_.complete_periods.load(r);
+  out.frames_sent = health_.frames_sent.load(r);
+  out.frames_received = health_.frames_received.load(r);
+  out.missing_frames = health_.missing_frames.load(r);
+  out.late_frames = health_.late_frames.load(r);
+  out.send_failures = health_.send_failures.load(r);
+  out.error_frames = health_.error_frames.load(r);
+  out.bus_state = state_name(health_.bus_state.load(r));
+  out.worst_bus_state = state_name(health_.worst_bus_state.load(r));
+  out.tx_error_counter = health_.tx_error_counter.load(r);
+  out.rx_error_counter = health_.rx_error_counter.load(r);
+  out.tx_error_counter_max = health_.tx_error_counter_max.load(r);
+  out.rx_error_counter_max = health_.rx_error_counter_max.load(r);
+  out.bus_load = bus_load_;
+  out.bitrate_bit_s = static_cast<double>(cfg_.bitrate);
+  return true;
+}
+
+void CanRig::reset_bus_health_peaks() noexcept {
+  // The tick may store a value it read before this reset: a value of the moment of the reset,
+  // so the peaks stay ones the run's bus had.
+  constexpr auto r = std::memory_order_relaxed;
+  health_.worst_bus_state.store(health_.bus_state.load(r), r);
+  health_.tx_error_counter_max.store(health_.tx_error_counter.load(r), r);
+  health_.rx_error_counter_max.store(health_.rx_error_counter.load(r), r);
 }
 
 void CanRig::dispatch(const CanFrame& f) noexcept {

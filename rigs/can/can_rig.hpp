@@ -60,6 +60,10 @@ struct CanRigHealth {
   std::atomic<std::uint8_t> tx_error_counter{0};
   std::atomic<std::uint8_t> rx_error_counter{0};
   std::atomic<std::uint32_t> last_wait_ns{0};  ///< how long the last read() waited
+  // The worst since CanRig::reset_bus_health_peaks() (the tick raises them, a reset lowers them).
+  std::atomic<std::uint8_t> worst_bus_state{0};
+  std::atomic<std::uint8_t> tx_error_counter_max{0};
+  std::atomic<std::uint8_t> rx_error_counter_max{0};
 };
 
 class CanEmulator;
@@ -91,6 +95,8 @@ class CanRig final : public Rig, public ChannelSource {
 
   [[nodiscard]] const CanRigHealth& health() const noexcept { return health_; }
   [[nodiscard]] double bus_load() const noexcept { return bus_load_; }
+  bool bus_health(RigBusHealth& out) const noexcept override;
+  void reset_bus_health_peaks() noexcept override;
   [[nodiscard]] const CanConfig& config() const noexcept { return cfg_; }
   [[nodiscard]] CanTransport& transport() noexcept { return *transport_; }
   /// What the last read() saw of each drive (for `rig check` and messages).

@@ -44,6 +44,29 @@ class RigRunState {
   [[nodiscard]] virtual std::uint64_t seed() const { return 0; }
 };
 
+/// A rig's field-bus health (a CAN rig's frames and error counters), read off the tick from the
+/// rig's relaxed atomics. Counters are cumulative since configure(); a run's figures are the
+/// difference between its end and its start. Rigs without a bus (the simulated rig) have none.
+struct RigBusHealth {
+  std::uint64_t periods = 0;           ///< bus periods the tick ran (read() calls)
+  std::uint64_t complete_periods = 0;  ///< periods whose feedback was complete by its deadline
+  std::uint64_t frames_sent = 0;
+  std::uint64_t frames_received = 0;
+  std::uint64_t missing_frames = 0;  ///< expected feedback frames absent at their deadline
+  std::uint64_t late_frames = 0;     ///< feedback frames that came after their deadline
+  std::uint64_t send_failures = 0;   ///< frames the transport refused (full queue, bus-off)
+  std::uint64_t error_frames = 0;    ///< error frames received
+  /// The bus state now: "error_active", "error_warning", "error_passive" or "bus_off" (static).
+  std::string_view bus_state = "error_active";
+  /// The worst bus state and largest transmit/receive error counters the tick saw since the last
+  /// reset_bus_health_peaks() (or configure()).
+  std::string_view worst_bus_state = "error_active";
+  std::uint32_t tx_error_counter = 0, rx_error_counter = 0;  ///< now
+  std::uint32_t tx_error_counter_max = 0, rx_error_counter_max = 0;
+  double bus_load = 0.0;       ///< the fraction of bus time one period's frames take (0..1)
+  double bitrate_bit_s = 0.0;  ///< the bus's nominal (arbitration) bit rate [bit/s]
+};
+
 class Rig {
  public:
   virtual ~Rig() = default;
@@ -70,6 +93,16 @@ class Rig {
   /// Channels beyond Sensors that this rig records every tick (a simulation's ground truth);
   /// null for none. The names are fixed for the rig's lifetime.
   [[nodiscard]] virtual const ChannelSource* channels() const { return nullptr; }
+
+  /// Off the tick, any thread: fills `out` with the bus's health and returns true; false (and
+  /// `out` untouched) for a rig without a bus. Relaxed atomic reads only.
+  virtual bool bus_health(RigBusHealth& out) const noexcept {
+    (void)out;
+    return false;
+  }
+  /// Off the tick, at a run's start: restarts the worst bus state and the error counters' maxima
+  /// (RigBusHealth::worst_bus_state, *_max) from the values now.
+  virtual void reset_bus_health_peaks() noexcept {}
 
   /// Off the loop: the rig state one run needs with these settings. May allocate; throws
   /// std::invalid_argument naming "rig.<key>" for a setting the rig does not take. The default,
