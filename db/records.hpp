@@ -93,14 +93,31 @@ struct SampleWindow {
   std::vector<std::span<const double>> columns;
 };
 
+/// A run's field-bus health (rt_core RigBusHealth): counts over the run (its end minus its start),
+/// the bus state at its end and the worst during it, the error counters' maxima during it, and
+/// the bus's load and bit rate.
+struct RigHealthRecord {
+  std::uint64_t periods = 0, complete_periods = 0;
+  std::uint64_t frames_sent = 0, frames_received = 0;
+  std::uint64_t missing_frames = 0, late_frames = 0;
+  std::uint64_t send_failures = 0, error_frames = 0;
+  std::string bus_state_end = "error_active";  ///< error_active, error_warning, ..., bus_off
+  std::string bus_state_worst = "error_active";
+  std::uint32_t tx_error_counter_max = 0, rx_error_counter_max = 0;
+  double bus_load = 0.0;       ///< the fraction of bus time one period's frames take (0..1)
+  double bitrate_bit_s = 0.0;  ///< nominal bit rate [bit/s]
+  bool operator==(const RigHealthRecord&) const = default;
+};
+
 /// Timing statistics of one run [ns].
 struct TimingRecord {
   std::uint64_t ticks = 0;
   std::uint64_t overruns = 0;
   std::int64_t latency_p50_ns = 0, latency_p99_ns = 0, latency_p999_ns = 0, latency_max_ns = 0;
   std::int64_t compute_p50_ns = 0, compute_p99_ns = 0, compute_p999_ns = 0, compute_max_ns = 0;
-  std::uint64_t recorded_frames = 0;  ///< frames the recorder stored (one per sample)
-  std::uint64_t dropped_frames = 0;   ///< frames the tick dropped on a full recorder queue
+  std::uint64_t recorded_frames = 0;          ///< frames the recorder stored (one per sample)
+  std::uint64_t dropped_frames = 0;           ///< frames the tick dropped on a full recorder queue
+  std::optional<RigHealthRecord> rig_health;  ///< none: a rig without a bus
   bool operator==(const TimingRecord&) const = default;
 };
 

@@ -176,8 +176,31 @@ CREATE TABLE acceptance_records (
 ) WITHOUT ROWID;
 )sql";
 
-constexpr Migration kMigrations[] = {
-    {1, kVersion1}, {2, kVersion2}, {3, kVersion3}, {4, kVersion4}, {5, kVersion5}};
+// The bus's health over a run (issue 13), beside its timing: counts over the run, the bus state
+// at its end and the worst during it, the error counters' maxima, the bus load (0..1) and bit rate.
+// A run on a rig without a bus (the simulated rig) has no row.
+constexpr std::string_view kVersion6 = R"sql(
+CREATE TABLE rig_health (
+  run_id               INTEGER PRIMARY KEY REFERENCES runs(id),
+  periods              INTEGER NOT NULL,
+  complete_periods     INTEGER NOT NULL,
+  frames_sent          INTEGER NOT NULL,
+  frames_received      INTEGER NOT NULL,
+  missing_frames       INTEGER NOT NULL,
+  late_frames          INTEGER NOT NULL,
+  send_failures        INTEGER NOT NULL,
+  error_frames         INTEGER NOT NULL,
+  bus_state_end        TEXT    NOT NULL,
+  bus_state_worst      TEXT    NOT NULL,
+  tx_error_counter_max INTEGER NOT NULL,
+  rx_error_counter_max INTEGER NOT NULL,
+  bus_load             REAL    NOT NULL,
+  bitrate_bit_s        REAL    NOT NULL
+);
+)sql";
+
+constexpr Migration kMigrations[] = {{1, kVersion1}, {2, kVersion2}, {3, kVersion3},
+                                     {4, kVersion4}, {5, kVersion5}, {6, kVersion6}};
 
 void ensure_version_table(SQLite::Database& db) {
   db.exec(

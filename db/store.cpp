@@ -533,6 +533,29 @@ void insert_timing(SQLite::Database& db, std::int64_t run_id, const TimingRecord
   q.bind(12, static_cast<std::int64_t>(t.recorded_frames));
   q.bind(13, static_cast<std::int64_t>(t.dropped_frames));
   q.exec();
+  SQLite::Statement del(db, "DELETE FROM rig_health WHERE run_id = ?");
+  del.bind(1, run_id);
+  del.exec();
+  if (!t.rig_health) return;
+  const RigHealthRecord& h = *t.rig_health;
+  SQLite::Statement hq(db,
+                       "INSERT INTO rig_health(run_id, periods, complete_periods, frames_sent, "
+                       "frames_received, missing_frames, late_frames, send_failures, error_frames, "
+                       "bus_state_end, bus_state_worst, tx_error_counter_max, "
+                       "rx_error_counter_max, bus_load, bitrate_bit_s) "
+                       "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  hq.bind(1, run_id);
+  const std::uint64_t counts[] = {h.periods,         h.complete_periods, h.frames_sent,
+                                  h.frames_received, h.missing_frames,   h.late_frames,
+                                  h.send_failures,   h.error_frames};
+  for (int i = 0; i < 8; ++i) hq.bind(2 + i, static_cast<std::int64_t>(counts[i]));
+  hq.bind(10, h.bus_state_end);
+  hq.bind(11, h.bus_state_worst);
+  hq.bind(12, static_cast<std::int64_t>(h.tx_error_counter_max));
+  hq.bind(13, static_cast<std::int64_t>(h.rx_error_counter_max));
+  hq.bind(14, h.bus_load);
+  hq.bind(15, h.bitrate_bit_s);
+  hq.exec();
 }
 
 void insert_trip(SQLite::Database& db, const TripRecord& trip) {
@@ -871,6 +894,28 @@ std::optional<TimingRecord> Store::timing(std::int64_t run_id) {
     for (int i = 0; i < 8; ++i) *fields[i] = q.getColumn(2 + i).getInt64();
     t.recorded_frames = static_cast<std::uint64_t>(q.getColumn(10).getInt64());
     t.dropped_frames = static_cast<std::uint64_t>(q.getColumn(11).getInt64());
+    SQLite::Statement hq(c.db,
+                         "SELECT periods, complete_periods, frames_sent, frames_received, "
+                         "missing_frames, late_frames, send_failures, error_frames, bus_state_end, "
+                         "bus_state_worst, tx_error_counter_max, rx_error_counter_max, bus_load, "
+                         "bitrate_bit_s FROM rig_health WHERE run_id = ?");
+    hq.bind(1, run_id);
+    if (hq.executeStep()) {
+      RigHealthRecord h;
+      std::uint64_t* counts[] = {&h.periods,         &h.complete_periods, &h.frames_sent,
+                                 &h.frames_received, &h.missing_frames,   &h.late_frames,
+                                 &h.send_failures,   &h.error_frames};
+      for (int i = 0; i < 8; ++i) {
+        *counts[i] = static_cast<std::uint64_t>(hq.getColumn(i).getInt64());
+      }
+      h.bus_state_end = hq.getColumn(8).getString();
+      h.bus_state_worst = hq.getColumn(9).getString();
+      h.tx_error_counter_max = static_cast<std::uint32_t>(hq.getColumn(10).getInt64());
+      h.rx_error_counter_max = static_cast<std::uint32_t>(hq.getColumn(11).getInt64());
+      h.bus_load = hq.getColumn(12).getDouble();
+      h.bitrate_bit_s = hq.getColumn(13).getDouble();
+      t.rig_health = std::move(h);
+    }
     return t;
   });
 }

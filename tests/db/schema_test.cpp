@@ -105,6 +105,39 @@ TEST(Schema, UpgradesAVersionThreeDatabaseToRunPeriodsFromTheirChunks) {
   EXPECT_TRUE(db.execAndGet("SELECT period_s FROM runs WHERE id = 2").isNull());
 }
 
+// A version-5 database (before the bus's health) keeps its runs' timing, which has no bus health;
+// the store then writes and reads a run's bus health.
+TEST(Schema, UpgradesAVersionFiveDatabaseToRigHealth) {
+  test::TempDir dir;
+  const std::string path = dir.file("v5.db");
+  {
+    SQLite::Database db(path, SQLite::OPEN_READWRITE | SQLite::OPEN_CREATE);
+    ASSERT_EQ(migrate(db, migrations().first(5)), 5);
+    EXPECT_FALSE(db.tableExists("rig_health"));
+    db.exec(
+        "INSERT INTO experiments(type, plan, status, created_at) "
+        "VALUES ('step', '{}', 'completed', 'then');"
+        "INSERT INTO runs(experiment_id, started_at) VALUES (1, 'then');"
+        "INSERT INTO timing VALUES (1, 8000, 0, 1, 2, 3, 4, 5, 6, 7, 8, 8000, 0)");
+  }
+  Store store(path);
+  EXPECT_EQ(store.schema_version(), 6);
+  auto t = store.timing(1);
+  ASSERT_TRUE(t.has_value());
+  EXPECT_EQ(t->ticks, 8000u);
+  EXPECT_EQ(t->recorded_frames, 8000u);
+  EXPECT_FALSE(t->rig_health.has_value());
+  RigHealthRecord h;
+  h.frames_sent = 5;
+  h.missing_frames = 1;
+  h.bus_state_end = "bus_off";
+  h.bus_load = 0.25;
+  h.bitrate_bit_s = 500e3;
+  t->rig_health = h;
+  store.set_timing(1, *t);
+  EXPECT_EQ(store.timing(1), t);
+}
+
 TEST(Schema, AFailingStepLeavesTheLastCompletedVersion) {
   constexpr Migration bad[] = {
       {1, "CREATE TABLE a (x INTEGER)"},

@@ -163,7 +163,7 @@ TEST(StoreConnections, FinishRunWritesAllOrNothing) {
   Store store(":memory:");
   const auto e = store.add_experiment({"step", "{}", "", {}});
   const auto run = *store.start_experiment(e, {});
-  const RunResults results{R"({"m": 1})", TimingRecord{10, 0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 0},
+  const RunResults results{R"({"m": 1})", TimingRecord{10, 0, 1, 2, 3, 4, 5, 6, 7, 8, 10, 0, {}},
                            TripRecord{0, "estop", 7, 0.0, {}}};
   const auto pages = store.page_count();
   store.set_writer_pragma("max_page_count", pages + 2);

@@ -221,7 +221,32 @@ TEST(Store, MetricsTimingTripsAndSettingsRoundTrip) {
   store.set_metrics(run, R"({"rise_time_s": 0.012})");
   EXPECT_EQ(store.metrics(run), R"({"rise_time_s": 0.012})");
 
-  const TimingRecord t{80000, 2, 3000, 9000, 15000, 40000, 1200, 1800, 2500, 9000, 79990, 10};
+  TimingRecord t{80000, 2, 3000, 9000, 15000, 40000, 1200, 1800, 2500, 9000, 79990, 10, {}};
+  store.set_timing(run, t);
+  EXPECT_EQ(store.timing(run), t);
+  EXPECT_FALSE(store.timing(run)->rig_health.has_value());  // a rig without a bus: none
+
+  // A CAN rig's run: its bus health round-trips with the timing, every field.
+  RigHealthRecord h;
+  h.periods = 8000;
+  h.complete_periods = 7990;
+  h.frames_sent = 40001;
+  h.frames_received = 39950;
+  h.missing_frames = 12;
+  h.late_frames = 3;
+  h.send_failures = 1;
+  h.error_frames = 2;
+  h.bus_state_end = "error_warning";
+  h.bus_state_worst = "error_passive";
+  h.tx_error_counter_max = 130;
+  h.rx_error_counter_max = 97;
+  h.bus_load = 0.4375;
+  h.bitrate_bit_s = 1e6;
+  t.rig_health = h;
+  store.set_timing(run, t);
+  EXPECT_EQ(store.timing(run), t);
+  // Writing the timing again without it removes it.
+  t.rig_health.reset();
   store.set_timing(run, t);
   EXPECT_EQ(store.timing(run), t);
 

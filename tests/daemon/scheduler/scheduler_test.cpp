@@ -111,7 +111,7 @@ TEST(Scheduler, OutcomesBecomeFinalStatesWithMetricsAndTiming) {
     o.kind = ExperimentOutcome::Kind::failed;
     o.message = "plan rejected by the rig";
     o.metrics_json = R"({"overshoot": 0.1})";
-    o.timing = db::TimingRecord{100, 1, 2000, 3000, 4000, 5000, 600, 700, 800, 900, 0, 0};
+    o.timing = db::TimingRecord{100, 1, 2000, 3000, 4000, 5000, 600, 700, 800, 900, 0, 0, {}};
     return o;
   };
   fx.scheduler.run_next();
