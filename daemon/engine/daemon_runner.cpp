@@ -256,9 +256,17 @@ json::object DaemonRunner::rig_json() const {
   } else {
     o["live"] = nullptr;
   }
-  o["timing"] = {{"since_start", timing_json(report.total)},
-                 {"last_run", last_run_timing_ ? json::value(timing_json(*last_run_timing_))
-                                               : json::value(nullptr)}};
+  json::object since_start = timing_json(report.total);
+  if (RigBusHealth now; rig_->bus_health(now)) {
+    since_start["rig_health"] = rig_health_since_start_json(now);
+  }
+  json::value last_run = nullptr;
+  if (last_run_timing_) {
+    db::TimingRecord t = timing_record(*last_run_timing_);
+    t.rig_health = last_run_rig_health_;
+    last_run = timing_json(t);
+  }
+  o["timing"] = {{"since_start", std::move(since_start)}, {"last_run", std::move(last_run)}};
   return o;
 }
 
@@ -460,6 +468,20 @@ json::value DaemonRunner::progress_json(std::int64_t experiment) const {
                       {"remaining_s", static_cast<double>(total - tick) * ts}};
 }
 
+DaemonRunner::BusWindow DaemonRunner::begin_bus_window() {
+  // Off the tick (the rig's relaxed atomics), in the same window as the run's timing.
+  BusWindow w;
+  w.has_bus = rig_->bus_health(w.start);
+  if (w.has_bus) rig_->reset_bus_health_peaks();
+  return w;
+}
+
+std::optional<db::RigHealthRecord> DaemonRunner::end_bus_window(const BusWindow& w) const {
+  RigBusHealth end;
+  if (!w.has_bus || !rig_->bus_health(end)) return std::nullopt;
+  return rig_health_record(w.start, end);
+}
+
 ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunContext& ctx) {
   const auto plan = for_profile(parse_plan(e.plan_json), options_.profile);
   const RigProfile& profile = options_.profile;
@@ -476,6 +498,7 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
   publish(
       json::object{{"type", "queue"}, {"event", "started"}, {"id", e.id}, {"status", "running"}});
   thread_->stats().begin_run();
+  const BusWindow bus = begin_bus_window();
   spdlog::info("experiment {} ({}, {}): started", e.id, to_string(plan->type),
                plan->controller.type);
 
@@ -533,9 +556,17 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
   TimingSummary timing = thread_->stats().report().run;
   timing.ticks = experiment_ticks;
   outcome.timing = timing_record(timing);
+  outcome.timing->rig_health = end_bus_window(bus);
   if (!doc.empty()) {
     // Fast mode has no deadlines: its latencies say nothing about the rig.
     if (auto w = options_.loop.paced ? timing_warning(timing, profile.timing) : std::nullopt) {
+      spdlog::warn("experiment {}: {}", e.id, w->at("message").as_string().c_str());
+      doc["warnings"].as_array().push_back(std::move(*w));
+    }
+    // Lost or late feedback, or a bus that left error-active, is not a clean pass (a warning: what
+    // it did to the loop, the supervisor trips on).
+    if (auto w = outcome.timing->rig_health ? rig_health_warning(*outcome.timing->rig_health)
+                                            : std::nullopt) {
       spdlog::warn("experiment {}: {}", e.id, w->at("message").as_string().c_str());
       doc["warnings"].as_array().push_back(std::move(*w));
     }
@@ -544,6 +575,7 @@ ExperimentOutcome DaemonRunner::run(const db::ExperimentRecord& e, const RunCont
   {
     const std::lock_guard lock(mutex_);
     last_run_timing_ = timing;
+    last_run_rig_health_ = outcome.timing->rig_health;
   }
   running_experiment_.store(0);
   static constexpr const char* kKinds[] = {"completed", "failed", "tripped", "cancelled"};
@@ -581,6 +613,7 @@ ExperimentOutcome DaemonRunner::run_job(const db::ExperimentRecord& e, const Run
   publish(
       json::object{{"type", "queue"}, {"event", "started"}, {"id", e.id}, {"status", "running"}});
   thread_->stats().begin_run();
+  const BusWindow bus = begin_bus_window();
   spdlog::info("experiment {} ({}): started", e.id, e.type);
   ExperimentOutcome outcome;
   try {
@@ -592,9 +625,11 @@ ExperimentOutcome DaemonRunner::run_job(const db::ExperimentRecord& e, const Run
   }
   const TimingSummary timing = thread_->stats().report().run;
   outcome.timing = timing_record(timing);
+  outcome.timing->rig_health = end_bus_window(bus);
   {
     const std::lock_guard lock(mutex_);
     last_run_timing_ = timing;
+    last_run_rig_health_ = outcome.timing->rig_health;
   }
   running_experiment_.store(0);
   static constexpr const char* kKinds[] = {"completed", "failed", "tripped", "cancelled"};

@@ -127,6 +127,14 @@ class DaemonRunner : public ExperimentRunner {
   /// The running experiment's progress from the latest live sample (API.md "Progress"); null
   /// before its first sample.
   [[nodiscard]] boost::json::value progress_json(std::int64_t experiment) const;
+  /// A run's bus-health window (off the tick): the rig's counters at its start.
+  struct BusWindow {
+    bool has_bus = false;
+    RigBusHealth start;
+  };
+  BusWindow begin_bus_window();
+  /// The bus's health over the window; none for a rig without a bus.
+  [[nodiscard]] std::optional<db::RigHealthRecord> end_bus_window(const BusWindow& w) const;
 
   Options options_;
   SafetySignals& signals_;
@@ -148,6 +156,7 @@ class DaemonRunner : public ExperimentRunner {
   mutable std::mutex mutex_;  // guards the fields below; never taken by the tick
   std::optional<LiveSample> last_live_;
   std::optional<TimingSummary> last_run_timing_;
+  std::optional<db::RigHealthRecord> last_run_rig_health_;  // the last run's bus (none: no bus)
 };
 
 /// The profile as JSON (name, description, period_s, plant, limits).

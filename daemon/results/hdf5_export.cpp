@@ -172,6 +172,20 @@ void write_metadata(H5::H5File& file, const Hdf5RunInfo& info,
         }
       }
     }
+    // The bus's health over the run (API.md RigHealth), a group of its own: none without a bus.
+    if (const auto* rh = member(t, "rig_health"); rh != nullptr && rh->is_object()) {
+      H5::Group b = g.createGroup("rig_health");
+      for (const auto& [k, v] : rh->as_object()) {
+        const std::string key(k);
+        if (v.is_string()) {
+          string_attribute(b, key, std::string(v.as_string()));
+        } else if (key == "bus_load" || key == "bitrate_bit_s") {
+          double_attribute(b, key, number_of(v));
+        } else if (v.is_number()) {
+          uint_attribute(b, key, static_cast<std::uint64_t>(number_of(v)));
+        }
+      }
+    }
   }
 }
 

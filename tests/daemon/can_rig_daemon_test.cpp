@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -185,6 +186,113 @@ TEST_P(CanPlansAgreeTest, DISABLED_ExamplePlansCompleteOverRestAndMatchTheSimula
 INSTANTIATE_TEST_SUITE_P(Profiles, CanPlansAgreeTest, ::testing::Values("can_cia402", "can_odrive"),
                          [](const auto& info) { return info.param; });
 
+// A short plan (the 1 kHz step, 0.35 s) over REST on the emulated bus: run.timing.rig_health
+// counts the bus over the run. can_cia402 sends, each period, both drives' RPDO1 and SYNC (and
+// the daemon's heartbeat every 20 periods), and receives each complete period's feedback: both
+// drives' TPDO1 and TPDO2 (the joint's; the disturbance drive's when it has velocity feedback)
+// and the torque sensor's frame, 4 or more. On a clean bus nothing goes missing or comes late,
+// and the result has no bus_degraded warning. /rig's timing.last_run has the same figures.
+//
+// Under load the in-process emulator (normal priority) sometimes answers a period after the
+// 0.5 ms feedback deadline: at a load average of 6.5 on 2 cores, 1 run in 4 had one such period
+// (4 missing, 4 late frames). Such a run must carry the warning with those counts, and the test
+// runs the plan again, up to 4 runs; one of them must be clean. A run that trips (the idle
+// emulated rig's known rig_fault at start, or rig_lost under load), or is refused because the idle
+// rig tripped before it, restarts the daemon.
+TEST_F(CanDaemonPacedTest, RunTimingHasTheBusHealthOverTheRun) {
+  const std::string plan = test::read_file(source_dir() / "rigs/plans/1khz/step.json");
+  json::value e;
+  bool clean = false;
+  for (int attempt = 0; attempt < 4 && !clean; ++attempt) {
+    if (!daemon_) {
+      start({"--rig", "can", "--emulate", "--profile", "can_cia402", "--pace", "realtime",
+             "--rt-setup", "warn"});
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    }
+    const auto r = call("POST", "/api/v1/experiments", plan);
+    ASSERT_TRUE(r.is_object() && r.as_object().contains("id")) << r << "\n" << daemon_->log();
+    const std::int64_t id = r.at("id").as_int64();
+    const std::string final = wait_final(id, 30.0);
+    e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+    // Refused because the idle rig tripped before it started ("prepare: the rig is tripped").
+    const bool refused =
+        final == "failed" && e.at("error").is_string() &&
+        std::string(e.at("error").as_string()).find("tripped") != std::string::npos;
+    if (final == "tripped" || refused) {
+      std::cerr << "run " << attempt << ": " << final << " (" << e.at("trip") << ", "
+                << e.at("error") << "), restarting\n";
+      daemon_.reset();
+      continue;
+    }
+    ASSERT_EQ(final, "completed") << e << "\n" << daemon_->log();
+    const auto& h = e.at("run").at("timing").at("rig_health");
+    ASSERT_TRUE(h.is_object()) << e.at("run");
+    const std::uint64_t missing = h.at("missing_frames").to_number<std::uint64_t>();
+    const std::uint64_t late = h.at("late_frames").to_number<std::uint64_t>();
+    const json::object* warning = nullptr;
+    for (const auto& w : e.at("warnings").as_array()) {
+      if (w.at("code") == "bus_degraded") warning = &w.as_object();
+    }
+    clean = missing == 0 && late == 0 && h.at("send_failures") == 0 && h.at("error_frames") == 0;
+    if (clean) {
+      EXPECT_EQ(warning, nullptr) << *warning;
+    } else {
+      ASSERT_NE(warning, nullptr) << "frames lost without a warning: " << h;
+      EXPECT_EQ(warning->at("missing_frames"), h.at("missing_frames")) << *warning;
+      EXPECT_EQ(warning->at("late_frames"), h.at("late_frames")) << *warning;
+      std::cerr << "run " << attempt << ": " << warning->at("message").as_string().c_str()
+                << ", again\n";
+    }
+  }
+  ASSERT_TRUE(clean) << "no clean run in 4: " << e;
+  const auto& timing = e.at("run").at("timing");
+  const auto& h = timing.at("rig_health");
+  const auto n = [&](const char* k) { return h.at(k).to_number<std::uint64_t>(); };
+  const std::uint64_t ticks = timing.at("ticks").to_number<std::uint64_t>();
+  EXPECT_EQ(ticks, 350u) << timing;  // 0.35 s at 1 kHz
+  // The window is the timing's: the run's ticks and the few idle ones around them.
+  EXPECT_GE(n("periods"), ticks) << h;
+  EXPECT_LE(n("periods"), ticks + 1000) << h;
+  EXPECT_EQ(n("complete_periods"), n("periods")) << h;
+  EXPECT_GE(n("frames_sent"), 3 * n("periods")) << h;
+  EXPECT_LE(n("frames_sent"), 4 * n("periods") + 1) << h;
+  EXPECT_GE(n("frames_received"), 4 * n("complete_periods")) << h;
+  EXPECT_EQ(h.at("bus_state_end"), "error_active") << h;
+  EXPECT_EQ(h.at("bus_state_worst"), "error_active") << h;
+  EXPECT_EQ(h.at("tx_error_counter_max").to_number<std::uint64_t>(), 0u) << h;
+  EXPECT_EQ(h.at("bitrate_bit_s").to_number<double>(), 1e6) << h;
+  EXPECT_GT(h.at("bus_load").to_number<double>(), 0.0) << h;
+  EXPECT_LE(h.at("bus_load").to_number<double>(), 0.70) << h;
+  const auto rig = call("GET", "/api/v1/rig");
+  EXPECT_EQ(rig.at("timing").at("last_run").at("rig_health"), h) << rig;
+  const auto& since = rig.at("timing").at("since_start").at("rig_health");
+  ASSERT_TRUE(since.is_object()) << rig;
+  EXPECT_GE(since.at("frames_sent").to_number<std::uint64_t>(), n("frames_sent")) << since;
+  EXPECT_TRUE(since.at("tx_error_counter_max").is_null()) << since;
+
+  // The HDF5 export has it beside the timing: /timing/rig_health's attributes.
+  const auto got = test::http_request(
+      daemon_->port(), "GET",
+      "/api/v1/experiments/" + std::to_string(e.at("id").as_int64()) + "/samples?format=hdf5");
+  ASSERT_EQ(got.status, 200u) << got.body;
+  const fs::path file = dir_ / "run.h5";
+  std::ofstream(file, std::ios::binary) << got.body;
+  const fs::path dump = dir_ / "run.h5.txt";
+  ASSERT_EQ(std::system(("h5dump -A -g /timing/rig_health " + file.string() + " > " +
+                         dump.string() + " 2>&1")
+                            .c_str()),
+            0)
+      << test::read_file(dump);
+  const std::string text = test::read_file(dump);
+  std::smatch sent;
+  ASSERT_TRUE(std::regex_search(
+      text, sent, std::regex(R"(ATTRIBUTE "frames_sent" \{[^}]*DATA \{\s*\(0\): (\d+))")))
+      << text;
+  EXPECT_EQ(std::stoull(sent[1]), n("frames_sent")) << text;
+  EXPECT_NE(text.find("ATTRIBUTE \"bus_state_end\""), std::string::npos) << text;
+  EXPECT_NE(text.find("ATTRIBUTE \"bus_load\""), std::string::npos) << text;
+}
+
 // The fault tests: a daemon on the CAN rig of a separate `jointrig emulate` process, whose
 // faults the test injects through the emulator's stdin, during the 1 kHz frf plan (8.7 s).
 // The emulator's events say after which of its periods (SYNCs, one per tick) each happened.
@@ -283,6 +391,35 @@ TEST_F(CanFaultTest, DISABLED_DroppedFeedbackTripsRigLostAndStopsTheDrives) {
     EXPECT_GE(after, 7) << who << ": stopped before the timeout\n" << text;
     EXPECT_LE(after, 10) << who << ": stopped " << after << " periods after the fault\n" << text;
   }
+}
+
+// Dropped feedback is in the run's bus health and in a bus_degraded warning of its result (the
+// run is tripped, rig_lost, as above: the supervisor's stale_ticks is 8 periods).
+TEST_F(CanFaultTest, DroppedFeedbackIsInTheRunsBusHealthAndAWarning) {
+  const std::int64_t id = start_frf();
+  ASSERT_NE(id, 0);
+  ASSERT_EQ(status(id), "running") << daemon_->log();
+  inject("drop_feedback on");
+  EXPECT_EQ(wait_final(id, 20.0), "tripped");
+  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+  ASSERT_TRUE(e.at("trip").is_object()) << e;
+  EXPECT_EQ(e.at("trip").at("reason"), "rig_lost") << e;
+  const auto& h = e.at("run").at("timing").at("rig_health");
+  ASSERT_TRUE(h.is_object()) << e;
+  // The 8 stale periods before the trip, each missing its feedback (4 frames; the first may be
+  // partial).
+  EXPECT_GE(h.at("missing_frames").to_number<std::uint64_t>(), 7u * 4u) << h;
+  EXPECT_LT(h.at("complete_periods").to_number<std::uint64_t>(),
+            h.at("periods").to_number<std::uint64_t>())
+      << h;
+  EXPECT_GT(h.at("frames_received").to_number<std::uint64_t>(), 0u) << h;  // before the fault
+  const json::object* warning = nullptr;
+  for (const auto& w : e.at("warnings").as_array()) {
+    if (w.at("code") == "bus_degraded") warning = &w.as_object();
+  }
+  ASSERT_NE(warning, nullptr) << e.at("warnings");
+  EXPECT_EQ(warning->at("missing_frames"), h.at("missing_frames")) << *warning;
+  EXPECT_NE(std::string(warning->at("message").as_string()).find(" missing"), std::string::npos);
 }
 
 // Bus-off (an error frame from the controller): the run ends tripped, rig_fault.

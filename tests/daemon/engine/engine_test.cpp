@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <boost/json.hpp>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -195,6 +196,154 @@ TEST(Engine, AFactoryRigRunsAPlanThroughTheDaemonAndOwnsItsLifecycle) {
     EXPECT_EQ(log.max_tick_allocations.load(), 0u);
   }
   EXPECT_EQ(log.deactivations.load(), deactivations + 2) << "and once more at stop";
+}
+
+// A rig with a bus of its own (the simulated rig underneath): every period it "sends" 3 frames
+// (write()) and "receives" 4 (read()); while `drop` is above zero, the feedback of a tick with a
+// nonzero command (inside a run) is counted missing, 4 frames, and the sample is delivered all
+// the same (no stale read, no trip): the case of a run that looks clean but lost frames.
+struct FakeBus {
+  std::atomic<std::uint64_t> periods{0}, complete{0}, sent{0}, received{0}, missing{0};
+  std::atomic<int> drop{0};
+  std::atomic<int> peak_resets{0};
+  std::atomic<bool> nonzero{false};  // the last write()'s command
+};
+
+class FakeBusRig final : public Rig {
+ public:
+  FakeBusRig(std::unique_ptr<Rig> inner, FakeBus& bus) : inner_(std::move(inner)), bus_(bus) {}
+  [[nodiscard]] std::string_view name() const override { return "fakebus"; }
+  void configure() override { inner_->configure(); }
+  void activate() override { inner_->activate(); }
+  void deactivate() noexcept override { inner_->deactivate(); }
+  RigStatus read(Sensors& out) noexcept override {
+    bus_.periods.fetch_add(1, std::memory_order_relaxed);
+    if (bus_.nonzero.load(std::memory_order_relaxed) && bus_.drop.load() > 0) {
+      bus_.drop.fetch_sub(1);
+      bus_.missing.fetch_add(4, std::memory_order_relaxed);
+    } else {
+      bus_.complete.fetch_add(1, std::memory_order_relaxed);
+      bus_.received.fetch_add(4, std::memory_order_relaxed);
+    }
+    return inner_->read(out);
+  }
+  RigStatus write(const Actuation& c) noexcept override {
+    bus_.sent.fetch_add(3, std::memory_order_relaxed);
+    bus_.nonzero.store(c.iq_ref_A != 0.0 || c.tau_d_cmd_Nm != 0.0, std::memory_order_relaxed);
+    return inner_->write(c);
+  }
+  [[nodiscard]] double period_s() const override { return inner_->period_s(); }
+  [[nodiscard]] bool can_run_fast() const override { return inner_->can_run_fast(); }
+  [[nodiscard]] const ChannelSource* channels() const override { return inner_->channels(); }
+  [[nodiscard]] std::unique_ptr<RigRunState> prepare_run(
+      std::span<const RigSetting> settings) const override {
+    return inner_->prepare_run(settings);
+  }
+  void begin_run(std::unique_ptr<RigRunState>& state) noexcept override {
+    inner_->begin_run(state);
+  }
+  bool bus_health(RigBusHealth& out) const noexcept override {
+    out.periods = bus_.periods.load();
+    out.complete_periods = bus_.complete.load();
+    out.frames_sent = bus_.sent.load();
+    out.frames_received = bus_.received.load();
+    out.missing_frames = bus_.missing.load();
+    out.bus_state = "error_active";
+    out.worst_bus_state = "error_active";
+    out.bus_load = 0.25;
+    out.bitrate_bit_s = 1e6;
+    return true;
+  }
+  void reset_bus_health_peaks() noexcept override { bus_.peak_resets.fetch_add(1); }
+
+ private:
+  std::unique_ptr<Rig> inner_;
+  FakeBus& bus_;
+};
+
+FakeBus& fake_bus() {
+  static FakeBus bus;
+  static const bool registered = [] {
+    register_rig_kind("fakebus", [](const RigProfile& p) -> std::unique_ptr<Rig> {
+      return std::make_unique<FakeBusRig>(make_rig(p, {"sim"}), bus);
+    });
+    return true;
+  }();
+  (void)registered;
+  return bus;
+}
+
+// The engine takes a rig's bus counters at a run's start and end (off the tick) and stores the
+// difference with the run's timing; a run that lost feedback frames completes (the supervisor
+// did not trip) but its result carries a bus_degraded warning naming the count. /rig shows the
+// last run's and, live, the counters since the start.
+TEST(Engine, ARunsBusHealthIsStoredAndLostFramesWarn) {
+  FakeBus& bus = fake_bus();
+  Lab lab("fakebus");
+  const std::string plan = test::read_file(source("rigs/plans/step.json"));
+  const auto bus_warnings = [&](std::int64_t run) {
+    const auto doc = boost::json::parse(lab.store.metrics(run).value_or("{}")).as_object();
+    std::vector<boost::json::object> out;
+    for (const auto& w : doc.at("warnings").as_array()) {
+      if (w.at("code") == "bus_degraded") out.push_back(w.as_object());
+    }
+    return out;
+  };
+
+  // A clean bus.
+  const int resets = bus.peak_resets.load();
+  const auto clean = lab.run(plan);
+  EXPECT_EQ(clean.status, S::completed) << clean.message;
+  EXPECT_EQ(bus.peak_resets.load(), resets + 1) << "the maxima restart at the run's start";
+  const auto run = lab.store.runs(clean.id).at(0).id;
+  const auto t = lab.store.timing(run);
+  ASSERT_TRUE(t.has_value() && t->rig_health.has_value());
+  const db::RigHealthRecord& h = *t->rig_health;
+  EXPECT_GE(h.periods, t->ticks);  // the run's ticks and the few idle ones around them
+  EXPECT_LE(h.periods, t->ticks + 1000);
+  // The loop runs on while the engine reads: a window's edge may fall inside a read(), between
+  // its counters (one period).
+  const auto near = [](std::uint64_t a, std::uint64_t b, std::uint64_t tol) {
+    return (a > b ? a - b : b - a) <= tol;
+  };
+  EXPECT_TRUE(near(h.complete_periods, h.periods, 1)) << h.complete_periods << " " << h.periods;
+  EXPECT_EQ(h.missing_frames, 0u);
+  // Over the window only, not since the start: 3 sent and 4 received a period, within a period
+  // or two at the edges.
+  EXPECT_TRUE(near(h.frames_sent, 3 * h.periods, 6)) << h.frames_sent << " " << h.periods;
+  EXPECT_TRUE(near(h.frames_received, 4 * h.periods, 8)) << h.frames_received << " " << h.periods;
+  EXPECT_LT(h.frames_sent, bus.sent.load());
+  EXPECT_EQ(h.bus_load, 0.25);
+  EXPECT_EQ(h.bus_state_end, "error_active");
+  EXPECT_TRUE(bus_warnings(run).empty());
+
+  // Five periods' feedback lost inside the run: 20 frames, completed, and a warning.
+  bus.drop.store(5);
+  const auto lossy = lab.run(plan);
+  EXPECT_EQ(bus.drop.load(), 0);
+  EXPECT_EQ(lossy.status, S::completed) << "a warning, not a failure: " << lossy.message;
+  const auto lossy_run = lab.store.runs(lossy.id).at(0).id;
+  const auto lt = lab.store.timing(lossy_run);
+  ASSERT_TRUE(lt.has_value() && lt->rig_health.has_value());
+  EXPECT_EQ(lt->rig_health->missing_frames, 20u);
+  EXPECT_TRUE(near(lt->rig_health->complete_periods + 5, lt->rig_health->periods, 1))
+      << lt->rig_health->complete_periods << " " << lt->rig_health->periods;
+  const auto w = bus_warnings(lossy_run);
+  ASSERT_EQ(w.size(), 1u) << lab.store.metrics(lossy_run).value_or("");
+  EXPECT_EQ(w[0].at("missing_frames").to_number<std::uint64_t>(), 20u);
+  const std::string text(w[0].at("message").as_string());
+  EXPECT_NE(text.find("20 missing and 0 late feedback frames"), std::string::npos) << text;
+  const auto doc = boost::json::parse(lab.store.metrics(lossy_run).value_or("{}"));
+  EXPECT_TRUE(doc.at("verdict").at("passed").as_bool()) << doc.at("verdict");
+
+  const auto rig = lab.runner.rig_json();
+  const auto& last = rig.at("timing").at("last_run").at("rig_health");
+  EXPECT_EQ(last.at("missing_frames").to_number<std::uint64_t>(), 20u) << last;
+  const auto& since = rig.at("timing").at("since_start").at("rig_health");
+  EXPECT_GE(since.at("missing_frames").to_number<std::uint64_t>(), 20u) << since;
+  EXPECT_GE(since.at("frames_sent").to_number<std::uint64_t>(),
+            h.frames_sent + lt->rig_health->frames_sent);
+  EXPECT_TRUE(since.at("rx_error_counter_max").is_null()) << since;
 }
 
 // The daemon's stored samples of every example plan equal `jointrig run`'s, bit for bit.

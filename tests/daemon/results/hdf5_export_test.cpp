@@ -200,6 +200,8 @@ TEST_F(Hdf5ExportTest, TheDaemonsExportEqualsTheOfflineRunAndFetchWritesIt) {
                            "ATTRIBUTE \"started_at\"", "ATTRIBUTE \"exported_by\""}) {
     EXPECT_NE(h.find(want), std::string::npos) << want;
   }
+  // The simulated rig has no bus: no rig_health group (the CAN rig's: can_rig_daemon_test).
+  EXPECT_EQ(h.find("GROUP \"rig_health\""), std::string::npos);
   for (const char* channel : {"tau_s_Nm", "a_l_rad_s2", "iq_ref_A", "sim.in_contact", "t_s"}) {
     const auto a = values(online, channel);
     ASSERT_FALSE(a.empty()) << channel;

@@ -81,5 +81,86 @@ TEST(RunRecords, DegradedTimingGivesAWarningWithOverrunsAndWorstWakeup) {
   }
 }
 
+// A run's bus health is the rig's counters at its end minus those at its start; the state and
+// the maxima are the end's (the rig restarts its maxima at the run's start).
+TEST(RunRecords, RigHealthIsTheCountsOverTheRun) {
+  RigBusHealth start;
+  start.periods = 1000;
+  start.complete_periods = 998;
+  start.frames_sent = 5000;
+  start.frames_received = 4990;
+  start.missing_frames = 2;
+  start.late_frames = 1;
+  start.send_failures = 4;
+  start.error_frames = 7;
+  RigBusHealth end = start;
+  end.periods += 350;
+  end.complete_periods += 350;
+  end.frames_sent += 1750;
+  end.frames_received += 1400;
+  end.bus_state = "error_active";
+  end.worst_bus_state = "error_active";
+  end.tx_error_counter_max = 3;
+  end.bus_load = 0.42;
+  end.bitrate_bit_s = 1e6;
+  const db::RigHealthRecord h = rig_health_record(start, end);
+  EXPECT_EQ(h.periods, 350u);
+  EXPECT_EQ(h.complete_periods, 350u);
+  EXPECT_EQ(h.frames_sent, 1750u);
+  EXPECT_EQ(h.frames_received, 1400u);
+  EXPECT_EQ(h.missing_frames, 0u);
+  EXPECT_EQ(h.late_frames, 0u);
+  EXPECT_EQ(h.send_failures, 0u);
+  EXPECT_EQ(h.error_frames, 0u);
+  EXPECT_EQ(h.tx_error_counter_max, 3u);
+  EXPECT_EQ(h.bus_load, 0.42);
+  EXPECT_EQ(h.bitrate_bit_s, 1e6);
+  // A clean bus: no warning, whatever the history before the run.
+  EXPECT_FALSE(rig_health_warning(h).has_value());
+  const boost::json::object j = rig_health_json(h);
+  EXPECT_EQ(j.at("frames_sent").as_uint64(), 1750u);
+  EXPECT_EQ(j.at("bus_state_end").as_string(), "error_active");
+
+  // Each kind of trouble warns, with its counts.
+  db::RigHealthRecord missing = h;
+  missing.missing_frames = 5;
+  missing.late_frames = 2;
+  const auto w = rig_health_warning(missing);
+  ASSERT_TRUE(w.has_value());
+  EXPECT_EQ(w->at("code").as_string(), "bus_degraded");
+  EXPECT_EQ(w->at("missing_frames").as_uint64(), 5u);
+  EXPECT_EQ(w->at("late_frames").as_uint64(), 2u);
+  const std::string text(w->at("message").as_string());
+  EXPECT_NE(text.find("5 missing and 2 late"), std::string::npos) << text;
+  db::RigHealthRecord passive = h;
+  passive.bus_state_worst = "error_passive";  // left error-active and came back
+  ASSERT_TRUE(rig_health_warning(passive).has_value());
+  EXPECT_NE(std::string(rig_health_warning(passive)->at("message").as_string())
+                .find("worst error_passive"),
+            std::string::npos);
+  db::RigHealthRecord failures = h;
+  failures.send_failures = 1;
+  EXPECT_TRUE(rig_health_warning(failures).has_value());
+  db::RigHealthRecord errors = h;
+  errors.error_frames = 1;
+  EXPECT_TRUE(rig_health_warning(errors).has_value());
+
+  // Since the daemon's start: the counters as they are, no per-run maxima.
+  const boost::json::object since = rig_health_since_start_json(end);
+  EXPECT_EQ(since.at("frames_sent").as_uint64(), 6750u);
+  EXPECT_EQ(since.at("missing_frames").as_uint64(), 2u);
+  EXPECT_TRUE(since.at("tx_error_counter_max").is_null());
+  EXPECT_TRUE(since.at("bus_state_worst").is_null());
+}
+
+// The timing's JSON carries the bus health, null for a rig without a bus.
+TEST(RunRecords, TimingJsonHasTheRigHealthOrNull) {
+  db::TimingRecord t;
+  EXPECT_TRUE(timing_json(t).at("rig_health").is_null());
+  t.rig_health = db::RigHealthRecord{};
+  t.rig_health->frames_sent = 9;
+  EXPECT_EQ(timing_json(t).at("rig_health").at("frames_sent").as_uint64(), 9u);
+}
+
 }  // namespace
 }  // namespace jointrig

@@ -117,6 +117,13 @@ TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
     EXPECT_EQ(run.at("samples").as_int64(), run.at("timing").at("ticks").as_int64()) << run;
     EXPECT_EQ(static_cast<std::size_t>(run.at("samples").as_int64()),
               online.begin()->second.size() * (type == "frf" ? 8 : 1));  // 132000 % 8 == 0
+    // The simulated rig has no bus: its health is null (not zeros), in the run and on /rig.
+    ASSERT_TRUE(run.at("timing").as_object().contains("rig_health")) << run;
+    EXPECT_TRUE(run.at("timing").at("rig_health").is_null()) << run;
+    const auto rig = call("GET", "/api/v1/rig");
+    EXPECT_TRUE(rig.at("timing").at("last_run").at("rig_health").is_null()) << rig;
+    EXPECT_TRUE(rig.at("timing").at("since_start").at("rig_health").is_null()) << rig;
+    for (const auto& w : e.at("warnings").as_array()) EXPECT_NE(w.at("code"), "bus_degraded") << w;
   }
 }
 
