@@ -209,6 +209,11 @@ async function resultPages(page, pageErrors) {
       if (seen.length) { await shot(page, `result-${name}`); throw new Error(seen.join(' | ')); }
       const want = EXPECT[x.plan.type] || { testids: [] };
       for (const t of ['verdict-status', 'metrics-table', ...want.testids]) await page.waitForSelector(tid(t), { timeout: within(5000) });
+      // The simulated rig has no bus: its run's bus health says so (RigHealth null).
+      if (e.run?.timing) {
+        const bus = await page.getAttribute(tid('run-bus-table'), 'data-state', { timeout: within(5000) });
+        if (bus !== 'no-bus') throw new Error(`the simulated rig's run shows bus health "${bus}"`);
+      }
       for (const [plot, res] of Object.entries(want.labels || {})) {
         const labels = await page.$$eval(`${tid(plot)} .u-legend .u-series`, (els) => els.map((el) => el.textContent));
         for (const re of res) if (!labels.some((l) => re.test(l))) throw new Error(`${plot} has no series matching ${re} (series: ${labels.join(' | ')})`);
@@ -326,6 +331,14 @@ async function resultPages(page, pageErrors) {
     const ref = JSON.parse(await page.inputValue(tid('plan-json'))).reference;
     if (ref?.type !== 'step') throw new Error(`a new step's reference is ${JSON.stringify(ref)}`);
     await shot(page, 'queue-edit-as-new');
+  });
+  await check('the Rig page says "no bus" for the simulated rig, since start and for the last run', async () => {
+    await page.goto(`${base}/#/rig`);
+    await page.waitForSelector(`${tid('bus-now-table')}[data-state="no-bus"]`, { timeout: within(10000) });
+    await page.waitForSelector(`${tid('bus-last-table')}[data-state="no-bus"]`, { timeout: within(10000) });
+    const text = await page.textContent(tid('rig-bus-health'));
+    if (!/no bus \(simulated rig\)/.test(text)) throw new Error(`the bus health card reads "${text}"`);
+    await shot(page, 'rig-no-bus');
   });
   await check('the E-STOP keeps its place: tripped or not, at 1440 and 1024 px', async () => {
     await page.goto(`${base}/#/rig`);

@@ -3,7 +3,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 
-import { contactInstants, expectationsOf, frfFit, splitPoints, stepFromFrequencyResponse, timingWarningsOf, tripsOf, verdictOf } from '../static/js/result_model.js';
+import { busHealthRows, busWarningsOf, contactInstants, expectationsOf, frfFit, splitPoints, stepFromFrequencyResponse, timingWarningsOf, tripsOf, verdictOf } from '../static/js/result_model.js';
 
 const point = (ratio, extra = {}) => ({ ratio, Ke_Nm_rad: ratio * 2592, Ken_Nm_rad: 2592, stable: true, end: 'completed', ...extra });
 
@@ -75,4 +75,35 @@ test('the step response of 1/(1 + s/a) from its frequency response is 1 - exp(-a
   const t = [0.001, 0.01, 0.02, 0.05];
   const s = stepFromFrequencyResponse(w, mag, ph, t);
   t.forEach((tt, i) => assert.ok(Math.abs(s[i] - (1 - Math.exp(-a * tt))) < 0.01, `t=${tt}: ${s[i]}`));
+});
+
+test('bus warnings are told apart from timing warnings', () => {
+  const e = { warnings: [{ code: 'timing_degraded', message: '3 overruns' }, { code: 'bus_degraded', message: 'bus degraded: 40 missing and 0 late feedback frames' }] };
+  assert.deepEqual(timingWarningsOf(e), ['3 overruns']);
+  assert.deepEqual(busWarningsOf(e), ['bus degraded: 40 missing and 0 late feedback frames']);
+  assert.deepEqual(busWarningsOf({ warnings: [] }), []);
+});
+
+test('bus health rows: none for a rig without a bus, trouble marked, units converted', () => {
+  assert.equal(busHealthRows(null), null);
+  assert.equal(busHealthRows(undefined), null);
+  const clean = { periods: 351, complete_periods: 351, frames_sent: 1071, frames_received: 1755, missing_frames: 0, late_frames: 0, send_failures: 0, error_frames: 0, bus_state_end: 'error_active', bus_state_worst: 'error_active', tx_error_counter_max: 0, rx_error_counter_max: 0, bus_load: 0.4375, bitrate_bit_s: 1e6 };
+  const rows = busHealthRows(clean);
+  assert.equal(rows.length, 14);
+  assert.ok(rows.every((r) => !r.bad));
+  const by = Object.fromEntries(rows.map((r) => [r.key, r]));
+  assert.equal(by.frames_sent.value, 1071);
+  assert.equal(by.frames_sent.unit, 'frames');
+  assert.equal(by.bus_load.value, 43.75);
+  assert.equal(by.bus_load.unit, '%');
+  assert.equal(by.bitrate_bit_s.value, 1000);
+  assert.equal(by.bitrate_bit_s.unit, 'kbit/s');
+  const bad = busHealthRows({ ...clean, complete_periods: 340, missing_frames: 44, bus_state_worst: 'error_passive', tx_error_counter_max: null });
+  const b = Object.fromEntries(bad.map((r) => [r.key, r]));
+  assert.equal(b.missing_frames.bad, true);
+  assert.equal(b.complete_periods.bad, true);
+  assert.equal(b.bus_state_worst.bad, true);
+  assert.equal(b.bus_state_end.bad, false);
+  assert.equal(b.late_frames.bad, false);
+  assert.equal(b.tx_error_counter_max.value, null); // since start: not known
 });

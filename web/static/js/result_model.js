@@ -46,12 +46,58 @@ export function tripsOf(e) {
   return out;
 }
 
-/** The run's warnings as text (API.md RunWarning: {code, message, ...}, e.g. timing_degraded):
- *  the daemon's own, else none (the page shows the timing figures anyway). */
-export function timingWarningsOf(e) {
+const warningText = (x) => (typeof x === 'string' ? x : isObj(x) ? (x.message ?? x.reason ?? JSON.stringify(x)) : String(x));
+const warningList = (e) => {
   const w = e?.warnings ?? e?.timing_warnings ?? e?.run?.timing_warnings ?? e?.run?.timing?.warnings ?? e?.metrics?.timing_warnings;
-  if (!Array.isArray(w)) return [];
-  return w.map((x) => (typeof x === 'string' ? x : isObj(x) ? (x.message ?? x.reason ?? JSON.stringify(x)) : String(x)));
+  return Array.isArray(w) ? w : [];
+};
+
+/** The run's timing warnings as text (API.md RunWarning: {code, message, ...}, e.g.
+ *  timing_degraded; every code but bus_degraded): the daemon's own, else none (the page shows
+ *  the timing figures anyway). */
+export function timingWarningsOf(e) {
+  return warningList(e).filter((x) => !(isObj(x) && x.code === 'bus_degraded')).map(warningText);
+}
+
+/** The run's bus warnings as text (RunWarning code bus_degraded: missing or late feedback frames,
+ *  send failures, error frames, a bus that left error-active). */
+export function busWarningsOf(e) {
+  return warningList(e).filter((x) => isObj(x) && x.code === 'bus_degraded').map(warningText);
+}
+
+/**
+ * The rows of a bus-health table (API.md RigHealth), or null for a rig without a bus (`h` null
+ * or absent). Each row: {key, label, value (number, string or null: not known for this window),
+ * unit, bad (true where the figure means trouble)}. `bus_load` reads in %, the bit rate in kbit/s.
+ */
+export function busHealthRows(h) {
+  if (!isObj(h)) return null;
+  const count = (key, label, unit, badWhenPositive = false) => {
+    const v = num(h[key]);
+    return { key, label, value: v, unit, bad: badWhenPositive && v !== null && v > 0 };
+  };
+  const stateRow = (key, label) => {
+    const v = typeof h[key] === 'string' ? h[key] : null;
+    return { key, label, value: v, unit: '', bad: v !== null && v !== 'error_active' };
+  };
+  const load = num(h.bus_load);
+  const bitrate = num(h.bitrate_bit_s);
+  return [
+    count('periods', 'Bus periods', 'periods'),
+    { ...count('complete_periods', 'Complete periods', 'periods'), bad: num(h.complete_periods) !== null && num(h.periods) !== null && h.complete_periods < h.periods },
+    count('frames_sent', 'Frames sent', 'frames'),
+    count('frames_received', 'Frames received', 'frames'),
+    count('missing_frames', 'Missing feedback frames', 'frames', true),
+    count('late_frames', 'Late feedback frames', 'frames', true),
+    count('send_failures', 'Send failures', 'frames', true),
+    count('error_frames', 'Error frames', 'frames', true),
+    stateRow('bus_state_end', 'Bus state at the end'),
+    stateRow('bus_state_worst', 'Worst bus state'),
+    count('tx_error_counter_max', 'Largest transmit error counter (TEC)', ''),
+    count('rx_error_counter_max', 'Largest receive error counter (REC)', ''),
+    { key: 'bus_load', label: 'Bus load (budget of one period)', value: load === null ? null : load * 100, unit: '%', bad: false },
+    { key: 'bitrate_bit_s', label: 'Bit rate', value: bitrate === null ? null : bitrate / 1000, unit: 'kbit/s', bad: false },
+  ];
 }
 
 /** Why a ke_sweep point fails, or null when it passes. */

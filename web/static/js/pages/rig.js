@@ -1,9 +1,11 @@
-// Rig: live telemetry plots (rolling ~5 s), supervisor state, RT timing, profile summary.
+// Rig: live telemetry plots (rolling ~5 s), supervisor state, RT timing and bus health, profile
+// summary.
 
 import { get, showError } from '../api.js';
 import { h, replace, badge } from '../dom.js';
 import { bus, state, isFresh, sinceLastUpdate } from '../store.js';
 import { progressLine } from '../progress.js';
+import { busHealthTable } from '../bus_health.js';
 import { createPlot, Ring, COLORS } from '../plots.js';
 import { fmt, labelOf, unitOf, nameOf, symbolOf } from '../units.js';
 
@@ -44,6 +46,8 @@ export default {
     const values = h('dl', { class: 'live-values', 'data-testid': 'live-values' });
     const timingNow = h('div');
     const timingLast = h('div');
+    const busNow = h('div');
+    const busLast = h('div');
     const profileBox = h('div', { 'data-testid': 'profile-summary' }, h('p', { class: 'empty' }, 'loading…'));
 
     root.append(
@@ -52,6 +56,8 @@ export default {
         h('section', { class: 'card', 'aria-labelledby': 'sup-h' }, h('h2', { id: 'sup-h' }, 'Safety supervisor'), supBox),
         h('section', { class: 'card', 'aria-labelledby': 'tim-h' }, h('h2', { id: 'tim-h' }, 'Real-time timing'),
           h('h3', {}, 'Since start (live)'), timingNow, h('h3', {}, 'Last run'), timingLast),
+        h('section', { class: 'card', 'aria-labelledby': 'bus-h', 'data-testid': 'rig-bus-health' }, h('h2', { id: 'bus-h' }, 'Bus health'),
+          h('h3', {}, 'Last run'), busLast, h('h3', {}, 'Since start'), busNow),
         h('section', { class: 'card', 'aria-labelledby': 'prof-h' }, h('h2', { id: 'prof-h' }, 'Profile'), profileBox)),
       h('section', { class: 'card', 'aria-labelledby': 'live-h', style: 'margin-top:1rem' },
         h('div', { class: 'row' }, h('h2', { id: 'live-h', style: 'margin:0' }, `Live telemetry (last ${WINDOW_S} s)`), liveInfo, progressBox, h('span', { class: 'spacer' }), freezeBtn),
@@ -120,6 +126,11 @@ export default {
         if (!state.timing && r.timing?.since_start) renderTimingNow(r.timing.since_start);
         lastRun = r.timing?.last_run ?? null;
         replace(timingLast, timingTable(lastRun, 'timing-last-table'));
+        // A rig without a bus has null in both; before the first run, last_run is null.
+        const noBus = !r.timing?.since_start?.rig_health;
+        replace(busLast, lastRun || noBus ? busHealthTable(lastRun?.rig_health ?? null, 'bus-last-table')
+          : h('p', { class: 'empty', 'data-testid': 'bus-last-table' }, 'no run yet'));
+        replace(busNow, busHealthTable(r.timing?.since_start?.rig_health ?? null, 'bus-now-table'));
       } catch (e) {
         replace(profileBox, h('p', { class: 'empty' }, 'not available'));
         showError(e);

@@ -12,7 +12,8 @@ import { bus } from '../store.js';
 import { createPlot, bodePlot, mergeX, COLORS, DASH } from '../plots.js';
 import { controllerOf } from '../plan.js';
 import { fmt, fmtTime, labelOf, nameOf, unitOf, symbolOf, responseLabel, responseUnit, ordinal } from '../units.js';
-import { verdictOf, expectationsOf, tripsOf, timingWarningsOf, pointProblem, splitPoints, contactInstants, frfFit } from '../result_model.js';
+import { verdictOf, expectationsOf, tripsOf, timingWarningsOf, busWarningsOf, pointProblem, splitPoints, contactInstants, frfFit } from '../result_model.js';
+import { busHealthTable } from '../bus_health.js';
 import { predictStep } from '../prediction.js';
 
 const TERMINAL = new Set(['completed', 'failed', 'tripped', 'cancelled', 'interrupted']);
@@ -87,6 +88,7 @@ function verdictCard(e) {
   const ex = expectationsOf(e);
   const trips = tripsOf(e);
   const warnings = timingWarningsOf(e);
+  const busWarnings = busWarningsOf(e);
   const t = e.run?.timing;
   const label = v.status === 'pass' ? 'PASS' : v.status === 'fail' ? 'FAIL' : 'PENDING';
   const cls = v.status === 'pass' ? 'completed' : v.status === 'fail' ? 'failed' : 'queued';
@@ -121,7 +123,11 @@ function verdictCard(e) {
     warnings.length ? h('div', { class: 'warning-box', role: 'alert', 'data-testid': 'timing-warnings' },
       h('strong', {}, 'Timing degraded: '), warnings.join('; ')) : null,
     t ? h('p', { class: 'muted', 'data-testid': 'run-timing' },
-      `Timing: ${fmt(t.overruns)} overrun${t.overruns === 1 ? '' : 's'} in ${fmt(t.ticks)} ticks, worst wake-up ${fmt(t.wakeup_latency_us?.max, 3)} µs (p99 ${fmt(t.wakeup_latency_us?.p99, 3)} µs), worst compute ${fmt(t.compute_us?.max, 3)} µs, ${fmt(t.dropped_frames ?? 0)} frames dropped.`) : null);
+      `Timing: ${fmt(t.overruns)} overrun${t.overruns === 1 ? '' : 's'} in ${fmt(t.ticks)} ticks, worst wake-up ${fmt(t.wakeup_latency_us?.max, 3)} µs (p99 ${fmt(t.wakeup_latency_us?.p99, 3)} µs), worst compute ${fmt(t.compute_us?.max, 3)} µs, ${fmt(t.dropped_frames ?? 0)} frames dropped.`) : null,
+    busWarnings.length ? h('div', { class: 'warning-box', role: 'alert', 'data-testid': 'bus-warnings' },
+      h('strong', {}, 'Bus degraded: '), busWarnings.map((w) => w.replace(/^bus degraded:\s*/i, '')).join('; ')) : null,
+    t ? h('details', { 'data-testid': 'run-bus-health', open: busWarnings.length > 0 },
+      h('summary', {}, 'Bus health over the run'), busHealthTable(t.rig_health ?? null, 'run-bus-table')) : null);
 }
 
 /** An acceptance battery runs as an experiment of type acceptance: its measurements, verdicts
