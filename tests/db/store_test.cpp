@@ -36,6 +36,7 @@ TEST(Store, ExperimentsQueueInSubmissionOrder) {
 TEST(Store, ExperimentPageFiltersAndPages) {
   Store store(":memory:");
   std::vector<std::int64_t> ids;
+  ids.reserve(7);
   for (int i = 0; i < 7; ++i) {
     ids.push_back(store.add_experiment({i % 2 == 0 ? "step" : "frf", "{}", "", {}}));
   }
@@ -88,9 +89,9 @@ TEST(Store, RevisionGrowsWithEveryWriteAndOnlyThen) {
 
 TEST(Store, UnknownExperimentIsNotFound) {
   Store store(":memory:");
-  EXPECT_THROW(store.experiment(42), NotFound);
+  EXPECT_THROW((void)store.experiment(42), NotFound);
   EXPECT_FALSE(store.find_experiment(42).has_value());
-  EXPECT_THROW(store.run(7), NotFound);
+  EXPECT_THROW((void)store.run(7), NotFound);
 }
 
 TEST(Store, TransitionHappensOnlyFromTheExpectedState) {
