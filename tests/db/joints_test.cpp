@@ -161,7 +161,7 @@ TEST(Joints, AVersionFourDatabaseGainsTheJointTables) {
       "INSERT INTO experiments(type, plan, status, created_at) "
       "VALUES ('step', '{}', 'completed', 'then')");
   EXPECT_FALSE(db.tableExists("joints"));
-  EXPECT_EQ(migrate(db), 5);
+  EXPECT_EQ(migrate(db, migrations().first(5)), 5);
   for (const char* t : {"joints", "calibrations", "acceptances", "acceptance_records"}) {
     EXPECT_TRUE(db.tableExists(t)) << t;
   }
