@@ -193,12 +193,12 @@ INSTANTIATE_TEST_SUITE_P(Profiles, CanPlansAgreeTest, ::testing::Values("can_cia
 // and the torque sensor's frame, 4 or more. On a clean bus nothing goes missing or comes late,
 // and the result has no bus_degraded warning. /rig's timing.last_run has the same figures.
 //
-// Under load the in-process emulator (normal priority) sometimes answers a period after the
-// 0.5 ms feedback deadline: at a load average of 6.5 on 2 cores, 1 run in 4 had one such period
-// (4 missing, 4 late frames). Such a run must carry the warning with those counts, and the test
-// runs the plan again, up to 4 runs; one of them must be clean. A run that trips (the idle
-// emulated rig's known rig_fault at start, or rig_lost under load), or is refused because the idle
-// rig tripped before it, restarts the daemon.
+// Under load the in-process emulator (SCHED_FIFO, the loop's priority - 1, unpinned) sometimes
+// answers a period after the 0.5 ms feedback deadline: at a load average of 6.5 on 2 cores, 1
+// run in 4 had one such period (4 missing, 4 late frames). Such a run must carry the warning with
+// those counts, and the test runs the plan again, up to 4 runs; one of them must be clean. A run
+// that trips (the idle emulated rig's known rig_fault at start, or rig_lost under load), or is
+// refused because the idle rig tripped before it, restarts the daemon.
 TEST_F(CanDaemonPacedTest, RunTimingHasTheBusHealthOverTheRun) {
   const std::string plan = test::read_file(source_dir() / "rigs/plans/1khz/step.json");
   json::value e;
