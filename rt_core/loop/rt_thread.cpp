@@ -16,7 +16,7 @@ namespace jointrig {
 
 namespace {
 
-constexpr std::size_t kStackPrefaultBytes = 256 * 1024;
+constexpr std::size_t kStackPrefaultBytes = std::size_t{256} * 1024;
 
 // Touches kStackPrefaultBytes of stack once, so that the tick's stack never page-faults.
 [[gnu::noinline]] void prefault_stack() {
