@@ -139,13 +139,25 @@ TEST_P(CanRigBoth, StopReachesTheBusWithinOneTick) {
   for (int k = 0; k < 10; ++k) b.tick({0.2, 0.0}, s);
   ASSERT_TRUE(b.emulator->joint_enabled());
   const auto stops = b.emulator->stops_received();
+  const CanCounters before = b.rig->transport().counters();
   b.rig->deactivate();  // what the loop calls in the tick of an e-stop trip (ramp 0)
+  // Within the tick: when deactivate() returns, every drive's stop is in the socket. A CiA 402
+  // drive takes one quick-stop RPDO1, an ODrive a zero torque and an Estop.
+  std::uint64_t stop_frames = 0;
+  for (const CanDeviceConfig* d : {&b.profile.can.joint, &b.profile.can.disturbance}) {
+    stop_frames += d->codec == CanDeviceConfig::Codec::cia402 ? 1 : 2;
+  }
+  const CanCounters after = b.rig->transport().counters();
+  EXPECT_EQ(after.frames_sent - before.frames_sent, stop_frames);
+  EXPECT_EQ(after.send_failures, before.send_failures);
+  // And they are stops: both emulated drives take them as such. How soon the emulator's thread
+  // reads its socket is the scheduler's business, not the rig's, so this waits generously.
   const auto t0 = std::chrono::steady_clock::now();
   while (b.emulator->stops_received() < stops + 2 &&
-         std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(1)) {
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
     std::this_thread::yield();
   }
-  EXPECT_EQ(b.emulator->stops_received(), stops + 2) << "both drives within 1 ms";
+  EXPECT_EQ(b.emulator->stops_received(), stops + 2) << "both drives";
 }
 
 TEST_P(CanRigBoth, DrivesStopWhenTheDaemonFallsSilent) {
@@ -153,8 +165,13 @@ TEST_P(CanRigBoth, DrivesStopWhenTheDaemonFallsSilent) {
   Sensors s;
   for (int k = 0; k < 30; ++k) b.tick({0.2, 0.0}, s);
   ASSERT_TRUE(b.emulator->joint_enabled());
-  // No more ticks: no heartbeat, no command. The drives stop within their timeout (50 ms).
-  std::this_thread::sleep_for(std::chrono::milliseconds(120));
+  // No more ticks: no heartbeat, no command. The drives stop by their own consumer timeout
+  // (50 ms); how soon after it the emulator's thread runs is the scheduler's, so this polls.
+  const auto t0 = std::chrono::steady_clock::now();
+  while (b.emulator->joint_enabled() &&
+         std::chrono::steady_clock::now() - t0 < std::chrono::seconds(5)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
   EXPECT_FALSE(b.emulator->joint_enabled());
   EXPECT_GE(b.emulator->heartbeat_timeouts(), 1u);
 }
