@@ -81,8 +81,8 @@ Scheduler::Scheduler(db::Store& store, ExperimentRunner& runner, Recorder* recor
   }
   // A database from before the cap (or from a larger one) may hold more: nothing is dropped,
   // submits are refused until the queue is below the cap again.
-  queued_ = static_cast<std::size_t>(store_.count_queued());
   recovered_ = store_.interrupt_running("the daemon stopped while it ran; partial samples kept");
+  order_ = store_.queue_ids();
   for (const auto id : recovered_) {
     store_.log_event("recovery", name(id) + " was running at startup: interrupted", id);
   }
@@ -113,9 +113,10 @@ std::int64_t Scheduler::submit(const std::string& type, const std::string& plan_
   std::int64_t id = 0;
   {
     const std::lock_guard lock(mutex_);
-    if (queued_ >= max_queued_) throw QueueFull(queued_, max_queued_);
+    if (order_.size() >= max_queued_) throw QueueFull(order_.size(), max_queued_);
     id = store_.add_experiment({type, plan_json, submitted_by, {}});
-    ++queued_;
+    const std::lock_guard view(view_mutex_);
+    order_.push_back(id);
   }
   wake_.notify_all();
   return id;
@@ -125,17 +126,23 @@ std::int64_t Scheduler::submit_with(const std::function<std::int64_t()>& insert)
   std::int64_t id = 0;
   {
     const std::lock_guard lock(mutex_);
-    if (queued_ >= max_queued_) throw QueueFull(queued_, max_queued_);
+    if (order_.size() >= max_queued_) throw QueueFull(order_.size(), max_queued_);
     id = insert();
-    ++queued_;
+    const std::lock_guard view(view_mutex_);
+    order_.push_back(id);
   }
   wake_.notify_all();
   return id;
 }
 
 std::size_t Scheduler::queued() const {
-  const std::lock_guard lock(mutex_);
-  return queued_;
+  const std::lock_guard view(view_mutex_);
+  return order_.size();
+}
+
+Scheduler::QueueState Scheduler::queue_state() const {
+  const std::lock_guard view(view_mutex_);
+  return {order_, current_};
 }
 
 void Scheduler::cancel(std::int64_t id) {
@@ -150,7 +157,8 @@ void Scheduler::cancel(std::int64_t id) {
     throw Conflict(name(id) + " is " + std::string(db::to_string(e.status)) +
                    ": only a queued experiment can be cancelled");
   }
-  if (queued_ > 0) --queued_;
+  const std::lock_guard view(view_mutex_);
+  std::erase(order_, id);
 }
 
 void Scheduler::abort(std::int64_t id) {
@@ -173,7 +181,7 @@ void Scheduler::move(std::int64_t id, std::size_t position) {
                    ": only a queued experiment can be moved");
   }
   std::vector<std::int64_t> order;
-  for (const auto q : store_.queue_ids()) {
+  for (const auto q : order_) {
     if (q != id) order.push_back(q);
   }
   if (position > order.size()) {
@@ -182,6 +190,10 @@ void Scheduler::move(std::int64_t id, std::size_t position) {
   }
   order.insert(order.begin() + static_cast<std::ptrdiff_t>(position), id);
   store_.reorder_queue(order);
+  {
+    const std::lock_guard view(view_mutex_);
+    order_ = std::move(order);
+  }
   wake_.notify_all();
 }
 
@@ -194,9 +206,10 @@ std::int64_t Scheduler::rerun(std::int64_t id, const std::string& submitted_by) 
   std::int64_t copy = 0;
   {
     const std::lock_guard lock(mutex_);
-    if (queued_ >= max_queued_) throw QueueFull(queued_, max_queued_);
+    if (order_.size() >= max_queued_) throw QueueFull(order_.size(), max_queued_);
     copy = store_.add_experiment({e.type, e.plan_json, submitted_by, id});
-    ++queued_;
+    const std::lock_guard view(view_mutex_);
+    order_.push_back(copy);
   }
   wake_.notify_all();
   return copy;
@@ -287,7 +300,7 @@ std::optional<std::string> Scheduler::no_room_for(const RunSetup& setup) const {
 }
 
 std::optional<std::int64_t> Scheduler::current() const {
-  const std::lock_guard lock(mutex_);
+  const std::lock_guard view(view_mutex_);
   return current_;
 }
 
@@ -303,10 +316,16 @@ bool Scheduler::run_next() {
     if (!head) return false;
     experiment = *head;
     const auto run = store_.start_experiment(experiment.id, {});
-    if (!run) return true;  // left the queue meanwhile; look again
-    if (queued_ > 0) --queued_;
+    if (!run) {  // left the queue meanwhile: read the queue again, and look again
+      auto order = store_.queue_ids();
+      const std::lock_guard view(view_mutex_);
+      order_ = std::move(order);
+      return true;
+    }
     run_id = *run;
     experiment = store_.experiment(experiment.id);
+    const std::lock_guard view(view_mutex_);
+    std::erase(order_, experiment.id);
     current_ = experiment.id;
     stop_source_ = std::stop_source();
     stop = stop_source_.get_token();
@@ -380,6 +399,7 @@ bool Scheduler::run_next() {
   finish(experiment, run_id, outcome);
   {
     const std::lock_guard lock(mutex_);
+    const std::lock_guard view(view_mutex_);
     current_.reset();
   }
   beat();

@@ -38,8 +38,13 @@
 //
 // The queue is capped (max_queued, the configuration's [queue] max_queued): a submit or a re-run
 // beyond it throws QueueFull and stores nothing. A submit costs the same whatever the queue's
-// length: the cap is checked against a count kept in memory (every change of the queue goes
-// through this class), and the run that starts next is read as the head alone.
+// length: the cap is checked against the queue kept in memory, and the run that starts next is
+// read as the head alone.
+//
+// The queue's order and the running experiment are mirrored in memory (every change of the
+// queue goes through this class, after the store has taken it), so that reading them (queued(),
+// queue_state(), current()) never waits for the store: the e-stop's answer carries them, and a
+// long write under the queue's lock must not delay it.
 //
 // Errors: an unknown id throws db::NotFound, a request that does not fit the experiment's state
 // (cancel a running or finished one, abort one that is not running, move one that is not
@@ -129,6 +134,12 @@ class Scheduler {
   [[nodiscard]] std::pair<std::string, std::string> paused_reason() const;
   /// Experiments queued now, and the cap.
   [[nodiscard]] std::size_t queued() const;
+  /// The queue as one consistent snapshot: its order (next first) and the running experiment.
+  struct QueueState {
+    std::vector<std::int64_t> order;
+    std::optional<std::int64_t> running;
+  };
+  [[nodiscard]] QueueState queue_state() const;
   [[nodiscard]] std::size_t max_queued() const { return max_queued_; }
   /// The experiment being run, if any.
   [[nodiscard]] std::optional<std::int64_t> current() const;
@@ -179,7 +190,11 @@ class Scheduler {
   std::size_t max_queued_;
 
   mutable std::mutex mutex_;  // queue decisions; never held while the runner runs
-  std::size_t queued_ = 0;    // experiments queued in the store
+  // The queue in memory: written with both mutex_ and view_mutex_ held (after the store took the
+  // change), read with either. view_mutex_ is never held while a store call runs or another
+  // lock is taken.
+  mutable std::mutex view_mutex_;
+  std::vector<std::int64_t> order_;  // the queued experiments, next first
   std::optional<std::int64_t> current_;
   std::stop_source stop_source_;
 

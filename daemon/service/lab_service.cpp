@@ -383,10 +383,15 @@ json::object LabService::queue_summary() {
           {"max_queued", scheduler_.max_queued()}};
 }
 
+// From the scheduler's memory, never the store: the e-stop's answer carries it (health()).
 json::value LabService::queue() {
+  const auto [order_ids, running] = scheduler_.queue_state();
   json::object q = queue_summary();
+  q["running"] = running ? json::value(*running) : json::value(nullptr);
+  q["length"] = order_ids.size();
   json::array order;
-  for (const auto id : store_.queue_ids()) order.emplace_back(id);
+  order.reserve(order_ids.size());
+  for (const auto id : order_ids) order.emplace_back(id);
   q["order"] = std::move(order);
   return q;
 }

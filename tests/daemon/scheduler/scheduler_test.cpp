@@ -6,10 +6,14 @@
 #include <chrono>
 #include <condition_variable>
 #include <functional>
+#include <future>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "tests/support/temp_dir.hpp"
 
@@ -615,6 +619,86 @@ TEST(Scheduler, TheWorkerStoresTheEstopsPause) {
   }
   EXPECT_EQ(fx.store.setting("queue.paused").value_or(""), "true");
   fx.scheduler.stop();
+}
+
+// The queue in memory is the store's queue after every change that goes through the scheduler,
+// and a new scheduler reads it from the store.
+TEST(Scheduler, TheQueueInMemoryFollowsTheStore) {
+  Fixture fx;
+  const auto same = [&fx] {
+    const auto state = fx.scheduler.queue_state();
+    EXPECT_EQ(state.order, fx.store.queue_ids());
+    EXPECT_EQ(fx.scheduler.queued(), fx.store.queue_ids().size());
+  };
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  const auto b = fx.scheduler.submit("step", "{}", "");
+  const auto c = fx.scheduler.submit("step", "{}", "");
+  same();
+  fx.scheduler.move(c, 0);
+  same();
+  fx.scheduler.cancel(a);
+  same();
+  std::optional<std::int64_t> running_seen;
+  fx.runner.on_run = [&](const db::ExperimentRecord&, const RunContext&) {
+    running_seen = fx.scheduler.queue_state().running;
+    return ExperimentOutcome{};
+  };
+  ASSERT_TRUE(fx.scheduler.run_next());
+  EXPECT_EQ(running_seen, c);
+  EXPECT_EQ(fx.scheduler.queue_state().running, std::nullopt);
+  same();
+  const auto d = fx.scheduler.rerun(c, "");
+  same();
+  EXPECT_EQ(fx.scheduler.queue_state().order, (std::vector<std::int64_t>{b, d}));
+  const auto e = fx.scheduler.submit_with([&fx] {
+    return fx.store.add_experiment({"step", "{}", "", {}});
+  });
+  same();
+  FakeRunner other;
+  const Scheduler restarted(fx.store, other);
+  EXPECT_EQ(restarted.queue_state().order, (std::vector<std::int64_t>{b, d, e}));
+}
+
+// What the e-stop's answer reads of the queue (its order, its length, the running experiment)
+// comes from memory: a store write that holds the queue's lock (a submit on a busy database)
+// does not delay it. Before, queued() and current() took that lock and the order was read from
+// the store.
+TEST(Scheduler, TheQueueIsReadWhileAStoreWriteHoldsIt) {
+  Fixture fx;
+  const auto a = fx.scheduler.submit("step", "{}", "");
+  std::mutex m;
+  std::condition_variable cv;
+  bool writing = false;
+  bool release = false;
+  std::thread submitter([&] {
+    fx.scheduler.submit_with([&] {
+      std::unique_lock lock(m);
+      writing = true;
+      cv.notify_all();
+      cv.wait(lock, [&] { return release; });
+      return fx.store.add_experiment({"step", "{}", "", {}});
+    });
+  });
+  {
+    std::unique_lock lock(m);
+    cv.wait(lock, [&] { return writing; });
+  }
+  auto read = std::async(std::launch::async, [&fx] {
+    return std::make_pair(fx.scheduler.queue_state(),
+                          fx.scheduler.queued() + (fx.scheduler.current() ? 1000 : 0));
+  });
+  const bool answered = read.wait_for(std::chrono::seconds(10)) == std::future_status::ready;
+  {
+    const std::lock_guard lock(m);
+    release = true;
+  }
+  cv.notify_all();
+  submitter.join();
+  ASSERT_TRUE(answered) << "reading the queue waited for the store write";
+  const auto [state, queued] = read.get();
+  EXPECT_EQ(state.order, (std::vector<std::int64_t>{a}));
+  EXPECT_EQ(queued, 1u);
+  EXPECT_EQ(fx.scheduler.queued(), 2u);
 }
 
 // The cap: a submit or a re-run beyond it is refused with QueueFull naming the cap and the
