@@ -24,6 +24,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -113,6 +114,8 @@ class DaemonRunner : public ExperimentRunner {
   /// not a CAN rig; FieldError for options out of their bounds.
   RigCheckReport rig_check(const RigCheckOptions& options);
   [[nodiscard]] const RigProfile& profile() const { return options_.profile; }
+  /// The rig the loop owns: "sim" or "can" (Rig::name()).
+  [[nodiscard]] std::string_view rig_name() const { return rig_->name(); }
   /// The supervisor's atomics (for status lines).
   [[nodiscard]] const SafetySignals& safety() const { return signals_; }
   /// The loop, for tests and the benchmark (its counters and state).

@@ -254,7 +254,7 @@ json::value LabService::health() {
   return {{"status", "ok"},
           {"version", version_},
           {"auth", auth_.mode() == web::AuthMode::tokens},
-          {"rig", "sim"},
+          {"rig", runner_.rig_name()},
           {"profile", runner_.profile().name},
           {"supervisor", runner_.supervisor_json()},
           {"queue", queue()}};

@@ -123,6 +123,7 @@ TEST_F(JointrigdTest, SamplesEqualTheOfflineRun) {
     const auto rig = call("GET", "/api/v1/rig");
     EXPECT_TRUE(rig.at("timing").at("last_run").at("rig_health").is_null()) << rig;
     EXPECT_TRUE(rig.at("timing").at("since_start").at("rig_health").is_null()) << rig;
+    EXPECT_EQ(call("GET", "/api/v1/health").at("rig"), "sim");
     for (const auto& w : e.at("warnings").as_array()) EXPECT_NE(w.at("code"), "bus_degraded") << w;
   }
 }
