@@ -90,6 +90,10 @@ class Listener : public std::enable_shared_from_this<Listener> {
   void start_session(tcp::socket socket) {
     boost::system::error_code ec;
     const auto peer = socket.remote_endpoint(ec).address();
+    if (ctx_.options.send_buffer_bytes > 0) {
+      // Best effort: a socket that refuses keeps the kernel's buffer and is served all the same.
+      socket.set_option(asio::socket_base::send_buffer_size(ctx_.options.send_buffer_bytes), ec);
+    }
     auto slot = ctx_.connections.acquire(peer);
     if (slot) {
       if (ctx_.tls != nullptr) {

@@ -72,6 +72,12 @@ struct ServerOptions {
   /// Origins ("scheme://host[:port]") besides the server's own that may send mutating requests
   /// and open the stream.
   std::vector<std::string> allowed_origins;
+  /// Each connection's kernel send buffer (SO_SNDBUF; Linux doubles it) [bytes]. It bounds how
+  /// much one send call copies: an I/O thread writing a 9 MB answer in one call spent up to 13 ms
+  /// in the kernel without a preemption point, and an e-stop thread waiting for that core with it
+  /// (scripts/bench-estop, README "E-stop under an analysis flood"). 0 keeps the kernel's
+  /// autotuned buffer.
+  int send_buffer_bytes = 256 * 1024;
   std::size_t max_connections = 256;                 ///< open connections in total (WebSockets too)
   std::size_t max_connections_per_client = 32;       ///< open connections per client IP address
   std::size_t websocket_message_limit_bytes = 4096;  ///< inbound; the server ignores input

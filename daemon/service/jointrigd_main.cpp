@@ -70,21 +70,25 @@ boost::json::object to_json(const jointrig::DaemonConfig& c) {
             {"setup", c.effective_rt_setup() == jointrig::RtSetup::enforce ? "enforce" : "warn"}}}};
 }
 
-// Keeps freed memory in the heap instead of handing it back to the kernel (glibc trims the top
-// of the heap above 128 kB and serves blocks above 128 kB by fresh mappings): the HTTP threads'
-// large answers (analysis curves, samples) would otherwise map, fault in and release their pages
-// on every request, under the real-time thread's mlockall(MCL_FUTURE) faulting and locking each
-// new page. Measured on POST /api/v1/analysis/bode of 1000 points, per request: 29 page faults
-// and 1.7 to 2.3 ms of the daemon's CPU with glibc's defaults, 0.1 faults and 1.0 ms with these.
-// The bounds keep what is kept small (it is locked memory): blocks above 4 MB (a long run's CSV)
-// are still mapped and returned, and each heap keeps at most 8 MB free at its top.
+// Keeps freed memory in the heap instead of handing it back to the kernel. Under the real-time
+// thread's mlockall(MCL_CURRENT | MCL_FUTURE) every new mapping and every growth of a heap is
+// faulted in and locked inside the mmap or brk call, which holds the process's mmap lock and,
+// called from malloc, the arena's lock: glibc's defaults (blocks above 128 kB mapped afresh, the
+// heap trimmed above 128 kB) would do that on every large answer. Measured under the analysis
+// flood of scripts/bench-estop (drivability, 8 x 5000 points: its JSON is a 9 MB string, grown
+// through 7.5 and 15 MB blocks): with the bounds 4 MB / 8 MB used before, each request mapped
+// those blocks afresh, and an mmap took 3 to 25 ms and a brk 1 to 12 ms (perf trace) while an
+// I/O thread waited 5 ms on the arena's lock; the HTTP e-stop's p99 was 8 to 12 ms. Blocks up to
+// 64 MB now come from the heap and the heap keeps up to 256 MB free, so after the first requests
+// nothing is mapped, locked or returned again (no mmap or brk in the same trace; p99 2 to 4 ms).
+// The price is locked memory: the heap keeps its peak (the daemon's VmHWM, README).
 // glibc gives each thread that allocates an arena of its own (up to 8 per core), and each arena
 // keeps its freed memory: with the request lanes, the analysis pool and the store's readers that
 // is a dozen arenas, and the daemon's peak resident memory under the bench-daemon load grew from
 // 82 MB to 123 MB. Two arenas serve the HTTP side (the real-time thread does not allocate).
 void keep_heap() {
-  mallopt(M_MMAP_THRESHOLD, 4 << 20);
-  mallopt(M_TRIM_THRESHOLD, 8 << 20);
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
   mallopt(M_ARENA_MAX, 2);
 }
 
