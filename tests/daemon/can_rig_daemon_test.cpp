@@ -225,6 +225,7 @@ TEST_F(CanDaemonPacedTest, RunTimingHasTheBusHealthOverTheRun) {
       continue;
     }
     ASSERT_EQ(final, "completed") << e << "\n" << daemon_->log();
+    EXPECT_EQ(call("GET", "/api/v1/health").at("rig"), "can");  // it said "sim" on every rig
     const auto& h = e.at("run").at("timing").at("rig_health");
     ASSERT_TRUE(h.is_object()) << e.at("run");
     const std::uint64_t missing = h.at("missing_frames").to_number<std::uint64_t>();
@@ -447,6 +448,68 @@ TEST_F(CanFaultTest, DISABLED_DriveFaultBitTripsRigFault) {
   const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
   ASSERT_TRUE(e.at("trip").is_object()) << e;
   EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
+}
+
+// An e-stop on a daemon that drives a bus stops both drives on that bus: a CiA 402 drive takes
+// a quick stop, an ODrive an Estop, each seen by the in-process emulator ("can emulator: joint
+// drive (node 1): quick stop received ..." on the daemon's stderr). Over HTTP for the CiA 402
+// profile, and over the control socket (`jointrig estop`) for the ODrive one. The idle emulated
+// rig sometimes trips by itself under load (rig_lost): then the drives were stopped by that trip
+// and not by the e-stop, so the daemon is restarted and the e-stop tried again (up to 4 times).
+TEST_F(CanDaemonPacedTest, AnEstopStopsBothDrivesOnTheBus) {
+  for (const std::string profile : {"can_cia402", "can_odrive"}) {
+    const bool cia402 = profile == "can_cia402";
+    bool done = false;
+    for (int attempt = 0; attempt < 4 && !done; ++attempt) {
+      daemon_.reset();
+      std::error_code ec;
+      fs::remove(dir_ / "lab.db", ec);
+      start({"--rig", "can", "--emulate", "--profile", profile, "--pace", "realtime", "--rt-setup",
+             "warn"});
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));  // idle, enabled
+      if (call("GET", "/api/v1/rig").at("supervisor").at("state") != "ok") {
+        std::cerr << profile << " attempt " << attempt << ": tripped while idle, restarting\n";
+        continue;
+      }
+      std::int64_t tick = -1;
+      if (cia402) {
+        const auto r = call("POST", "/api/v1/estop");
+        ASSERT_EQ(r.at("supervisor").at("state"), "tripped") << r << "\n" << daemon_->log();
+        if (r.at("supervisor").at("reason") != "estop") {  // tripped by itself just before
+          std::cerr << profile << " attempt " << attempt << ": " << r.at("supervisor") << "\n";
+          continue;
+        }
+        tick = r.at("supervisor").at("tick").as_int64();
+      } else {
+        const std::string out = (dir_ / "estop.out").string();
+        const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " estop --db " +
+                                (dir_ / "lab.db").string() + " > " + out + " 2>&1";
+        ASSERT_EQ(std::system(cmd.c_str()), 0) << test::read_file(out);
+        const auto sup = call("GET", "/api/v1/rig").at("supervisor");
+        ASSERT_EQ(sup.at("state"), "tripped") << sup << "\n" << daemon_->log();
+        if (sup.at("reason") != "estop") {  // tripped by itself just before
+          std::cerr << profile << " attempt " << attempt << ": " << sup << "\n";
+          continue;
+        }
+        tick = sup.at("tick").as_int64();
+      }
+      EXPECT_GT(tick, 0);
+      const std::string stop = cia402 ? "quick stop" : "Estop";
+      const std::regex joint_re("joint drive \\(node \\d+\\): " + stop + " received");
+      const std::regex dist_re("disturbance drive \\(node \\d+\\): " + stop + " received");
+      std::string log;
+      for (int i = 0; i < 100; ++i) {
+        log = daemon_->log();
+        if (std::regex_search(log, joint_re) && std::regex_search(log, dist_re)) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      // The supervisor's first trip is the e-stop, so these stops are the e-stop's.
+      EXPECT_TRUE(std::regex_search(log, joint_re)) << profile << ":\n" << log;
+      EXPECT_TRUE(std::regex_search(log, dist_re)) << profile << ":\n" << log;
+      done = true;
+    }
+    EXPECT_TRUE(done) << profile << ": the idle rig tripped by itself in every attempt";
+  }
 }
 
 // kill -9 of jointrigd: the drives of a separate `jointrig emulate` process stop by their
