@@ -2,10 +2,11 @@
 //                    [--pulse-s S] [--json]
 // The bring-up check of a CAN rig (rigs/can/rig_check.hpp) on a bus no daemon drives: finds the
 // devices, reads their identity and firmware, checks their heartbeats and, with a small bounded
-// current pulse (at most 10 % of rated torque for at most 0.1 s each way), the signs. Prints one
-// row per check (--json: the report of daemon/engine/rig_check_json.hpp). Exit 0 when every check
-// passed, 1 when one failed (or a device did not answer), 2 for bad input. With a jointrigd
-// running on the rig, POST /api/v1/rig/check runs the same check through the daemon's loop.
+// current pulse (at most 10 % of the peak torque K_t limits.current_A, for at most 0.1 s each
+// way), the signs. Prints one row per check (--json: the report of
+// daemon/engine/rig_check_json.hpp). Exit 0 when every check passed, 1 when one failed (or a device
+// did not answer), 2 for bad input. With a jointrigd running on the rig, POST /api/v1/rig/check
+// runs the same check through the daemon's loop.
 #include <iostream>
 
 #include "daemon/cli/cli.hpp"
@@ -35,8 +36,10 @@ Verb add_rig(CLI::App& app, const Common& common) {
   check->add_option("--emulate-fault", o->faults,
                     "With --emulate: a wiring mistake to show (flip_joint_encoder, "
                     "flip_load_encoder, flip_torque_sensor); repeatable");
-  check->add_option("--pulse-fraction", o->check.pulse_fraction,
-                    "Pulse torque as a fraction of the rated torque, (0, 0.10] (default 0.05)");
+  check->add_option(
+      "--pulse-fraction", o->check.pulse_fraction,
+      "Pulse torque as a fraction of the peak torque K_t * limits.current_A, (0, 0.10] "
+      "(default 0.05)");
   check->add_option("--pulse-s", o->check.pulse_s,
                     "Length of each half of the pulse [s], 10 periods .. 0.1 (default 0.04)");
   return [o, &common, check]() -> int {

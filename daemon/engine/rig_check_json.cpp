@@ -14,13 +14,13 @@ boost::json::object rig_check_json(const RigCheckReport& report) {
                                        {"detail", r.detail}});
   }
   const double fraction =
-      report.rated_torque_Nm > 0.0 ? report.pulse_torque_Nm / report.rated_torque_Nm : 0.0;
+      report.peak_torque_Nm > 0.0 ? report.pulse_torque_Nm / report.peak_torque_Nm : 0.0;
   return {{"passed", report.passed()},
           {"profile", report.profile},
           {"pulse",
            {{"iq_A", report.pulse_iq_A},
             {"torque_Nm", report.pulse_torque_Nm},
-            {"rated_torque_Nm", report.rated_torque_Nm},
+            {"peak_torque_Nm", report.peak_torque_Nm},
             {"fraction", fraction},
             {"half_s", report.pulse_s}}},
           {"rows", std::move(rows)}};

@@ -8,7 +8,7 @@
 
 namespace jointrig {
 
-/// {passed, profile, pulse {iq_A, torque_Nm, rated_torque_Nm, fraction, half_s}, rows [{check,
+/// {passed, profile, pulse {iq_A, torque_Nm, peak_torque_Nm, fraction, half_s}, rows [{check,
 /// channel, result, value, unit, expected, detail}]}.
 boost::json::object rig_check_json(const RigCheckReport& report);
 

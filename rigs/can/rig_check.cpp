@@ -61,9 +61,12 @@ double stddev(std::span<const double> x, std::size_t from, std::size_t to) {
   return std::sqrt(s / static_cast<double>(to - from - 1));
 }
 
-double rated_torque(const RigProfile& p) {
-  const CanDeviceConfig& j = p.can.joint;
-  return j.codec == Codec::cia402 ? j.rated_torque_Nm : j.torque_constant_Nm_A * p.limits.current_A;
+// The pulse's basis, the same for every codec: the joint's torque at the supervisor's current
+// limit. (A CiA 402 drive's rated torque, 0x6076, was the basis before: it sets the torque's
+// resolution, per mille of it, and a fine resolution then made the pulse too weak to move the
+// joint past its friction.)
+double peak_torque(const RigProfile& p) {
+  return p.can.joint.torque_constant_Nm_A * p.limits.current_A;
 }
 
 }  // namespace
@@ -83,7 +86,7 @@ const char* to_string(RigCheckRow::Result r) noexcept {
 void RigCheckOptions::validate(double period_s) const {
   if (!std::isfinite(pulse_fraction) || pulse_fraction <= 0.0 || pulse_fraction > 0.10) {
     throw FieldError("pulse_fraction",
-                     "pulse_fraction: must be in (0, 0.10] of the rated torque, got " +
+                     "pulse_fraction: must be in (0, 0.10] of the peak torque, got " +
                          fmt("%g", pulse_fraction));
   }
   if (!std::isfinite(pulse_s) || pulse_s < 10.0 * period_s - 1e-12 || pulse_s > 0.1) {
@@ -126,8 +129,8 @@ std::string RigCheckReport::table() const {
   std::snprintf(head, sizeof head,
                 "pulse: i_q^ref = +-%.4g A (%.4g N m at the motor, %.1f %% of %.4g N m) for %.0f "
                 "ms each way\n",
-                pulse_iq_A, pulse_torque_Nm, 100.0 * pulse_torque_Nm / rated_torque_Nm,
-                rated_torque_Nm, pulse_s * 1e3);
+                pulse_iq_A, pulse_torque_Nm, 100.0 * pulse_torque_Nm / peak_torque_Nm,
+                peak_torque_Nm, pulse_s * 1e3);
   out += head;
   out += passed() ? "PASS\n"
                   : "FAIL (" + std::to_string(failed) + " of " + std::to_string(rows.size()) +
@@ -139,8 +142,8 @@ RigCheck::RigCheck(CanRig& rig, const RigProfile& profile, RigCheckOptions optio
     : rig_(rig), profile_(profile), options_(options) {
   options_.validate(rig.period_s());
   report_.profile = profile.name;
-  report_.rated_torque_Nm = rated_torque(profile);
-  report_.pulse_torque_Nm = options_.pulse_fraction * report_.rated_torque_Nm;
+  report_.peak_torque_Nm = peak_torque(profile);
+  report_.pulse_torque_Nm = options_.pulse_fraction * report_.peak_torque_Nm;
   report_.pulse_iq_A = report_.pulse_torque_Nm / profile.can.joint.torque_constant_Nm_A;
   report_.pulse_s = options_.pulse_s;
   ticks_ = static_cast<std::uint64_t>(

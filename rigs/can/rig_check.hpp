@@ -12,10 +12,11 @@
 //     the drives kept fed by zero-torque bus periods (CanRig::sdo_read()).
 //  2. The pulse, a run of the one loop (pulse_run()): with the controller "none" and the
 //     disturbance actuator commanded zero torque, i_q^ref = +A for pulse_s, then -A for pulse_s
-//     (which brings the joint back to rest), then zero. A = pulse_fraction * the rated torque /
-//     K_t: the CiA 402 joint drive's rated torque (0x6076, can.joint.rated_torque_Nm), or, for an
-//     ODrive, K_t * limits.current_A. pulse_fraction <= 0.10 and pulse_s <= 0.1 s are the bound,
-//     so at most 10 % of rated torque for at most 0.1 s in each direction. The supervisor watches
+//     (which brings the joint back to rest), then zero. A = pulse_fraction * the peak torque /
+//     K_t, the peak torque being K_t * limits.current_A (the joint's torque at the supervisor's
+//     current limit; can.joint.torque_constant_Nm_A), for every codec: A = pulse_fraction *
+//     limits.current_A. pulse_fraction <= 0.10 and pulse_s <= 0.1 s are the bound, so at most
+//     10 % of the peak torque for at most 0.1 s in each direction. The supervisor watches
 //     it as any run (limits, stale sensors, e-stop within one tick).
 //  3. analyze(): from the recording, one row per channel, each against the commanded direction
 //     (so that a flipped channel fails alone, named): positive i_q^ref must give positive i_q,
@@ -37,7 +38,7 @@
 namespace jointrig {
 
 struct RigCheckOptions {
-  double pulse_fraction = 0.05;  ///< of the rated torque, (0, 0.10]
+  double pulse_fraction = 0.05;  ///< of the peak torque, (0, 0.10]
   double pulse_s = 0.04;         ///< each half of the pulse [s], [10 periods, 0.1 s]
   /// Throws FieldError naming the option ("pulse_fraction") for a value out of its range.
   void validate(double period_s) const;
@@ -61,7 +62,7 @@ struct RigCheckReport {
   std::vector<RigCheckRow> rows;
   double pulse_iq_A = 0.0;       ///< A
   double pulse_torque_Nm = 0.0;  ///< K_t A at the motor
-  double rated_torque_Nm = 0.0;  ///< what pulse_fraction is of
+  double peak_torque_Nm = 0.0;   ///< what pulse_fraction is of: K_t * limits.current_A [N m]
   double pulse_s = 0.0;          ///< each half
   [[nodiscard]] bool passed() const;
   /// The rows as a fixed-width text table, then "PASS" or "FAIL (n checks failed)".

@@ -75,7 +75,12 @@ TEST_P(RigCheckBoth, PassesOnTheEmulatedRig) {
   EXPECT_NEAR(c.row("current sign")->value, c.report.pulse_iq_A, 0.2 * c.report.pulse_iq_A);
   EXPECT_NEAR(c.row("encoder scales")->value, 1.0, 0.1) << dump(c);
   EXPECT_NEAR(c.row("heartbeat period")->value, 100.0, 10.0) << dump(c);
-  EXPECT_LE(c.report.pulse_torque_Nm, 0.10 * c.report.rated_torque_Nm);
+  EXPECT_LE(c.report.pulse_torque_Nm, 0.10 * c.report.peak_torque_Nm);
+  // The basis is the joint's peak torque for every codec, not a CiA 402 drive's rated torque
+  // (which only sets its resolution): 5 % of limits.current_A.
+  const RigProfile p = load_profile(GetParam());
+  EXPECT_DOUBLE_EQ(c.report.peak_torque_Nm, p.can.joint.torque_constant_Nm_A * p.limits.current_A);
+  EXPECT_NEAR(c.report.pulse_iq_A, 0.05 * p.limits.current_A, 1e-12);
 }
 
 TEST_P(RigCheckBoth, FlippedJointEncoderFailsNamingThetaM) {
