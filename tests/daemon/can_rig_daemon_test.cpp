@@ -130,6 +130,12 @@ class CanPlansAgreeTest : public CanDaemonPacedTest,
                           public ::testing::WithParamInterface<std::string> {
  protected:
   std::map<std::string, PlanRun> run_plans(const std::vector<std::string>& args) {
+    // A database of its own: the CAN daemon's queue may end paused (a trip), and the simulated
+    // rig's daemon would then run nothing.
+    for (const char* f : {"lab.db", "lab.db-wal", "lab.db-shm"}) {
+      std::error_code ec;
+      fs::remove(dir_ / f, ec);
+    }
     start(args);
     std::map<std::string, PlanRun> runs;
     for (const auto& name : kPlans) {
@@ -150,13 +156,17 @@ class CanPlansAgreeTest : public CanDaemonPacedTest,
   }
 };
 
-// DISABLED (2026-12-22, not yet reliable; run with --gtest_also_run_disabled_tests): at load
-// 10-15 it failed intermittently. Causes seen: the idle emulated rig trips rig_fault at loop
-// tick 2-48 in about 1 of 4 starts (cause not found; issue 13), and ODrive's step
-// peak_torsion_torque_Nm sits at 2.02 % because the two rigs' sensor noise is one sample apart.
-// And can_cia402's joint rated_torque_Nm is 1.0 again (1 mN m steps): at 0.2 the step's overshoot
-// agreed exactly (30.628 %), but the bring-up check's pulse (5 % of it) then no longer moved the
-// joint past its Coulomb friction. The pulse's basis needs to change before the profile can.
+// DISABLED (2026-12-22, not yet reliable; run with --gtest_also_run_disabled_tests). On the quiet
+// machine, after the rig check's pulse moved to the peak torque and can_cia402's joint drive to
+// a rated torque of 0.2 N m (0.2 mN m steps; at 1 N m its step's metrics were off by up to
+// 7.6 %), each profile passed 2 of 4 runs. The failures were the step's growth_rate_1_s (CAN
+// -5.82 .. -6.28 1/s against the simulated rig's -6.30) and settling_time_s (0.116 s against
+// 0.113 s): the CAN rig's own metrics vary from run to run, with or without late frames
+// (can_odrive's step on one daemon: -6.16, -6.18, -6.26, -6.28), since CanRig::begin_run() hands
+// the run's plant to the emulator's thread, which installs it at a SYNC of its own, so the run's
+// first samples come from the fresh plant one period earlier or later. A run that the idle rig's
+// trip under load interrupts fails it too. Making the plant's hand-over land at a known tick is
+// the next step.
 TEST_P(CanPlansAgreeTest, DISABLED_ExamplePlansCompleteOverRestAndMatchTheSimulatedRig) {
   const std::string profile = GetParam();
   const auto can = run_plans({"--rig", "can", "--emulate", "--profile", profile, "--pace",

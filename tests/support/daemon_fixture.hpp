@@ -11,10 +11,13 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/json.hpp>
 #include <chrono>
 #include <cstdint>
+#include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -34,12 +37,21 @@ inline std::filesystem::path source_dir() {
   return JOINTRIG_SOURCE_DIR_PATH;
 }
 
-/// temp/<prefix>-<pid>-<test name>, emptied: a place that says whose files it holds.
+/// temp/<prefix>-<pid>-<test name>, emptied: a place that says whose files it holds. A long
+/// name is cut to 32 characters and a hash of the whole (the daemon's control socket,
+/// <dir>/lab.db.control.sock, must fit a Unix socket path's 107 bytes); a parameterised test's
+/// "/" becomes "_".
 inline std::filesystem::path test_directory(const std::string& prefix) {
   namespace fs = std::filesystem;
+  std::string name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  if (name.size() > 40) {
+    char hash[24];
+    std::snprintf(hash, sizeof hash, "-%016zx", std::hash<std::string>{}(name));
+    name = name.substr(0, 32) + hash;
+  }
+  std::replace(name.begin(), name.end(), '/', '_');
   const fs::path dir =
-      fs::temp_directory_path() / (prefix + "-" + std::to_string(::getpid()) + "-" +
-                                   ::testing::UnitTest::GetInstance()->current_test_info()->name());
+      fs::temp_directory_path() / (prefix + "-" + std::to_string(::getpid()) + "-" + name);
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
