@@ -162,11 +162,12 @@ class CanPlansAgreeTest : public CanDaemonPacedTest,
 // 7.6 %), each profile passed 2 of 4 runs. The failures were the step's growth_rate_1_s (CAN
 // -5.82 .. -6.28 1/s against the simulated rig's -6.30) and settling_time_s (0.116 s against
 // 0.113 s): the CAN rig's own metrics vary from run to run, with or without late frames
-// (can_odrive's step on one daemon: -6.16, -6.18, -6.26, -6.28), since CanRig::begin_run() hands
-// the run's plant to the emulator's thread, which installs it at a SYNC of its own, so the run's
-// first samples come from the fresh plant one period earlier or later. A run that the idle rig's
-// trip under load interrupts fails it too. Making the plant's hand-over land at a known tick is
-// the next step.
+// (can_odrive's step on one daemon: -6.16, -6.18, -6.26, -6.28). Not the cause: when the
+// emulator installs the run's plant (begin_run() hands it over before the tick's read, so at one
+// SYNC or the next); handing it over after the read instead, at a known SYNC, left the spread as
+// it was (-6.16 .. -6.30). Still to look at: the run's first sample, which is the previous
+// plant's (the simulated rig's is the fresh plant's). A run that the idle rig's trip under load
+// interrupts fails the test too.
 TEST_P(CanPlansAgreeTest, DISABLED_ExamplePlansCompleteOverRestAndMatchTheSimulatedRig) {
   const std::string profile = GetParam();
   const auto can = run_plans({"--rig", "can", "--emulate", "--profile", profile, "--pace",
