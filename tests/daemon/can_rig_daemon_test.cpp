@@ -165,9 +165,13 @@ class CanPlansAgreeTest : public CanDaemonPacedTest,
 // (can_odrive's step on one daemon: -6.16, -6.18, -6.26, -6.28). Not the cause: when the
 // emulator installs the run's plant (begin_run() hands it over before the tick's read, so at one
 // SYNC or the next); handing it over after the read instead, at a known SYNC, left the spread as
-// it was (-6.16 .. -6.30). Still to look at: the run's first sample, which is the previous
-// plant's (the simulated rig's is the fresh plant's). A run that the idle rig's trip under load
-// interrupts fails the test too.
+// it was (-6.16 .. -6.30). What differs between runs is the run's first sample (k = 0): it is
+// the previous plant's (theta_m 0.70 rad, where the last step ended; 0 in a daemon's first run),
+// the simulated rig's is the fresh plant's; from k = 1 on the samples are the fresh plant's, and
+// the controller's answer to k = 0 carries on through the run. Runs with the same first sample
+// have the same metrics to the last digit. Even so, can_odrive's first run on a fresh daemon
+// (previous plant at rest at 0) had -6.16 against -6.30 (2.2 %). A run that the idle rig's trip
+// under load interrupts fails the test too.
 TEST_P(CanPlansAgreeTest, DISABLED_ExamplePlansCompleteOverRestAndMatchTheSimulatedRig) {
   const std::string profile = GetParam();
   const auto can = run_plans({"--rig", "can", "--emulate", "--profile", profile, "--pace",
