@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <regex>
@@ -316,7 +317,20 @@ class CanFaultTest : public CanDaemonPacedTest {
  protected:
   void SetUp() override {
     CanDaemonPacedTest::SetUp();
+    bring_up();
+  }
+  void TearDown() override {
+    take_down();
+    CanDaemonPacedTest::TearDown();
+  }
+  /// The emulator process and the daemon on its bus, each from scratch.
+  void bring_up() {
     const fs::path sock = dir_ / "bus.sock";
+    for (const fs::path& f :
+         {sock, dir_ / "emulate.out", dir_ / "lab.db", dir_ / "lab.db-wal", dir_ / "lab.db-shm"}) {
+      std::error_code ec;
+      fs::remove(f, ec);
+    }
     std::string profile = test::read_file(source_dir() / "rigs/profiles/can_cia402.toml");
     profile.replace(profile.find("interface = \"can0\""),
                     std::string("interface = \"can0\"").size(),
@@ -336,10 +350,10 @@ class CanFaultTest : public CanDaemonPacedTest {
     start({"--rig", "can", "--profile", profile_.string(), "--pace", "realtime", "--rt-setup",
            "warn"});
   }
-  void TearDown() override {
+  void take_down() {
     daemon_.reset();  // the emulator exits once its drives have stopped
     if (emulator_ != nullptr) ::pclose(emulator_);
-    CanDaemonPacedTest::TearDown();
+    emulator_ = nullptr;
   }
   void inject(const std::string& command) {
     std::fputs((command + "\n").c_str(), emulator_);
@@ -353,6 +367,53 @@ class CanFaultTest : public CanDaemonPacedTest {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     return false;
+  }
+  /// One fault test: the 1 kHz frf plan running for 0.3 s, `fault` injected into the emulator,
+  /// the run's end (final_); then `check(id)`. Under load the separate emulator process is
+  /// sometimes starved: the run trips (rig_lost) before the fault (before the status check, or
+  /// after it but before the emulator took the fault: its quick stop comes first in the emulator's
+  /// output), or the emulated drives stop
+  /// for silence (their heartbeat consumer timeout: the emulator did not run for 50 ms while the
+  /// daemon's heartbeat kept coming), which changes what the fault does. Such an attempt says so
+  /// and is tried again with the emulator and the daemon brought up anew, up to 4 times; it fails
+  /// when every attempt was starved.
+  void fault_test(const std::string& fault, const std::function<void(std::int64_t)>& check) {
+    for (int attempt = 0; attempt < 4; ++attempt) {
+      if (attempt > 0) {
+        take_down();
+        bring_up();
+        if (HasFatalFailure()) return;
+      }
+      const std::int64_t id = start_frf();
+      if (id == 0) return;
+      std::string why;
+      if (const std::string now = status(id); now != "running") {
+        const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+        why = "the frf run was " + now + " before the fault (" + json::serialize(e.at("trip")) +
+              ", " + json::serialize(e.at("error")) + ")";
+      } else {
+        inject(fault);
+        final_ = wait_final(id, 20.0);
+        // After a bus-off the daemon's heartbeat cannot reach the drives: their timeout is then
+        // the fault's consequence, starvation only before the fault.
+        std::string text = test::read_file(out_);
+        const std::string before_fault = text.substr(0, text.find("fault: "));
+        if (fault == "bus_off") text = before_fault;
+        if (before_fault.find("quick stop received") != std::string::npos) {
+          why = "the run tripped before the fault reached the emulator: " + before_fault;
+        } else if (const auto at = text.find("heartbeat consumer timeout");
+                   at != std::string::npos) {
+          why = "the emulated drives stopped for silence: " +
+                text.substr(text.rfind('\n', at) + 1, text.find('\n', at) - text.rfind('\n', at));
+        }
+      }
+      if (why.empty()) {
+        check(id);
+        return;
+      }
+      std::cerr << "attempt " << attempt << ": " << why << "; trying again\n";
+    }
+    FAIL() << "the emulator was starved in every attempt\n" << daemon_->log();
   }
   /// Starts the 1 kHz frf plan; its id once it runs (0 on failure).
   std::int64_t start_frf() {
@@ -375,94 +436,85 @@ class CanFaultTest : public CanDaemonPacedTest {
   }
   fs::path profile_, out_;
   FILE* emulator_ = nullptr;
+  std::string final_;  // the run's final status (fault_test)
 };
-
-// The three fault tests below are DISABLED (2026-12-22; run with --gtest_also_run_disabled_tests):
-// each passed, but at load 10-15 a run sometimes tripped before the fault was injected (the
-// separate emulator process falls behind, or the idle trip above), so they are not yet reliable.
 
 // Dropped feedback: rig_lost after the supervisor's stale_ticks (8) periods without a sample, and
 // in that tick's deactivate() the quick stop (zero torque, disabled) reaches both drives.
-TEST_F(CanFaultTest, DISABLED_DroppedFeedbackTripsRigLostAndStopsTheDrives) {
-  const std::int64_t id = start_frf();
-  ASSERT_NE(id, 0);
-  inject("drop_feedback on");
-  std::smatch m;
-  std::string text;
-  ASSERT_TRUE(wait_line(std::regex(R"(fault: drop_feedback on at period (\d+))"), m, text)) << text;
-  const long long fault_period = std::stoll(m[1]);
-  EXPECT_EQ(wait_final(id, 20.0), "tripped");
-  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-  ASSERT_TRUE(e.at("trip").is_object()) << e;
-  EXPECT_EQ(e.at("trip").at("reason"), "rig_lost") << e;
-  // The first period without feedback is read (stale) in the next tick, the eighth stale read
-  // trips (stale_ticks = 8), and that tick's deactivate() puts the quick stop on the bus: between
-  // 8 and 9 of the emulator's periods after the fault, +1 because its period is read off the
-  // emulator while it runs.
-  for (const char* who : {"joint", "disturbance"}) {
-    const std::regex re(std::string(who) +
-                        R"( drive \(node \d\): quick stop received after period (\d+))");
-    ASSERT_TRUE(wait_line(re, m, text)) << who << ":\n" << text;
-    const long long after = std::stoll(m[1]) - fault_period;
-    EXPECT_GE(after, 7) << who << ": stopped before the timeout\n" << text;
-    EXPECT_LE(after, 10) << who << ": stopped " << after << " periods after the fault\n" << text;
-  }
+TEST_F(CanFaultTest, DroppedFeedbackTripsRigLostAndStopsTheDrives) {
+  fault_test("drop_feedback on", [&](std::int64_t id) {
+    std::smatch m;
+    std::string text;
+    ASSERT_TRUE(wait_line(std::regex(R"(fault: drop_feedback on at period (\d+))"), m, text))
+        << text;
+    const long long fault_period = std::stoll(m[1]);
+    EXPECT_EQ(final_, "tripped");
+    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+    ASSERT_TRUE(e.at("trip").is_object()) << e;
+    EXPECT_EQ(e.at("trip").at("reason"), "rig_lost") << e << "\n" << test::read_file(out_);
+    // The first period without feedback is read (stale) in the next tick, the eighth stale read
+    // trips (stale_ticks = 8), and that tick's deactivate() puts the quick stop on the bus: between
+    // 8 and 9 of the emulator's periods after the fault, +1 because its period is read off the
+    // emulator while it runs, and under load +2 more: the last period's feedback from before the
+    // fault, sent late, is read as that of the period after it (seen once at a load of 5: 11).
+    for (const char* who : {"joint", "disturbance"}) {
+      const std::regex re(std::string(who) +
+                          R"( drive \(node \d\): quick stop received after period (\d+))");
+      ASSERT_TRUE(wait_line(re, m, text)) << who << ":\n" << text;
+      const long long after = std::stoll(m[1]) - fault_period;
+      EXPECT_GE(after, 7) << who << ": stopped before the timeout\n" << text;
+      EXPECT_LE(after, 12) << who << ": stopped " << after << " periods after the fault\n" << text;
+    }
+  });
 }
 
 // Dropped feedback is in the run's bus health and in a bus_degraded warning of its result (the
 // run is tripped, rig_lost, as above: the supervisor's stale_ticks is 8 periods).
-// DISABLED like its siblings above (2026-12-22): it passed 9 of 9 in release and failed 1 of 2
-// in debug, where the frf run ended before the fault was injected (the later idle trips of the
-// emulated rig under load; issue 13).
-TEST_F(CanFaultTest, DISABLED_DroppedFeedbackIsInTheRunsBusHealthAndAWarning) {
-  const std::int64_t id = start_frf();
-  ASSERT_NE(id, 0);
-  ASSERT_EQ(status(id), "running") << daemon_->log();
-  inject("drop_feedback on");
-  EXPECT_EQ(wait_final(id, 20.0), "tripped");
-  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-  ASSERT_TRUE(e.at("trip").is_object()) << e;
-  EXPECT_EQ(e.at("trip").at("reason"), "rig_lost") << e;
-  const auto& h = e.at("run").at("timing").at("rig_health");
-  ASSERT_TRUE(h.is_object()) << e;
-  // The 8 stale periods before the trip, each missing its feedback (4 frames; the first may be
-  // partial).
-  EXPECT_GE(h.at("missing_frames").to_number<std::uint64_t>(), 7u * 4u) << h;
-  EXPECT_LT(h.at("complete_periods").to_number<std::uint64_t>(),
-            h.at("periods").to_number<std::uint64_t>())
-      << h;
-  EXPECT_GT(h.at("frames_received").to_number<std::uint64_t>(), 0u) << h;  // before the fault
-  const json::object* warning = nullptr;
-  for (const auto& w : e.at("warnings").as_array()) {
-    if (w.at("code") == "bus_degraded") warning = &w.as_object();
-  }
-  ASSERT_NE(warning, nullptr) << e.at("warnings");
-  EXPECT_EQ(warning->at("missing_frames"), h.at("missing_frames")) << *warning;
-  EXPECT_NE(std::string(warning->at("message").as_string()).find(" missing"), std::string::npos);
+TEST_F(CanFaultTest, DroppedFeedbackIsInTheRunsBusHealthAndAWarning) {
+  fault_test("drop_feedback on", [&](std::int64_t id) {
+    EXPECT_EQ(final_, "tripped");
+    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+    ASSERT_TRUE(e.at("trip").is_object()) << e;
+    EXPECT_EQ(e.at("trip").at("reason"), "rig_lost") << e << "\n" << test::read_file(out_);
+    const auto& h = e.at("run").at("timing").at("rig_health");
+    ASSERT_TRUE(h.is_object()) << e;
+    // The 8 stale periods before the trip, each missing its feedback (4 frames; the first may be
+    // partial).
+    EXPECT_GE(h.at("missing_frames").to_number<std::uint64_t>(), 7u * 4u) << h;
+    EXPECT_LT(h.at("complete_periods").to_number<std::uint64_t>(),
+              h.at("periods").to_number<std::uint64_t>())
+        << h;
+    EXPECT_GT(h.at("frames_received").to_number<std::uint64_t>(), 0u) << h;  // before the fault
+    const json::object* warning = nullptr;
+    for (const auto& w : e.at("warnings").as_array()) {
+      if (w.at("code") == "bus_degraded") warning = &w.as_object();
+    }
+    ASSERT_NE(warning, nullptr) << e.at("warnings");
+    EXPECT_EQ(warning->at("missing_frames"), h.at("missing_frames")) << *warning;
+    EXPECT_NE(std::string(warning->at("message").as_string()).find(" missing"), std::string::npos);
+  });
 }
 
 // Bus-off (an error frame from the controller): the run ends tripped, rig_fault.
-TEST_F(CanFaultTest, DISABLED_BusOffTripsTheRun) {
-  const std::int64_t id = start_frf();
-  ASSERT_NE(id, 0);
-  inject("bus_off");
-  EXPECT_EQ(wait_final(id, 20.0), "tripped");
-  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-  ASSERT_TRUE(e.at("trip").is_object()) << e;
-  EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
-  const auto rig = call("GET", "/api/v1/rig");
-  EXPECT_EQ(rig.at("supervisor").at("reason"), "rig_fault") << rig;
+TEST_F(CanFaultTest, BusOffTripsTheRun) {
+  fault_test("bus_off", [&](std::int64_t id) {
+    EXPECT_EQ(final_, "tripped");
+    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+    ASSERT_TRUE(e.at("trip").is_object()) << e;
+    EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
+    const auto rig = call("GET", "/api/v1/rig");
+    EXPECT_EQ(rig.at("supervisor").at("reason"), "rig_fault") << rig;
+  });
 }
 
 // The joint drive's fault bit (statusword bit 3): rig_fault.
-TEST_F(CanFaultTest, DISABLED_DriveFaultBitTripsRigFault) {
-  const std::int64_t id = start_frf();
-  ASSERT_NE(id, 0);
-  inject("joint_fault on");
-  EXPECT_EQ(wait_final(id, 20.0), "tripped");
-  const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-  ASSERT_TRUE(e.at("trip").is_object()) << e;
-  EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
+TEST_F(CanFaultTest, DriveFaultBitTripsRigFault) {
+  fault_test("joint_fault on", [&](std::int64_t id) {
+    EXPECT_EQ(final_, "tripped");
+    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+    ASSERT_TRUE(e.at("trip").is_object()) << e;
+    EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
+  });
 }
 
 // An e-stop on a daemon that drives a bus stops both drives on that bus: a CiA 402 drive takes
@@ -537,38 +589,56 @@ TEST_F(CanDaemonPacedTest, KillingTheDaemonStopsTheDrivesWithinTheirHeartbeatTim
   const fs::path profile_path = dir_ / "can.toml";
   std::ofstream(profile_path) << profile;
   const fs::path out = dir_ / "emulate.out";
-  const pid_t emu = fork();
-  ASSERT_GE(emu, 0);
-  if (emu == 0) {
-    const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " emulate --profile " +
-                            profile_path.string() + " --socket " + sock.string() + " > " +
-                            out.string() + " 2>&1";
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
+  // The drives must be enabled at the kill. The idle emulated rig sometimes trips by itself under
+  // load (rig_lost), and its quick stop then stops the drives before the kill: that attempt says
+  // so and is tried again, up to 4 times.
+  std::string text;
+  bool killed_enabled = false;
+  for (int attempt = 0; attempt < 4 && !killed_enabled; ++attempt) {
+    for (const fs::path& f :
+         {sock, out, dir_ / "lab.db", dir_ / "lab.db-wal", dir_ / "lab.db-shm"}) {
+      std::error_code ec;
+      fs::remove(f, ec);
+    }
+    const pid_t emu = fork();
+    ASSERT_GE(emu, 0);
+    if (emu == 0) {
+      const std::string cmd = std::string(JOINTRIG_CLI_PATH) + " emulate --profile " +
+                              profile_path.string() + " --socket " + sock.string() + " > " +
+                              out.string() + " 2>&1";
+      execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    for (int i = 0; i < 200 && !fs::exists(sock); ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    ASSERT_TRUE(fs::exists(sock)) << test::read_file(out);
+    daemon_ = std::make_unique<test::DaemonProcess>(
+        JOINTRIGD_PATH, dir_ / "lab.db",
+        std::vector<std::string>{"--rig", "can", "--profile", profile_path.string(), "--pace",
+                                 "realtime", "--rt-setup", "warn"});
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // idle at zero torque, enabled
+    daemon_->kill();
+    int status = 0;
+    pid_t done = 0;
+    for (int i = 0; i < 100 && done == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      done = waitpid(emu, &status, WNOHANG);
+    }
+    if (done == 0) {
+      ::kill(emu, SIGKILL);
+      waitpid(emu, &status, 0);
+    }
+    text = test::read_file(out);
+    daemon_.reset();
+    ASSERT_NE(done, 0) << "the emulated drives never stopped:\n" << text;
+    EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << text;
+    killed_enabled = text.find("quick stop received") == std::string::npos;
+    if (!killed_enabled) {
+      std::cerr << "attempt " << attempt << ": the idle rig tripped before the kill:\n" << text;
+    }
   }
-  for (int i = 0; i < 200 && !fs::exists(sock); ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  ASSERT_TRUE(fs::exists(sock)) << test::read_file(out);
-  daemon_ = std::make_unique<test::DaemonProcess>(
-      JOINTRIGD_PATH, dir_ / "lab.db",
-      std::vector<std::string>{"--rig", "can", "--profile", profile_path.string(), "--pace",
-                               "realtime", "--rt-setup", "warn"});
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // idle at zero torque, enabled
-  daemon_->kill();
-  int status = 0;
-  pid_t done = 0;
-  for (int i = 0; i < 100 && done == 0; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    done = waitpid(emu, &status, WNOHANG);
-  }
-  if (done == 0) {
-    ::kill(emu, SIGKILL);
-    waitpid(emu, &status, 0);
-  }
-  const std::string text = test::read_file(out);
-  ASSERT_NE(done, 0) << "the emulated drives never stopped:\n" << text;
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << text;
+  ASSERT_TRUE(killed_enabled) << "the idle rig tripped before the kill in every attempt";
   std::smatch m;
   for (const char* who : {"joint", "disturbance"}) {
     const std::regex re(
