@@ -415,6 +415,16 @@ class CanFaultTest : public CanDaemonPacedTest {
     }
     FAIL() << "the emulator was starved in every attempt\n" << daemon_->log();
   }
+  /// The run after the fault (fault_test's check): tripped with `reason`; its record.
+  json::value expect_tripped(std::int64_t id, const char* reason) {
+    EXPECT_EQ(final_, "tripped");
+    auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
+    EXPECT_TRUE(e.at("trip").is_object()) << e;
+    if (e.at("trip").is_object()) {
+      EXPECT_EQ(e.at("trip").at("reason"), reason) << e << "\n" << test::read_file(out_);
+    }
+    return e;
+  }
   /// Starts the 1 kHz frf plan; its id once it runs (0 on failure).
   std::int64_t start_frf() {
     // Without its "rig" settings: a CAN rig on a bus (hardware, or a separate emulator) refuses
@@ -448,10 +458,7 @@ TEST_F(CanFaultTest, DroppedFeedbackTripsRigLostAndStopsTheDrives) {
     ASSERT_TRUE(wait_line(std::regex(R"(fault: drop_feedback on at period (\d+))"), m, text))
         << text;
     const long long fault_period = std::stoll(m[1]);
-    EXPECT_EQ(final_, "tripped");
-    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-    ASSERT_TRUE(e.at("trip").is_object()) << e;
-    EXPECT_EQ(e.at("trip").at("reason"), "rig_lost") << e << "\n" << test::read_file(out_);
+    expect_tripped(id, "rig_lost");
     // The first period without feedback is read (stale) in the next tick, the eighth stale read
     // trips (stale_ticks = 8), and that tick's deactivate() puts the quick stop on the bus: between
     // 8 and 9 of the emulator's periods after the fault, +1 because its period is read off the
@@ -472,10 +479,7 @@ TEST_F(CanFaultTest, DroppedFeedbackTripsRigLostAndStopsTheDrives) {
 // run is tripped, rig_lost, as above: the supervisor's stale_ticks is 8 periods).
 TEST_F(CanFaultTest, DroppedFeedbackIsInTheRunsBusHealthAndAWarning) {
   fault_test("drop_feedback on", [&](std::int64_t id) {
-    EXPECT_EQ(final_, "tripped");
-    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-    ASSERT_TRUE(e.at("trip").is_object()) << e;
-    EXPECT_EQ(e.at("trip").at("reason"), "rig_lost") << e << "\n" << test::read_file(out_);
+    const auto e = expect_tripped(id, "rig_lost");
     const auto& h = e.at("run").at("timing").at("rig_health");
     ASSERT_TRUE(h.is_object()) << e;
     // The 8 stale periods before the trip, each missing its feedback (4 frames; the first may be
@@ -498,10 +502,7 @@ TEST_F(CanFaultTest, DroppedFeedbackIsInTheRunsBusHealthAndAWarning) {
 // Bus-off (an error frame from the controller): the run ends tripped, rig_fault.
 TEST_F(CanFaultTest, BusOffTripsTheRun) {
   fault_test("bus_off", [&](std::int64_t id) {
-    EXPECT_EQ(final_, "tripped");
-    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-    ASSERT_TRUE(e.at("trip").is_object()) << e;
-    EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
+    expect_tripped(id, "rig_fault");
     const auto rig = call("GET", "/api/v1/rig");
     EXPECT_EQ(rig.at("supervisor").at("reason"), "rig_fault") << rig;
   });
@@ -509,12 +510,7 @@ TEST_F(CanFaultTest, BusOffTripsTheRun) {
 
 // The joint drive's fault bit (statusword bit 3): rig_fault.
 TEST_F(CanFaultTest, DriveFaultBitTripsRigFault) {
-  fault_test("joint_fault on", [&](std::int64_t id) {
-    EXPECT_EQ(final_, "tripped");
-    const auto e = call("GET", "/api/v1/experiments/" + std::to_string(id));
-    ASSERT_TRUE(e.at("trip").is_object()) << e;
-    EXPECT_EQ(e.at("trip").at("reason"), "rig_fault") << e;
-  });
+  fault_test("joint_fault on", [&](std::int64_t id) { expect_tripped(id, "rig_fault"); });
 }
 
 // An e-stop on a daemon that drives a bus stops both drives on that bus: a CiA 402 drive takes
