@@ -100,7 +100,7 @@ TEST(CanProfile, EveryBadKeyIsNamed) {
       {"codec = \"cia402\"\nnode_id = 1", "codec = \"canopen\"\nnode_id = 1", "can.joint.codec"},
       {"node_id = 1\n", "node_id = 128\n", "can.joint.node_id"},
       {"node_id = 2\n", "node_id = 1\n", "can.disturbance.node_id"},
-      {"rated_torque_Nm = 1.0", "rated_torque_Nm = -1.0", "can.joint.rated_torque_Nm"},
+      {"rated_torque_Nm = 0.2", "rated_torque_Nm = -0.2", "can.joint.rated_torque_Nm"},
       {"sign = 1\nvelocity_feedback = true", "sign = 0\nvelocity_feedback = true",
        "can.joint.sign"},
       {"velocity_feedback = true", "velocity_feedback = false", "can.joint.velocity_feedback"},
