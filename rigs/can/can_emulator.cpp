@@ -5,10 +5,10 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <deque>
 #include <numbers>
 #include <string>
 #include <thread>
@@ -79,7 +79,23 @@ struct CanEmulator::Impl {
   Device dist;
   std::int64_t master_heartbeat_ns = 0;
   bool master_heard = false;
-  std::deque<std::vector<CanFrame>> delayed;
+  // One period's feedback frames: at most two per drive, the torque sensor and the accelerometer.
+  // Fixed, like the ring of periods that wait out CanFaults::delay_periods, so that a period
+  // allocates nothing: this thread runs at SCHED_FIFO and shares malloc's arenas with the
+  // daemon's normal threads, and an allocation could wait for an arena lock that a preempted
+  // thread holds.
+  struct PeriodFrames {
+    std::array<CanFrame, 8> frames;
+    std::size_t n = 0;
+    void push_back(const CanFrame& f) {
+      if (n < frames.size()) frames[n++] = f;
+    }
+    CanFrame* begin() { return frames.data(); }
+    CanFrame* end() { return frames.data() + n; }
+  };
+  std::array<PeriodFrames, CanFaults::kMaxDelayPeriods + 1> delayed;
+  std::size_t delayed_head = 0;   // the oldest period waiting
+  std::size_t delayed_count = 0;  // periods waiting
   CanEmulator* owner = nullptr;
 
   void send(const CanFrame& f) { (void)bus->send(f); }
@@ -100,7 +116,7 @@ struct CanEmulator::Impl {
   std::uint8_t upload_node = 0;
 
   // The feedback of one period, sampled now.
-  void feedback(std::vector<CanFrame>& out) {
+  void feedback(PeriodFrames& out) {
     const CanFaults& fl = owner->faults();
     for (Device* d : {&joint, &dist}) {
       const CanDeviceConfig& c = *d->cfg;
@@ -162,18 +178,22 @@ struct CanEmulator::Impl {
       joint.axis_error |= odrive::kErrorDrvFault;
       joint.axis = odrive::AxisState::idle;
     }
-    std::vector<CanFrame> frames;
+    PeriodFrames& frames = delayed[(delayed_head + delayed_count) % delayed.size()];
+    frames.n = 0;
     feedback(frames);
     if (fl.reorder.load()) std::reverse(frames.begin(), frames.end());
     if (fl.corrupt.load()) {
       for (auto& f : frames) f.len = static_cast<std::uint8_t>(f.len > 0 ? f.len - 1 : 1);
     }
-    delayed.push_back(std::move(frames));
-    while (delayed.size() > fl.delay_periods.load()) {
+    ++delayed_count;
+    const std::size_t delay =
+        std::min<std::size_t>(fl.delay_periods.load(), CanFaults::kMaxDelayPeriods);
+    while (delayed_count > delay) {
       if (!fl.drop_feedback.load()) {
-        for (const auto& f : delayed.front()) send(f);
+        for (const auto& f : delayed[delayed_head]) send(f);
       }
-      delayed.pop_front();
+      delayed_head = (delayed_head + 1) % delayed.size();
+      --delayed_count;
     }
     // The commands the drives hold now act over the next period.
     const CanDeviceConfig& jc = *joint.cfg;
@@ -203,8 +223,8 @@ struct CanEmulator::Impl {
   }
 
   void stop_drive(Device& d, bool timeout) {
-    if (timeout) {
-      owner->hb_timeouts_.fetch_add(1);
+    if (timeout) owner->hb_timeouts_.fetch_add(1);
+    if (timeout && owner->event_) {  // the line only for a listener: a period allocates nothing
       const std::int64_t last =
           d.cfg->codec == Codec::cia402 ? master_heartbeat_ns : d.last_command_ns;
       char line[160];

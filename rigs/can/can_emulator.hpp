@@ -27,7 +27,8 @@ namespace jointrig {
 struct CanFaults {
   std::atomic<bool> drop_feedback{false};       ///< no feedback frames at all
   std::atomic<bool> drop_torque_sensor{false};  ///< the torque sensor falls silent
-  std::atomic<std::uint32_t> delay_periods{0};  ///< feedback sent this many periods late
+  static constexpr std::uint32_t kMaxDelayPeriods = 63;
+  std::atomic<std::uint32_t> delay_periods{0};  ///< feedback sent this many periods late (<= 63)
   std::atomic<bool> corrupt{false};             ///< feedback with a wrong length (undecodable)
   std::atomic<bool> reorder{false};             ///< feedback frames in reverse order
   std::atomic<bool> bus_off{false};             ///< send an error frame: controller bus-off

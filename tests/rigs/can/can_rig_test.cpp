@@ -112,6 +112,23 @@ TEST_P(CanRigBoth, DroppedFeedbackIsStaleAndTripsRigLost) {
   EXPECT_EQ(b.emulator->joint_torque_Nm(), 0.0);
 }
 
+// The emulators' periods allocate nothing either: their thread runs at SCHED_FIFO (the loop's
+// priority - 1, in the daemon) and shares malloc's arenas with the daemon's normal threads, so
+// an allocation could wait for an arena lock that a preempted thread holds. Counted over the
+// whole process while only the test's ticks (which allocate nothing, above) and the emulator
+// run.
+TEST_P(CanRigBoth, TheEmulatorsPeriodsAllocateNothing) {
+  Bench b(GetParam());
+  Sensors s;
+  for (int k = 0; k < 20; ++k) b.tick({0.5, 0.0}, s);
+  const std::uint64_t periods = b.emulator->periods();
+  const test::AllocationGuard guard;
+  for (int k = 0; k < 200; ++k) b.tick({0.5, 0.0}, s);
+  const std::size_t allocations = guard.allocations();
+  EXPECT_GE(b.emulator->periods() - periods, 150u);  // it ran meanwhile
+  EXPECT_EQ(allocations, 0u);
+}
+
 TEST_P(CanRigBoth, DriveFaultBitIsARigFault) {
   Bench b(GetParam());
   Sensors s;
