@@ -890,6 +890,10 @@ async function main() {
     try {
       await rig.waitForFunction((id) => document.querySelector('[data-testid="live-experiment"]')?.textContent.includes(`#${id}`),
         planId, { timeout: within(15000) });
+      // The top bar says which experiment runs, from the stream's "started" event, while
+      // its telemetry streams (it read "idle" until the next health poll).
+      const badge = await rig.evaluate(() => document.getElementById('queue-status')?.textContent ?? null);
+      if (badge !== `running #${planId}`) throw new Error(`the queue badge reads "${badge}" while #${planId} runs`);
       await rig.waitForFunction(() => Number(document.querySelector('[data-testid="live-plot-tau_s_Nm"]')?.dataset.points || 0) > 100, null, { timeout: within(15000) });
       await rig.waitForSelector(`${tid('timing-table')} td`, { timeout: within(10000) });
       const px = await colouredPixels(rig, tid('live-plots'));

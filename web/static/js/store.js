@@ -61,6 +61,11 @@ bus.on('ws-status', (s) => { state.wsStatus = s; });
 for (const type of ['supervisor', 'queue', 'telemetry', 'timing']) bus.on(type, () => { state.lastUpdate = Date.now(); });
 bus.on('queue', (q) => {
   if (q?.event === 'finished' && state.progress?.experiment === q.id) state.progress = null;
+  // The runner's started and finished events carry no summary, only which experiment: without
+  // this the top bar said "idle" for up to one health poll (5 s) into a run.
+  if (!state.queue) return;
+  if (q?.event === 'started') state.queue = { ...state.queue, running: q.id };
+  if (q?.event === 'finished' && state.queue.running === q.id) state.queue = { ...state.queue, running: null };
 });
 
 function stripType(m) {
